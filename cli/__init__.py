@@ -1,0 +1,1 @@
+"""The guamtune command line: parses, calls the library, prints. Nothing here computes."""

@@ -1,0 +1,52 @@
+"""The interface every aero-propulsive vehicle model shares (polynomial, buildup)."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, Callable, NamedTuple
+
+import numpy as np
+
+from guamtune.vehicle.config import VehicleConfig
+
+
+class VehicleKernel(NamedTuple):
+    """A compiled forces-and-moments function for use inside other numba kernels (the plant's RK4 loop).
+
+    ``fm(x6, rotors9, surfaces5, rho, a, params, out6)`` writes ``[X, Y, Z, L, M, N]`` into ``out6``;
+    ``params`` is the tuple of arrays the model needs.  Rotors in paper order, rad/s; surfaces in rad.
+    """
+
+    fm: Callable[..., None]
+    params: tuple[Any, ...]
+
+
+class Vehicle(ABC):
+    """An aero-propulsive model of the Lift+Cruise vehicle about its CG, in body axes.
+
+    ``x = [u, v, w, p, q, r]`` (ft/s, rad/s); ``rotors`` the 9 propulsor speeds in rad/s in paper order
+    N1..N9; ``surfaces = [left_aileron, right_aileron, left_elevator, right_elevator, rudder]`` in rad;
+    ``rho`` in slug/ft^3, ``a`` the speed of sound in ft/s.  Returns ``[X, Y, Z, L, M, N]`` in lbf, ft-lbf.
+    """
+
+    #: "polynomial" or "buildup"
+    aero: str
+    config: VehicleConfig
+
+    @abstractmethod
+    def forces_moments(self, x: np.ndarray, rotors: np.ndarray, surfaces: np.ndarray, rho: float, a: float) -> np.ndarray:
+        """Forces and moments at one point, shape (6,)."""
+
+    @abstractmethod
+    def forces_moments_batch(
+        self, X: np.ndarray, R: np.ndarray, S: np.ndarray, rho: np.ndarray, a: np.ndarray
+    ) -> np.ndarray:
+        """Forces and moments at N points: X (N, 6), R (N, 9), S (N, 5), rho (N,), a (N,) -> (N, 6)."""
+
+    @property
+    @abstractmethod
+    def kernel(self) -> VehicleKernel:
+        """The compiled kernel the plant calls from inside its integration loop."""
+
+    def describe(self) -> str:
+        return self.aero
