@@ -48,5 +48,6 @@ class Vehicle(ABC):
     def kernel(self) -> VehicleKernel:
         """The compiled kernel the plant calls from inside its integration loop."""
 
-    def describe(self) -> str:
-        return self.aero
+    def is_valid(self, x: np.ndarray, rotors: np.ndarray, surfaces: np.ndarray, rho: float, a: float) -> bool:
+        """Whether the model is inside its domain of validity at this point (always, unless a model says otherwise)."""
+        return True

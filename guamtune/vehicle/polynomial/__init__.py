@@ -60,6 +60,11 @@ class PolynomialVehicle(Vehicle):
     def forces_moments_batch(self, X, R, S, rho, a) -> np.ndarray:
         return self.evaluate_batch(X, R, S, rho, a)[0]
 
+    def is_valid(self, x, rotors, surfaces, rho, a) -> bool:
+        """False where no branch of the polynomial model applies (GUAM's invalid-speed flags)."""
+        inv = self.evaluate_batch(np.atleast_2d(x), np.atleast_2d(rotors), np.atleast_2d(surfaces), rho, a)[2]
+        return not bool(inv[0])
+
     @property
     def params(self) -> tuple:
         """The tables as the kernels' ``params`` tuple."""
