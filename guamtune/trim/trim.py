@@ -130,7 +130,7 @@ def body_velocity(u_h: float, w_h: float, phi: float, theta: float) -> np.ndarra
     cth, sth, cph, sph = math.cos(theta), math.sin(theta), math.cos(phi), math.sin(phi)
     x = cth * u_h - sth * w_h
     z = sth * u_h + cth * w_h
-    return np.array([x, -sph * z, cph * z])
+    return np.array([x, sph * z, cph * z])
 
 
 def body_rates(turn_rate: float, phi: float, theta: float) -> np.ndarray:

@@ -32,6 +32,8 @@ class Vehicle(ABC):
     #: "polynomial" or "buildup"
     aero: str
     config: VehicleConfig
+    #: Identifies the model and its data; cache keys of derived products (LPV models) include it.
+    fingerprint: str
 
     @abstractmethod
     def forces_moments(self, x: np.ndarray, rotors: np.ndarray, surfaces: np.ndarray, rho: float, a: float) -> np.ndarray:

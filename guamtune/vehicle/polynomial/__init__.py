@@ -25,7 +25,8 @@ class PolynomialVehicle(Vehicle):
         self.config = VehicleConfig.from_guam(database.vehicle)
         self.tables: PolynomialTables = compile_tables(database.polynomial, database.vehicle)
         self._params = self.tables.as_tuple()
-        self.kernels = load_specialised(self.tables, database_key(database.polynomial, database.vehicle))
+        self.fingerprint = "polynomial:" + database_key(database.polynomial, database.vehicle)
+        self.kernels = load_specialised(self.tables, self.fingerprint.split(":")[1])
 
     @property
     def kernel(self) -> VehicleKernel:

@@ -1,0 +1,1 @@
+"""Reading and writing the project's files: NASA's GUAM database, configuration YAML, results."""

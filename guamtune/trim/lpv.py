@@ -1,0 +1,215 @@
+"""The LPV model of the vehicle: trims and linear models on a grid of scheduling parameters, interpolated.
+
+The scheduling parameter ``p = (u_fps, w_fps, turn_rate_rps)`` is the heading-frame velocity of the trim
+(GUAM's trim-table grid) and the turn rate.  ``LPVModel.at(p)`` interpolates multilinearly ``A, B, C, D``,
+the trim state and the trim effectors.  The rotor stop is a discontinuity of the vehicle's schedule, so
+the default grid has a point just below it (rotors turning) and one at it (rotors stopped), and no
+interpolation spans the two regimes by more than that gap.  A built model is cached on disk under a key
+that changes with the vehicle, the grid, the trim schedule and the linearisation method.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from guamtune.simulation.plant import Plant
+from guamtune.trim.linearize import LinearModel, linearize
+from guamtune.trim.trim import TrimResult, TrimSchedule, trim
+from guamtune.vehicle.base import Vehicle
+
+LPV_FORMAT_VERSION = "1"
+
+
+def default_airspeeds(schedule: TrimSchedule = TrimSchedule()) -> tuple[float, ...]:
+    """0 to 220 ft/s every 10 ft/s, plus a point 0.5 ft/s below the rotor stop."""
+    speeds = set(np.arange(0.0, 220.0 + 1e-9, 10.0).tolist())
+    speeds.add(schedule.rotor_stop_fps - 0.5)
+    speeds.add(schedule.rotor_stop_fps)
+    return tuple(sorted(speeds))
+
+
+@dataclass(frozen=True)
+class LPVGrid:
+    """Grid of the scheduling parameters; heading-frame ``w`` positive down (GUAM's -7.5 climbs, 11.7 descends)."""
+
+    u_fps: tuple[float, ...] = field(default_factory=default_airspeeds)
+    w_fps: tuple[float, ...] = (-7.5, 0.0, 11.7)
+    turn_rate_rps: tuple[float, ...] = (0.0,)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (len(self.u_fps), len(self.w_fps), len(self.turn_rate_rps))
+
+
+@dataclass(frozen=True)
+class LPVModel:
+    """Linear models on a grid; arrays indexed ``[i_u, i_w, i_turn, ...]``."""
+
+    grid: LPVGrid
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    x_trim: np.ndarray
+    u_trim: np.ndarray
+    residual: np.ndarray
+    success: np.ndarray
+    key: str
+
+    def at(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0) -> LinearModel:
+        """The model interpolated at ``p``; outside the grid the nearest edge is used."""
+        weights = _weights(self.grid, u_fps, w_fps, turn_rate_rps)
+        A = np.zeros(self.A.shape[3:])
+        B = np.zeros(self.B.shape[3:])
+        C = np.zeros(self.C.shape[3:])
+        D = np.zeros(self.D.shape[3:])
+        x = np.zeros(self.x_trim.shape[3:])
+        u = np.zeros(self.u_trim.shape[3:])
+        for idx, wt in weights:
+            A += wt * self.A[idx]
+            B += wt * self.B[idx]
+            C += wt * self.C[idx]
+            D += wt * self.D[idx]
+            x += wt * self.x_trim[idx]
+            u += wt * self.u_trim[idx]
+        return LinearModel(A=A, B=B, C=C, D=D, x_trim=x, u_trim=u)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        np.savez_compressed(
+            path, A=self.A, B=self.B, C=self.C, D=self.D, x_trim=self.x_trim, u_trim=self.u_trim,
+            residual=self.residual, success=self.success, key=np.array(self.key),
+            grid=np.array(json.dumps(asdict(self.grid))),
+        )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> "LPVModel":
+        with np.load(path) as data:
+            g = json.loads(str(data["grid"]))
+            grid = LPVGrid(**{k: tuple(v) for k, v in g.items()})
+            return cls(grid=grid, A=data["A"], B=data["B"], C=data["C"], D=data["D"], x_trim=data["x_trim"],
+                       u_trim=data["u_trim"], residual=data["residual"], success=data["success"], key=str(data["key"]))
+
+
+def _axis_weights(axis: tuple[float, ...], value: float) -> list[tuple[int, float]]:
+    pts = np.asarray(axis)
+    if len(pts) == 1 or value <= pts[0]:
+        return [(0, 1.0)]
+    if value >= pts[-1]:
+        return [(len(pts) - 1, 1.0)]
+    i = int(np.searchsorted(pts, value, side="right") - 1)
+    t = (value - pts[i]) / (pts[i + 1] - pts[i])
+    return [(i, 1.0 - t), (i + 1, t)]
+
+
+def _weights(grid: LPVGrid, u: float, w: float, turn: float) -> list[tuple[tuple[int, int, int], float]]:
+    out = []
+    for iu, wu in _axis_weights(grid.u_fps, u):
+        for iw, ww in _axis_weights(grid.w_fps, w):
+            for it, wt in _axis_weights(grid.turn_rate_rps, turn):
+                if wu * ww * wt > 0.0:
+                    out.append(((iu, iw, it), wu * ww * wt))
+    return out
+
+
+def lpv_key(vehicle: Vehicle, grid: LPVGrid, schedule: TrimSchedule, method: str) -> str:
+    """Cache key: changes when the vehicle, the grid, the trim schedule or the linearisation changes."""
+    from guamtune.trim import linearize as lin_module, trim as trim_module
+    import inspect
+
+    h = hashlib.sha256()
+    h.update(vehicle.fingerprint.encode())
+    h.update(json.dumps(asdict(grid), sort_keys=True).encode())
+    h.update(json.dumps(asdict(schedule), sort_keys=True).encode())
+    h.update(method.encode())
+    h.update(inspect.getsource(trim_module).encode())
+    h.update(inspect.getsource(lin_module).encode())
+    h.update(LPV_FORMAT_VERSION.encode())
+    return h.hexdigest()[:16]
+
+
+def build_lpv(
+    vehicle: Vehicle,
+    grid: LPVGrid = LPVGrid(),
+    schedule: TrimSchedule = TrimSchedule(),
+    method: str = "central",
+    progress: Callable[[int, int, TrimResult], None] | None = None,
+) -> LPVModel:
+    """Trim and linearise at every grid point, marching in speed so each trim seeds the next.
+
+    A grid point without an equilibrium keeps ``success=False`` and its residual, and takes the linear
+    model of its nearest converged neighbour in speed, so that interpolation stays defined.
+    """
+    plant = Plant(vehicle)
+    nu, nw, nt = grid.shape
+    A = np.zeros((nu, nw, nt, 8, 8))
+    B = np.zeros((nu, nw, nt, 8, 13))
+    C = np.zeros((nu, nw, nt, 8, 8))
+    D = np.zeros((nu, nw, nt, 8, 13))
+    X = np.zeros((nu, nw, nt, 8))
+    U = np.zeros((nu, nw, nt, 13))
+    res = np.zeros((nu, nw, nt))
+    ok = np.zeros((nu, nw, nt), dtype=bool)
+    done = 0
+    for iw, w in enumerate(grid.w_fps):
+        for it, turn in enumerate(grid.turn_rate_rps):
+            seed = None
+            for iu, u in enumerate(grid.u_fps):
+                result = trim(vehicle, u, w, turn, schedule=schedule, initial=seed, plant=plant)
+                res[iu, iw, it] = result.residual
+                ok[iu, iw, it] = result.success
+                if result.success:
+                    seed = result
+                    lm = linearize(plant, result, method)
+                    A[iu, iw, it], B[iu, iw, it], C[iu, iw, it], D[iu, iw, it] = lm.A, lm.B, lm.C, lm.D
+                    X[iu, iw, it], U[iu, iw, it] = lm.x_trim, lm.u_trim
+                done += 1
+                if progress is not None:
+                    progress(done, nu * nw * nt, result)
+            _fill_failed(ok[:, iw, it], (A[:, iw, it], B[:, iw, it], C[:, iw, it], D[:, iw, it], X[:, iw, it], U[:, iw, it]))
+    return LPVModel(grid=grid, A=A, B=B, C=C, D=D, x_trim=X, u_trim=U, residual=res, success=ok,
+                    key=lpv_key(vehicle, grid, schedule, method))
+
+
+def _fill_failed(ok: np.ndarray, arrays: tuple[np.ndarray, ...]) -> None:
+    good = np.flatnonzero(ok)
+    if good.size == 0:
+        return
+    for i in np.flatnonzero(~ok):
+        j = good[np.argmin(np.abs(good - i))]
+        for arr in arrays:
+            arr[i] = arr[j]
+
+
+def default_cache_dir() -> Path:
+    from guamtune.vehicle.polynomial.codegen import cache_dir
+
+    return cache_dir() / "lpv"
+
+
+def load_or_build_lpv(
+    vehicle: Vehicle,
+    grid: LPVGrid = LPVGrid(),
+    schedule: TrimSchedule = TrimSchedule(),
+    method: str = "central",
+    cache_dir: str | os.PathLike[str] | None = None,
+    progress: Callable[[int, int, TrimResult], None] | None = None,
+) -> tuple[LPVModel, Path, bool]:
+    """The cached model for this key if there is one, else build and cache it: ``(model, path, from_cache)``."""
+    folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    key = lpv_key(vehicle, grid, schedule, method)
+    path = folder / f"lpv_{vehicle.aero}_{key}.npz"
+    if path.is_file():
+        return LPVModel.load(path), path, True
+    model = build_lpv(vehicle, grid, schedule, method, progress)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + f".tmp{os.getpid()}.npz")
+    model.save(tmp)
+    os.replace(tmp, path)
+    return model, path, False
