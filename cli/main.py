@@ -14,6 +14,7 @@ from rich.table import Table
 from rich.text import Text
 
 from cli.guam import guam_app
+from cli.trim_cmd import lpv_app, trim_command
 from guamtune.errors import GuamtuneInputError
 
 app = typer.Typer(
@@ -24,6 +25,8 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 app.add_typer(guam_app, name="guam")
+app.add_typer(lpv_app, name="lpv")
+app.command("trim")(trim_command)
 
 #: Packages whose versions ``guamtune info`` reports.
 REPORTED_PACKAGES = ("numpy", "numba", "scipy", "osqp", "pymoo")

@@ -28,8 +28,12 @@ LPV_FORMAT_VERSION = "1"
 
 
 def default_airspeeds(schedule: TrimSchedule = TrimSchedule()) -> tuple[float, ...]:
-    """0 to 220 ft/s every 10 ft/s, plus a point 0.5 ft/s below the rotor stop."""
-    speeds = set(np.arange(0.0, 220.0 + 1e-9, 10.0).tolist())
+    """0 to 220 ft/s every 5 ft/s, plus a point 0.5 ft/s below the rotor stop.
+
+    5 ft/s (not 10) because the polynomial model's branches (the pusher's 750 RPM edge, the surfaces'
+    authority growing with dynamic pressure near hover) make the linear models vary fast with speed.
+    """
+    speeds = set(np.arange(0.0, 220.0 + 1e-9, 5.0).tolist())
     speeds.add(schedule.rotor_stop_fps - 0.5)
     speeds.add(schedule.rotor_stop_fps)
     return tuple(sorted(speeds))
@@ -40,7 +44,7 @@ class LPVGrid:
     """Grid of the scheduling parameters; heading-frame ``w`` positive down (GUAM's -7.5 climbs, 11.7 descends)."""
 
     u_fps: tuple[float, ...] = field(default_factory=default_airspeeds)
-    w_fps: tuple[float, ...] = (-7.5, 0.0, 11.7)
+    w_fps: tuple[float, ...] = (-7.5, -3.75, 0.0, 5.85, 11.7)
     turn_rate_rps: tuple[float, ...] = (0.0,)
 
     @property

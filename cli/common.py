@@ -1,0 +1,42 @@
+"""Options and helpers shared by the commands: the vehicle choice, consoles, progress bars."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Iterator, Optional
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+AeroOption = Annotated[
+    str, typer.Option("--aero", help="Aero model: auto (polynomial when NASA data is found, else buildup), polynomial, buildup.")
+]
+GuamDataOption = Annotated[
+    Optional[Path],
+    typer.Option("--guam-data", help="GUAM database directory (default: $GUAMTUNE_GUAM_DATA).", show_default=False),
+]
+
+
+def console(stderr: bool = False) -> Console:
+    return Console(highlight=False, soft_wrap=True, stderr=stderr)
+
+
+def load_vehicle_announced(aero: str, guam_data: Optional[Path]):
+    """Load the vehicle and say on stderr which aero model is flying."""
+    from guamtune.vehicle import load_vehicle
+
+    vehicle = load_vehicle(aero=aero, guam_data=guam_data)
+    where = f" ({vehicle.database.path})" if hasattr(vehicle, "database") else ""
+    console(stderr=True).print(f"vehicle: aero model '{vehicle.aero}'{where}")
+    return vehicle
+
+
+@contextmanager
+def progress_bar(description: str) -> Iterator[Progress]:
+    """A rich progress bar on stderr (so that stdout stays clean for tables and paths)."""
+    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                   TimeRemainingColumn(), TextColumn("{task.fields[note]}"), console=console(stderr=True), transient=False)
+    with bar:
+        yield bar

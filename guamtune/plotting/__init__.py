@@ -1,0 +1,1 @@
+"""Figures (matplotlib, headless): trim schedules, eigenvalues, closed-loop histories, Pareto fronts."""

@@ -1,0 +1,190 @@
+"""Closed-loop simulation: a sampled controller around the plant's compiled integration loop.
+
+The controller is called at its own sample time (a whole number of plant steps); its 13 commands are held
+over the plant steps in between, which run in one numba call that writes straight into the result's logs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable, Protocol
+
+import numpy as np
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.simulation.effectors import N_EFFECTORS, N_ROTORS
+from guamtune.simulation.kinematics import euler_from_quaternion, euler_from_quaternion_scalar
+from guamtune.simulation.plant import (
+    DEFAULT_DT_S,
+    N_COMMANDS,
+    N_STATES,
+    STATUS_GROUND,
+    STATUS_OK,
+    STOP_REASONS,
+    Plant,
+    StopLimits,
+)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the controller sees at a sample: the plant state, its Euler angles, the effector outputs.
+
+    ``state`` and ``effectors`` are read-only views of the simulation's logs; effectors are the actual outputs
+    (a rotor with a loss-of-authority fault shows the speed it really turns at).
+    """
+
+    t_s: float
+    state: np.ndarray  # (36,), layout in guamtune.simulation.plant
+    euler_rad: np.ndarray  # (3,) phi, theta, psi
+    effectors: np.ndarray  # (14,) rotors N1..N9 rad/s, then the 5 physical surfaces rad
+
+    @property
+    def position_ned_ft(self) -> np.ndarray:
+        return self.state[0:3]
+
+    @property
+    def altitude_ft(self) -> float:
+        return -float(self.state[2])
+
+    @property
+    def velocity_body_ft_s(self) -> np.ndarray:
+        return self.state[3:6]
+
+    @property
+    def rates_rad_s(self) -> np.ndarray:
+        return self.state[6:9]
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        return self.state[9:13]
+
+    @property
+    def rotor_speeds_rad_s(self) -> np.ndarray:
+        return self.effectors[:N_ROTORS]
+
+    @property
+    def surfaces_rad(self) -> np.ndarray:
+        return self.effectors[N_ROTORS:]
+
+
+class Controller(Protocol):
+    """A sample time and ``update(t_s, measurement) -> 13 commands``; an optional ``reset(measurement)`` runs first."""
+
+    sample_time_s: float
+
+    def update(self, t_s: float, measurement: Measurement) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time histories of one closed-loop run, one row per plant step (row 0 is the initial state).
+
+    ``commands[i]`` is what was applied from ``time_s[i]`` to the next row (the last row repeats the last one).
+    ``diverged`` is True when the state or a command became non-finite or an abort limit was exceeded; ground
+    contact stops a run without counting as divergence.
+    """
+
+    time_s: np.ndarray  # (n+1,)
+    state: np.ndarray  # (n+1, 36)
+    commands: np.ndarray  # (n+1, 13)
+    effectors: np.ndarray  # (n+1, 14)
+    stop_reason: str
+    diverged: bool
+    wall_time_s: float
+
+    @property
+    def completed(self) -> bool:
+        return self.stop_reason == STOP_REASONS[STATUS_OK]
+
+    @property
+    def euler_rad(self) -> np.ndarray:
+        """(n+1, 3) phi, theta, psi."""
+        return euler_from_quaternion(self.state[:, 9:13])
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return float(self.time_s[-1] - self.time_s[0]) / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _measurement(t_s: float, state: np.ndarray, effectors: np.ndarray) -> Measurement:
+    q0, q1, q2, q3 = state[9:13].tolist()
+    euler = np.array(euler_from_quaternion_scalar(q0, q1, q2, q3))
+    return Measurement(t_s, _readonly(state), euler, _readonly(effectors))
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    initial_state: np.ndarray,
+    duration_s: float,
+    dt_s: float = DEFAULT_DT_S,
+    limits: StopLimits = StopLimits(),
+    progress: Callable[[float, float], None] | None = None,
+) -> SimulationResult:
+    """Fly ``controller`` on ``plant`` from ``initial_state`` for ``duration_s`` (rounded to whole steps of ``dt_s``).
+
+    ``progress(t_s, duration_s)`` is called after every controller period.
+    """
+    if not (math.isfinite(dt_s) and dt_s > 0.0):
+        raise GuamtuneInputError(f"simulation: dt_s must be > 0, got {dt_s}.")
+    sample_s = float(controller.sample_time_s)
+    n_sub = int(round(sample_s / dt_s))
+    if n_sub < 1 or abs(n_sub * dt_s - sample_s) > 1e-9 * max(1.0, sample_s):
+        raise GuamtuneInputError(
+            f"simulation: the controller's sample time {sample_s} s must be a whole multiple of the step {dt_s} s."
+        )
+    n_total = int(round(duration_s / dt_s))
+    if n_total < 1:
+        raise GuamtuneInputError(f"simulation: duration_s must be at least one step ({dt_s} s), got {duration_s}.")
+    x0 = np.ascontiguousarray(initial_state, dtype=float)
+    if x0.shape != (N_STATES,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"initial_state must be {N_STATES} finite numbers, got shape {x0.shape}")
+
+    wall0 = time.perf_counter()
+    x_log = np.empty((n_total + 1, N_STATES))
+    eff_log = np.empty((n_total + 1, N_EFFECTORS))
+    cmd_log = np.empty((n_total + 1, N_COMMANDS))
+    memory = plant.new_fault_memory()
+    stop = limits.to_array()
+    x_log[0] = x0
+    eff_log[0] = plant.effector_positions(x0, 0.0, memory)
+
+    reset = getattr(controller, "reset", None)
+    if callable(reset):
+        reset(_measurement(0.0, x_log[0], eff_log[0]))
+
+    i, status = 0, STATUS_OK
+    while i < n_total:
+        t_s = i * dt_s
+        u = np.ascontiguousarray(controller.update(t_s, _measurement(t_s, x_log[i], eff_log[i])), dtype=float)
+        if u.shape != (N_COMMANDS,):
+            raise ValueError(f"the controller returned commands of shape {u.shape}, expected ({N_COMMANDS},)")
+        n = min(n_sub, n_total - i)
+        n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop)
+        cmd_log[i : i + n_done] = u
+        i += n_done
+        if progress is not None:
+            progress(i * dt_s, n_total * dt_s)
+        if status != STATUS_OK:
+            break
+    cmd_log[i] = u  # held at the end, or being applied when the run stopped
+
+    rows = i + 1
+    return SimulationResult(
+        time_s=np.arange(rows) * dt_s,
+        state=x_log[:rows],
+        commands=cmd_log[:rows],
+        effectors=eff_log[:rows],
+        stop_reason=STOP_REASONS[status],
+        diverged=status not in (STATUS_OK, STATUS_GROUND),
+        wall_time_s=time.perf_counter() - wall0,
+    )
