@@ -131,7 +131,13 @@ def load_specialised(tables: PolynomialTables, key: str) -> types.ModuleType:
     if name in sys.modules:
         return sys.modules[name]
     folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:  # an unwritable home: compile in a temporary directory instead (slower start, same results)
+        import tempfile
+
+        folder = Path(tempfile.gettempdir()) / f"guamtune-cache-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+        folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.py"
     if not path.is_file():
         tmp = path.with_suffix(f".tmp{os.getpid()}")

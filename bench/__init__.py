@@ -1,0 +1,1 @@
+"""Benchmarks: ``python -m bench [NAME ...]`` runs them on one core and writes JSON to ``bench/out/``."""
