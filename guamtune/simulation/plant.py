@@ -27,9 +27,9 @@ with ``F, M`` from the vehicle kernel at the air-relative velocity ``v - R^T win
 atmosphere at the current altitude.  Ideal propulsors change speed only at step boundaries, so they add no
 ``Hdot`` (GUAM's ideal propulsor has none either).
 
-The kernels that call the vehicle's compiled ``fm`` take it as an argument, bound once per ``fm`` by
-``_bind``; numba keys those specialisations on the function object, so they compile in every process (a few
-seconds) and are not cached to disk, which would only pile up unusable entries.  The helpers without ``fm`` are.
+The kernels that call the vehicle's compiled ``fm`` take it as an argument; ``_bind`` binds it in a generated
+module (``guamtune._jit.bind_kernel``) so that numba compiles them once per machine and vehicle kernel and
+caches them on disk, like every other kernel.
 """
 
 from __future__ import annotations
@@ -308,10 +308,11 @@ def _effector_positions_at(x_in, t_s, consts, nominal, faults, memory):
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Kernels that call the vehicle's fm (specialised per fm, not cached).
+# Kernels that call the vehicle's fm: inlined into the bound entry points of ``_bind`` (so numba never has
+# to pass the kernel as a run-time value, which would make the entry points uncachable).
 
 
-@njit
+@njit(inline="always")
 def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dx):
     """Write the 13 rigid-body derivatives into ``dx[:13]``."""
     u, v, w = x[3], x[4], x[5]
@@ -371,7 +372,7 @@ def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts,
     dx[12] = 0.5 * (q0 * r + q1 * q - q2 * p)
 
 
-@njit
+@njit(inline="always")
 def _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, dx):
     rotors, rotor_acc, surfaces, x6, fm_out = ws
     _effector_outputs(x, cmd_c, eff, consts, rotors, rotor_acc, surfaces)
@@ -380,7 +381,7 @@ def _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, dx):
     _actuator_derivative(x, cmd_c, eff, consts, dx)
 
 
-@njit
+@njit(inline="always")
 def _rk4_step(x, cmd_c, eff, consts, wind, dt, fm, params, ws, k, xt):
     """One classical RK4 step of ``x`` in place, commands and effector table held."""
     n = x.shape[0]
@@ -403,7 +404,7 @@ def _rk4_step(x, cmd_c, eff, consts, wind, dt, fm, params, ws, k, xt):
             x[_RATE0 + j] = _clip(x[_RATE0 + j], -eff[j, _E_RATE], eff[j, _E_RATE])
 
 
-@njit
+@njit(inline="always")
 def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, faults, memory, wind, stop, fm, params):
     """Run up to ``n_steps`` RK4 steps from row ``i0`` of ``x_log``, logging rows ``i0+1..``; return (steps, status).
 
@@ -441,7 +442,7 @@ def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, 
     return n_steps, STATUS_OK
 
 
-@njit
+@njit(inline="always")
 def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, params):
     x = x_in.copy()
     eff = np.empty((N_EFFECTORS, 5))
@@ -453,7 +454,7 @@ def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, 
     return dx
 
 
-@njit
+@njit(inline="always")
 def _rigid_body_at(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, fm, params):
     dx = np.empty(N_RIGID_BODY)
     _rigid_body_derivative(
@@ -462,40 +463,18 @@ def _rigid_body_at(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, fm, params
     return dx
 
 
-class _BoundKernels(NamedTuple):
-    integrate: Callable[..., tuple[int, int]]
-    derivative: Callable[..., np.ndarray]
-    rigid_body: Callable[..., np.ndarray]
-
-
-_BOUND: dict[Any, _BoundKernels] = {}
-
-
-def _bind(fm: Callable[..., None]) -> _BoundKernels:
-    """The entry kernels with ``fm`` bound at compile time, one set per vehicle kernel.
+def _bind(fm: Callable[..., None]):
+    """The entry kernels with ``fm`` bound, one module per vehicle kernel, compiled once per machine.
 
     Handing a dispatcher to a numba function from Python costs ~4.5 us a call (numba types it anew each time),
-    as much as several plant steps; bound as a closure constant it costs nothing.
+    as much as several plant steps; bound as a module global it costs nothing and numba can cache the result.
     """
-    bound = _BOUND.get(fm)
-    if bound is None:
+    import sys
 
-        @njit
-        def integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, faults, memory, wind, stop,
-                      params):
-            return _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, faults, memory, wind,
-                              stop, fm, params)
+    from guamtune._jit import bind_kernel
 
-        @njit
-        def derivative(x, cmd13, t_s, consts, nominal, faults, memory, wind, params):
-            return _derivative_at(x, cmd13, t_s, consts, nominal, faults, memory, wind, fm, params)
-
-        @njit
-        def rigid_body(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, params):
-            return _rigid_body_at(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, fm, params)
-
-        bound = _BOUND[fm] = _BoundKernels(integrate, derivative, rigid_body)
-    return bound
+    return bind_kernel(sys.modules[__name__], {"integrate": "_integrate", "derivative": "_derivative_at",
+                                               "rigid_body": "_rigid_body_at"}, fm)
 
 
 # ----------------------------------------------------------------------------------------------------------

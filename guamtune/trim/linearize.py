@@ -17,16 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from guamtune.scaling import INPUT_SCALE, OUTPUT_NAMES, OUTPUT_SCALE
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
 from guamtune.trim.trim import TrimResult, VAR_NAMES
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
-STATE_NAMES = ("u", "w", "q", "theta", "v", "p", "r", "phi")
-#: The paper's normalisation ranges (Table "Normalization parameters"), used for difference steps.
-STATE_SCALE = np.array([200.0, 20.0, math.radians(30.0), math.radians(90.0), 20.0, math.radians(100.0),
-                        math.radians(30.0), math.radians(90.0)])
-INPUT_SCALE = np.r_[np.full(8, 1600.0 * 2 * math.pi / 60), 2000.0 * 2 * math.pi / 60, np.full(4, math.radians(60.0))]
+STATE_NAMES = OUTPUT_NAMES
+#: Difference steps are this fraction of the paper's normalisation ranges.
+STATE_SCALE = OUTPUT_SCALE
 RELATIVE_STEP = 1e-4
 
 

@@ -192,7 +192,7 @@ def _fill_failed(ok: np.ndarray, arrays: tuple[np.ndarray, ...]) -> None:
 
 
 def default_cache_dir() -> Path:
-    from guamtune.vehicle.polynomial.codegen import cache_dir
+    from guamtune._jit import cache_dir
 
     return cache_dir() / "lpv"
 

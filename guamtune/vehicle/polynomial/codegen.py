@@ -11,30 +11,20 @@ its machine code beside it, so the cost of compiling is paid once per machine.
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import inspect
 import json
-import os
 import re
 import sys
 import types
-from pathlib import Path
 from typing import Any, Mapping
+
+from guamtune._jit import load_generated_module
 
 from guamtune.vehicle.polynomial import kernels
 from guamtune.vehicle.polynomial.tables import ROTOR_RESPONSES, ROTOR_SLOTS, STATIC_SLOTS, PolynomialTables
 
 GENERATOR_VERSION = "1"
 _BLOCK = re.compile(r"# <specialised (\w+)>\n.*?# </specialised>\n", re.S)
-
-
-def cache_dir() -> Path:
-    """``$GUAMTUNE_CACHE_DIR``, else ``$XDG_CACHE_HOME/guamtune``, else ``~/.cache/guamtune``."""
-    explicit = os.environ.get("GUAMTUNE_CACHE_DIR")
-    if explicit:
-        return Path(explicit).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "guamtune"
 
 
 def _product(coef: float, factors: list[tuple[int, int]], name: str) -> str:
@@ -128,25 +118,8 @@ def database_key(polynomial: Mapping[str, Any], vehicle: Mapping[str, Any]) -> s
 def load_specialised(tables: PolynomialTables, key: str) -> types.ModuleType:
     """Import (writing it first if needed) the specialised kernel module for the database ``key``."""
     name = f"guamtune_polynomial_{key}"
-    if name in sys.modules:
-        return sys.modules[name]
-    folder = cache_dir()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError:  # an unwritable home: compile in a temporary directory instead (slower start, same results)
-        import tempfile
-
-        folder = Path(tempfile.gettempdir()) / f"guamtune-cache-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
-        folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.py"
-    if not path.is_file():
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(specialised_source(tables), encoding="utf-8")
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    module.PARAMS = tables.as_tuple()
-    sys.modules[name] = module
+    fresh = name not in sys.modules
+    module = load_generated_module(name, specialised_source(tables)) if fresh else sys.modules[name]
+    if fresh:
+        module.PARAMS = tables.as_tuple()
     return module

@@ -1,0 +1,78 @@
+"""The outer loop both controllers share: position error to velocity command, heading error to heading rate.
+
+Commands are in the heading frame (x along the current heading, z down): the velocity command is the
+reference velocity plus ``kx`` times the position error (each correction limited), the heading-rate
+command the reference heading rate plus ``kp`` times the heading error, and the bank reference is that of
+a coordinated turn at the commanded speed and heading rate, ``tan(phi) = V psi_dot / g``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+G_FT_S2 = 9.80665 / 0.3048
+
+
+class Reference(Protocol):
+    """What a reference trajectory gives the controllers at time ``t_s`` (NED, ft, ft/s, rad)."""
+
+    def sample(self, t_s: float) -> "ReferencePoint": ...
+
+
+@dataclass(frozen=True)
+class ReferencePoint:
+    position_ned_ft: np.ndarray
+    velocity_ned_ft_s: np.ndarray
+    psi_rad: float
+    psi_dot_rad_s: float
+
+
+@dataclass(frozen=True)
+class OuterLoopGains:
+    """``kx`` (1/s) maps position error to velocity, ``kp`` (1/s) heading error to heading rate."""
+
+    kx: float = 0.1
+    kp: float = 0.1
+    max_horizontal_correction_ft_s: float = 20.0
+    max_vertical_correction_ft_s: float = 5.0
+    max_heading_rate_rad_s: float = math.radians(10.0)
+    max_bank_rad: float = math.radians(25.0)
+
+
+@dataclass(frozen=True)
+class InnerLoopCommand:
+    """Heading-frame velocity ``[Vx, Vy, Vz]`` (ft/s), heading rate (rad/s), bank reference (rad)."""
+
+    velocity_heading_ft_s: np.ndarray
+    psi_dot_rad_s: float
+    phi_rad: float
+
+
+def wrap_pi(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def heading_rotation(psi: float) -> np.ndarray:
+    """NED -> heading frame (a rotation about down by ``psi``)."""
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: float, ref: ReferencePoint) -> InnerLoopCommand:
+    """The inner-loop command for the vehicle at ``position_ned_ft`` heading ``psi_rad``."""
+    err = np.asarray(ref.position_ned_ft) - np.asarray(position_ned_ft)
+    corr = gains.kx * err
+    h = math.hypot(corr[0], corr[1])
+    if h > gains.max_horizontal_correction_ft_s:
+        corr[:2] *= gains.max_horizontal_correction_ft_s / h
+    corr[2] = min(max(corr[2], -gains.max_vertical_correction_ft_s), gains.max_vertical_correction_ft_s)
+    v_cmd = heading_rotation(psi_rad) @ (np.asarray(ref.velocity_ned_ft_s) + corr)
+    psi_dot = ref.psi_dot_rad_s + gains.kp * wrap_pi(ref.psi_rad - psi_rad)
+    psi_dot = min(max(psi_dot, -gains.max_heading_rate_rad_s), gains.max_heading_rate_rad_s)
+    phi = math.atan(v_cmd[0] * psi_dot / G_FT_S2)
+    phi = min(max(phi, -gains.max_bank_rad), gains.max_bank_rad)
+    return InnerLoopCommand(velocity_heading_ft_s=v_cmd, psi_dot_rad_s=psi_dot, phi_rad=phi)

@@ -1,0 +1,171 @@
+"""The gain-scheduled robust servomechanism LQR (RSLQR) baseline (the paper's augmented state space).
+
+At every LPV grid point the linear model is augmented with the integrals of the tracking errors of the
+tracked outputs ``z = [Vx, Vz, Vy, psi_dot]`` (heading frame): ``d/dt [x_i; x] = [[0, C_z], [0, A]] [x_i; x]
++ [0; B] u - [I; 0] r``; the augmented model is discretised at the sample time and a discrete LQR gain
+``K = [K_i, K_x]`` computed with weights normalised by the paper's scale factors (Bryson's rule).  In
+flight, gains are interpolated at the measured heading-frame velocity; the trim feed-forward and the state
+reference at the commanded one, plus the coordinated-turn bank and rates; ``u = u_trim - K_x dx - K_i x_i``,
+clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
+rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from guamtune.control.limits import effector_bounds
+from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
+from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_state_offset
+from guamtune.errors import GuamtuneInputError
+from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
+from guamtune.trim.linearize import discretize
+from guamtune.trim.lpv import LPVModel, _weights
+
+#: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
+INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
+
+
+@dataclass(frozen=True)
+class RSLQRDesign:
+    """Design weights (relative, on normalised variables) and the sample time."""
+
+    sample_time_s: float = 0.02
+    integral_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
+    state_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    input_weights: tuple[float, ...] = (1.0,) * 13
+    outer_loop: OuterLoopGains = field(default_factory=OuterLoopGains)
+    integral_limit: tuple[float, ...] = (200.0, 100.0, 200.0, 2.0)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str = "<rslqr design>") -> "RSLQRDesign":
+        """Read the design from the mapping of a YAML file; unknown or malformed keys are errors."""
+        known = {"sample_time_s", "integral_weights", "state_weights", "input_weights", "outer_loop", "integral_limit"}
+        for key in data:
+            if key not in known:
+                raise GuamtuneInputError(f"{source}: unknown key '{key}' (known: {', '.join(sorted(known))}).")
+        kw: dict[str, Any] = {}
+        lengths = {"integral_weights": 4, "state_weights": 8, "input_weights": 13, "integral_limit": 4}
+        for key, n in lengths.items():
+            if key in data:
+                val = data[key]
+                if isinstance(val, Mapping):
+                    raise GuamtuneInputError(f"{source}: key '{key}' must be a list of {n} numbers.")
+                if not isinstance(val, (list, tuple)) or len(val) != n or not all(isinstance(v, (int, float)) and v >= 0 for v in val):
+                    raise GuamtuneInputError(f"{source}: key '{key}' must be a list of {n} non-negative numbers, got {val!r}.")
+                kw[key] = tuple(float(v) for v in val)
+        if "sample_time_s" in data:
+            ts = data["sample_time_s"]
+            if not isinstance(ts, (int, float)) or not 0.005 <= ts <= 0.2:
+                raise GuamtuneInputError(f"{source}: key 'sample_time_s' must be a number in [0.005, 0.2], got {ts!r}.")
+            kw["sample_time_s"] = float(ts)
+        if "outer_loop" in data:
+            kw["outer_loop"] = outer_loop_from_mapping(data["outer_loop"], f"{source}: key 'outer_loop'")
+        return cls(**kw)
+
+
+def outer_loop_from_mapping(data: Any, where: str) -> OuterLoopGains:
+    if not isinstance(data, Mapping):
+        raise GuamtuneInputError(f"{where} must be a mapping.")
+    fields = OuterLoopGains.__dataclass_fields__
+    kw = {}
+    for key, val in data.items():
+        if key not in fields:
+            raise GuamtuneInputError(f"{where}: unknown key '{key}' (known: {', '.join(fields)}).")
+        if not isinstance(val, (int, float)) or val < 0:
+            raise GuamtuneInputError(f"{where}.{key} must be a non-negative number, got {val!r}.")
+        kw[key] = math.radians(val) if key.endswith("_rad") or key.endswith("_rad_s") else float(val)
+    return OuterLoopGains(**kw)
+
+
+def load_rslqr_design(path: str | Path) -> RSLQRDesign:
+    import yaml
+
+    p = Path(path)
+    if not p.is_file():
+        raise GuamtuneInputError(f"{p}: file not found.")
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise GuamtuneInputError(f"{p}: not valid YAML ({exc}).") from None
+    if not isinstance(data, Mapping):
+        raise GuamtuneInputError(f"{p}: the top level must be a mapping.")
+    body = data.get("rslqr", data)
+    return RSLQRDesign.from_mapping({k: v for k, v in body.items() if k not in ("controller", "description")}, str(p))
+
+
+@dataclass(frozen=True)
+class RSLQRGains:
+    """Gains on the LPV grid: ``K[i_u, i_w, i_turn]`` is (13, 12) acting on ``[x_i (4), dx (8)]``."""
+
+    K: np.ndarray
+    design: RSLQRDesign
+
+
+def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign()) -> RSLQRGains:
+    """Discrete LQR of the integral-augmented model at every grid point."""
+    ts = design.sample_time_s
+    Q = np.diag(np.r_[np.asarray(design.integral_weights) / INTEGRAL_SCALE**2,
+                      np.asarray(design.state_weights) / OUTPUT_SCALE**2])
+    R = np.diag(np.asarray(design.input_weights) / INPUT_SCALE**2)
+    K = np.zeros(lpv.A.shape[:3] + (13, 12))
+    for idx in np.ndindex(*lpv.A.shape[:3]):
+        A, B, x0 = lpv.A[idx], lpv.B[idx], lpv.x_trim[idx]
+        Aa = np.zeros((12, 12))
+        Aa[:4, 4:] = tracked_jacobian(x0)
+        Aa[4:, 4:] = A
+        Ba = np.zeros((12, 13))
+        Ba[4:, :] = B
+        Phi, Gam = discretize(Aa, Ba, ts)
+        P = solve_discrete_are(Phi, Gam, Q, R)
+        K[idx] = np.linalg.solve(R + Gam.T @ P @ Gam, Gam.T @ P @ Phi)
+    return RSLQRGains(K=K, design=design)
+
+
+class RSLQRController:
+    """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
+
+    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, rotor_stop_fps: float = 160.0):
+        self.lpv, self.gains, self.reference = lpv, gains, reference
+        self.sample_time_s = gains.design.sample_time_s
+        self.rotor_stop_fps = rotor_stop_fps
+        self.xi = np.zeros(4)
+        self.last_command = None
+
+    def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
+        out = np.zeros(arr.shape[3:])
+        for idx, wt in _weights(self.lpv.grid, u, w, 0.0):
+            out += wt * arr[idx]
+        return out
+
+    def reset(self, measurement) -> None:
+        self.xi[:] = 0.0
+
+    def update(self, t_s: float, measurement) -> np.ndarray:
+        ref = self.reference.sample(t_s)
+        x8 = lpv_state(measurement.state, measurement.euler_rad)
+        psi = float(measurement.euler_rad[2])
+        cmd = outer_loop(self.gains.design.outer_loop, measurement.position_ned_ft, psi, ref)
+        z = tracked_outputs(x8)
+        vx, vy, vz = cmd.velocity_heading_ft_s
+        z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
+        K = self._interp(self.gains.K, z[0], z[1])
+        x_trim = self._interp(self.lpv.x_trim, vx, vz)
+        u_trim = self._interp(self.lpv.u_trim, vx, vz)
+        x_ref = x_trim + turn_state_offset(cmd.psi_dot_rad_s, cmd.phi_rad, x_trim[3])
+        x_ref[4] += vy  # sideways velocity command (hover and low speed)
+        dx = x8 - x_ref
+        err = z - z_ref
+        u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
+        lo, hi = effector_bounds(vx < self.rotor_stop_fps)
+        u = np.clip(u, lo, hi)
+        lim = np.asarray(self.gains.design.integral_limit)
+        self.xi = np.clip(self.xi + self.sample_time_s * err, -lim, lim)
+        self.last_command = u
+        return u

@@ -1,0 +1,59 @@
+"""The tracked outputs of both controllers and the state reference of a coordinated turn.
+
+Tracked: heading-frame velocity ``[Vx, Vz, Vy]`` and the heading rate ``psi_dot``, functions of the LPV
+state ``[u, w, q, theta, v, p, r, phi]`` (body velocity, rates, attitude).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TRACKED_NAMES = ("Vx_heading", "Vz_heading", "Vy_heading", "psi_dot")
+
+
+def heading_velocity(x8: np.ndarray) -> np.ndarray:
+    """``[Vx, Vy, Vz]`` in the heading frame from the body velocity: ``Ry(theta)^T Rx(phi)^T (u, v, w)``."""
+    u, w, _, theta, v, _, _, phi = x8
+    cph, sph, cth, sth = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    y = cph * v - sph * w
+    z = sph * v + cph * w
+    return np.array([cth * u + sth * z, y, -sth * u + cth * z])
+
+
+def tracked_outputs(x8: np.ndarray) -> np.ndarray:
+    """``[Vx, Vz, Vy, psi_dot]`` (ft/s, rad/s)."""
+    vh = heading_velocity(x8)
+    _, _, q, theta, _, _, r, phi = x8
+    psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
+    return np.array([vh[0], vh[2], vh[1], psi_dot])
+
+
+def tracked_jacobian(x8: np.ndarray) -> np.ndarray:
+    """``d tracked_outputs / d x8`` (4, 8) by central differences."""
+    jac = np.empty((4, 8))
+    for j in range(8):
+        h = 1e-6 * max(1.0, abs(x8[j]))
+        xp, xm = np.array(x8, dtype=float), np.array(x8, dtype=float)
+        xp[j] += h
+        xm[j] -= h
+        jac[:, j] = (tracked_outputs(xp) - tracked_outputs(xm)) / (2 * h)
+    return jac
+
+
+def turn_state_offset(psi_dot: float, phi_ref: float, theta: float) -> np.ndarray:
+    """What a coordinated turn adds to a level trim state: bank ``phi_ref`` and the body rates of ``psi_dot``."""
+    off = np.zeros(8)
+    off[2] = psi_dot * math.sin(phi_ref) * math.cos(theta)  # q
+    off[5] = -psi_dot * math.sin(theta)  # p
+    off[6] = psi_dot * math.cos(phi_ref) * math.cos(theta)  # r
+    off[7] = phi_ref
+    return off
+
+
+def lpv_state(state: np.ndarray, euler_rad: np.ndarray) -> np.ndarray:
+    """The plant state as the LPV state ``[u, w, q, theta, v, p, r, phi]``."""
+    u, v, w = state[3:6]
+    p, q, r = state[6:9]
+    return np.array([u, w, q, euler_rad[1], v, p, r, euler_rad[0]])
