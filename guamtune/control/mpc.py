@@ -1,0 +1,409 @@
+"""Adaptive LPV model predictive control (the paper's section "Adaptive Model Predictive Control Framework").
+
+At each control step the controller takes the LPV model at the current scheduling parameter (heading-frame
+velocity), discretised at ``Ts``, and solves
+
+    min over du(k..k+Hc-1)   sum_{i=1..Hp} sum_j w^y_j ((y_j(k+i) - r_j(k+i)) / s^y_j)^2
+                           + sum_{i=0..Hp-1} sum_j w^u_j ((u_j(k+i) - u*_j) / s^u_j)^2
+                           + sum_{i=0..Hc-1} sum_j w^du_j (du_j(k+i) / s^u_j)^2
+    s.t.  x(k+1) = A_d(p) x(k) + B_d(p) u(k) + d,   y = x,   |theta|, |phi| <= 30 deg,
+          -30 <= flap <= 0 deg, |aileron, elevator, rudder| <= 30 deg, 0 <= N1..N8 <= 168 rad/s, 0 <= N9 <= 209 rad/s
+
+with ``du = 0`` after the control horizon, ``s`` the paper's scale factors, ``u*`` the trim effectors and
+``d`` a filtered estimate of the one-step model error (the usual output-disturbance model that makes MPC
+offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_theta, w_v, w_p, w_r, w_phi]``;
+``w^u = k_r`` for the nine propulsors and ``k_a`` for the four surfaces; ``w^du = k_rr`` for the propulsors and
+``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains.  While the lift rotors turn they are
+held at or above the polynomial models' 550 RPM floor, as in trim.
+
+The QP is condensed (130 variables, 230 constraints at the defaults), set up once in OSQP and updated in place:
+its vectors every step, its matrices only when the scheduling parameter has moved by more than
+``model_update_fps`` (or after ``model_update_max_steps`` steps), which spares OSQP's refactorisation on most
+steps.  Every solve is warm-started from the previous plan, shifted.  A failed or inaccurate solve falls back
+to that shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales
+its effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from guamtune.control.limits import effector_bounds
+from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
+from guamtune.control.tracking import lpv_state, turn_state_offset
+from guamtune.errors import GuamtuneInputError
+from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
+from guamtune.trim.linearize import discretize
+from guamtune.trim.lpv import LPVModel, _weights
+
+N_X, N_U = 8, 13
+THETA, PHI = 3, 7
+PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """MPC parameters; the defaults are the paper's Table "Example of MPC tuning parameters"."""
+
+    sample_time_s: float = 0.05
+    hp: int = 50
+    hc: int = 10
+    output_weights: tuple[float, ...] = PAPER_OUTPUT_WEIGHTS  # w_u, w_w, w_q, w_theta, w_v, w_p, w_r, w_phi
+    k_a: float = 0.5  # surface magnitude
+    k_ra: float = 10.0  # surface rate
+    k_r: float = 0.5  # propulsor magnitude
+    k_rr: float = 1.0  # propulsor rate
+    outer_loop: OuterLoopGains = field(default_factory=OuterLoopGains)
+    output_scale: tuple[float, ...] = tuple(OUTPUT_SCALE.tolist())
+    input_scale: tuple[float, ...] = tuple(INPUT_SCALE.tolist())
+    attitude_limit_deg: float = 30.0
+    model_update_fps: float = 2.0
+    model_update_max_steps: int = 20
+    disturbance_filter: float = 0.8
+    solver: str = "osqp"
+    solver_max_iter: int = 200
+    solver_eps: float = 1e-4
+
+    def input_weights(self) -> np.ndarray:
+        return np.r_[np.full(9, self.k_r), np.full(4, self.k_a)]
+
+    def rate_weights(self) -> np.ndarray:
+        return np.r_[np.full(9, self.k_rr), np.full(4, self.k_ra)]
+
+
+def mpc_config_from_mapping(data: Mapping[str, Any], source: str = "<mpc>") -> MPCConfig:
+    """Build an ``MPCConfig`` from a YAML mapping (keys of the paper: w_u..w_phi, k_*, kx, kp, hp, hc, ...)."""
+    from guamtune.control.rslqr import outer_loop_from_mapping
+
+    names = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")
+    scalar = {"sample_time_s": (0.005, 1.0), "k_a": (0.0, 1e6), "k_ra": (0.0, 1e6), "k_r": (0.0, 1e6),
+              "k_rr": (0.0, 1e6), "attitude_limit_deg": (1.0, 90.0), "model_update_fps": (0.0, 1e3),
+              "disturbance_filter": (0.0, 0.999), "solver_eps": (1e-9, 1e-1)}
+    integer = {"hp": (1, 400), "hc": (1, 100), "model_update_max_steps": (1, 100000), "solver_max_iter": (1, 100000)}
+    kw: dict[str, Any] = {}
+    weights = list(PAPER_OUTPUT_WEIGHTS)
+    outer = {}
+    for key, val in data.items():
+        where = f"{source}: key '{key}'"
+        if key in names:
+            if not isinstance(val, (int, float)) or isinstance(val, bool) or val < 0:
+                raise GuamtuneInputError(f"{where} must be a non-negative number, got {val!r}.")
+            weights[names.index(key)] = float(val)
+        elif key in scalar:
+            lo, hi = scalar[key]
+            if not isinstance(val, (int, float)) or isinstance(val, bool) or not lo <= val <= hi:
+                raise GuamtuneInputError(f"{where} must be a number in [{lo:g}, {hi:g}], got {val!r}.")
+            kw[key] = float(val)
+        elif key in integer:
+            lo, hi = integer[key]
+            if not isinstance(val, int) or isinstance(val, bool) or not lo <= val <= hi:
+                raise GuamtuneInputError(f"{where} must be an integer in [{lo}, {hi}], got {val!r}.")
+            kw[key] = int(val)
+        elif key in ("kx", "kp"):
+            if not isinstance(val, (int, float)) or isinstance(val, bool) or val < 0:
+                raise GuamtuneInputError(f"{where} must be a non-negative number, got {val!r}.")
+            outer[key] = float(val)
+        elif key == "outer_loop":
+            outer.update({k: v for k, v in outer_loop_from_mapping(val, where).__dict__.items()})
+        elif key in ("output_scale", "input_scale"):
+            n = N_X if key == "output_scale" else N_U
+            if not isinstance(val, (list, tuple)) or len(val) != n or not all(isinstance(v, (int, float)) and v > 0 for v in val):
+                raise GuamtuneInputError(f"{where} must be a list of {n} positive numbers, got {val!r}.")
+            kw[key] = tuple(float(v) for v in val)
+        elif key == "solver":
+            if val not in ("osqp",):
+                raise GuamtuneInputError(f"{where} must be 'osqp', got {val!r}.")
+            kw[key] = val
+        else:
+            raise GuamtuneInputError(f"{source}: unknown key '{key}'.")
+    if kw.get("hc", 10) > kw.get("hp", 50):
+        raise GuamtuneInputError(f"{source}: the control horizon hc must not exceed the prediction horizon hp.")
+    kw["output_weights"] = tuple(weights)
+    if outer:
+        kw["outer_loop"] = OuterLoopGains(**{**OuterLoopGains().__dict__, **outer})
+    return MPCConfig(**kw)
+
+
+def load_mpc_config(path: str | Path) -> MPCConfig:
+    import yaml
+
+    p = Path(path)
+    if not p.is_file():
+        raise GuamtuneInputError(f"{p}: file not found.")
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise GuamtuneInputError(f"{p}: not valid YAML ({exc}).") from None
+    if not isinstance(data, Mapping):
+        raise GuamtuneInputError(f"{p}: the top level must be a mapping.")
+    body = data.get("mpc", data)
+    if not isinstance(body, Mapping):
+        raise GuamtuneInputError(f"{p}: key 'mpc' must be a mapping.")
+    return mpc_config_from_mapping({k: v for k, v in body.items() if k not in ("controller", "description")}, str(p))
+
+
+@dataclass(frozen=True)
+class EffectorFaultModel:
+    """What the controller knows of a fault: output = ``scale`` * command, or stuck (no authority)."""
+
+    index: int  # 0..12 in the 13-command order
+    scale: float = 1.0
+    stuck: bool = False
+    start_time_s: float = 0.0
+
+
+class CondensedQP:
+    """The condensed MPC quadratic program of one prediction model, in the decision variables ``du``."""
+
+    def __init__(self, cfg: MPCConfig):
+        self.cfg = cfg
+        hp, hc = cfg.hp, cfg.hc
+        sy = np.asarray(cfg.output_scale)
+        su = np.asarray(cfg.input_scale)
+        self.qy = np.tile(np.asarray(cfg.output_weights) / sy**2, hp)  # (hp*8,)
+        qu = cfg.input_weights() / su**2
+        qdu = cfg.rate_weights() / su**2
+        # input magnitude over the horizon: u(i) = u_prev + sum_{j <= min(i, hc-1)} du_j
+        counts = np.array([[hp - max(j, l) for l in range(hc)] for j in range(hc)], dtype=float)
+        self.h_u = np.kron(counts, np.diag(qu)) + np.kron(np.eye(hc), np.diag(qdu))
+        # linear term of the input magnitude: block j of T^T Qu (1 x du_prev) is (hp - j) Qu du_prev
+        self.tq = np.kron(np.array([hp - j for j in range(hc)], dtype=float)[:, None], np.diag(qu))  # (hc*13, 13)
+        self.lower_tri = np.kron(np.tril(np.ones((hc, hc))), np.eye(N_U))  # cumulative sums of du
+        self.step = np.array([[i + 1 - j for j in range(hc)] for i in range(hp)])  # block (i, j) uses Psi_{i+1-j}
+
+    def model(self, Ad: np.ndarray, Bd: np.ndarray) -> dict[str, np.ndarray]:
+        """Prediction matrices of ``x(i+1) = Ad x(i) + Bd u(i) + d``, i = 0..hp-1."""
+        hp, hc = self.cfg.hp, self.cfg.hc
+        powers = np.empty((hp + 1, N_X, N_X))
+        powers[0] = np.eye(N_X)
+        for i in range(1, hp + 1):
+            powers[i] = Ad @ powers[i - 1]
+        psi = np.zeros((hp + 1, N_X, N_U))  # psi[n] = sum_{t<n} A^t B
+        lam = np.zeros((hp + 1, N_X, N_X))
+        for n in range(1, hp + 1):
+            psi[n] = psi[n - 1] + powers[n - 1] @ Bd
+            lam[n] = lam[n - 1] + powers[n - 1]
+        blocks = psi[np.clip(self.step, 0, None)] * (self.step >= 1)[:, :, None, None]
+        M = blocks.transpose(0, 2, 1, 3).reshape(hp * N_X, hc * N_U)
+        H = M.T @ (self.qy[:, None] * M) + self.h_u
+        return {"Phi": powers[1:].reshape(hp * N_X, N_X), "Psi": psi[1:].reshape(hp * N_X, N_U),
+                "Lam": lam[1:].reshape(hp * N_X, N_X), "M": M, "H": 0.5 * (H + H.T)}
+
+    @staticmethod
+    def free_response(m: dict[str, np.ndarray], dx0: np.ndarray, du_prev: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Predicted state deviations ``x(1..hp)`` with the inputs held at ``du_prev`` (stacked)."""
+        return m["Phi"] @ dx0 + m["Psi"] @ du_prev + m["Lam"] @ d
+
+    def linear_term(self, m: dict[str, np.ndarray], output_error: np.ndarray, du_prev: np.ndarray) -> np.ndarray:
+        """``q`` of ``0.5 du' H du + q' du``: ``output_error`` is the free response minus the reference (stacked)."""
+        return m["M"].T @ (self.qy * output_error) + self.tq @ du_prev
+
+
+class OSQPSolver:
+    """OSQP, set up once with fixed sparsity patterns and updated in place; warm-started."""
+
+    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
+        import osqp
+
+        self.warm = warm_start
+        self.n = n
+        iu = np.triu_indices(n)
+        order = np.lexsort((iu[0], iu[1]))  # CSC: by column, then row
+        self.p_rows, self.p_cols = iu[0][order], iu[1][order]
+        P = sp.csc_matrix((np.ones(self.p_rows.size), (self.p_rows, self.p_cols)), shape=(n, n))
+        rows, cols = np.nonzero(pattern_A)
+        A = sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=pattern_A.shape)
+        A.sort_indices()
+        self.a_rows = A.indices.copy()
+        self.a_cols = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+        self.m = pattern_A.shape[0]
+        self.prob = osqp.OSQP()
+        self.prob.setup(P, np.zeros(n), A, -np.ones(self.m), np.ones(self.m), verbose=False, warm_starting=warm_start,
+                        polishing=False, max_iter=max_iter, eps_abs=eps, eps_rel=eps, adaptive_rho=True)
+
+    def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
+        self.prob.update(Px=H[self.p_rows, self.p_cols], Ax=A[self.a_rows, self.a_cols])
+
+    def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
+        self.prob.update(q=q, l=lo, u=hi)
+        if self.warm and warm is not None:
+            self.prob.warm_start(x=warm)
+        res = self.prob.solve(raise_error=False)
+        status = res.info.status_val
+        ok = status == 1  # solved
+        return res.x, ok, int(res.info.iter), str(res.info.status)
+
+
+@dataclass
+class MPCStatistics:
+    """Per-step solver statistics (lists grow by one entry per control step)."""
+
+    iterations: list[int] = field(default_factory=list)
+    solve_time_s: list[float] = field(default_factory=list)
+    build_time_s: list[float] = field(default_factory=list)
+    status: list[str] = field(default_factory=list)
+    model_updates: int = 0
+    fallbacks: int = 0
+
+    def summary(self) -> dict[str, float]:
+        it = np.asarray(self.iterations, dtype=float)
+        st = np.asarray(self.solve_time_s)
+        bt = np.asarray(self.build_time_s)
+        n = max(len(it), 1)
+        return {"solves": len(it), "mean_iterations": float(it.mean()) if it.size else 0.0,
+                "max_iterations": float(it.max()) if it.size else 0.0,
+                "mean_solve_ms": float(st.mean() * 1e3) if st.size else 0.0,
+                "max_solve_ms": float(st.max() * 1e3) if st.size else 0.0,
+                "mean_build_ms": float(bt.mean() * 1e3) if bt.size else 0.0,
+                "model_updates": self.model_updates, "fallbacks": self.fallbacks, "fallback_fraction": self.fallbacks / n}
+
+
+class MPCController:
+    """The adaptive LPV MPC with the outer loop, following ``reference``."""
+
+    def __init__(self, lpv: LPVModel, config: MPCConfig, reference: Reference,
+                 faults: Sequence[EffectorFaultModel] = (), rotor_stop_fps: float = 160.0):
+        self.lpv, self.cfg, self.reference = lpv, config, reference
+        self.sample_time_s = config.sample_time_s
+        self.faults = tuple(faults)
+        self.rotor_stop_fps = rotor_stop_fps
+        self.qp = CondensedQP(config)
+        hc, hp = config.hc, config.hp
+        self.n = hc * N_U
+        pattern = np.zeros((self.n + 2 * hp, self.n), dtype=bool)
+        pattern[: self.n] = self.qp.lower_tri != 0
+        pattern[self.n:] = True  # attitude rows: dense (their zeros stay structural)
+        self.solver = OSQPSolver(self.n, pattern, config.solver_max_iter, config.solver_eps)
+        self.stats = MPCStatistics()
+        self._model_p = None
+        self._model_age = 0
+        self._m: dict[str, np.ndarray] | None = None
+        self.plan = np.zeros(self.n)
+        self.u_prev: np.ndarray | None = None
+        self.x_prev: np.ndarray | None = None
+        self.d = np.zeros(N_X)
+        self.last_command: np.ndarray | None = None
+
+    def reset(self, measurement) -> None:
+        self.u_prev = np.asarray(measurement_commands_guess(measurement), dtype=float)
+        self.plan[:] = 0.0
+        self.d[:] = 0.0
+        self.x_prev = None
+
+    # -- the model at p, with the faults the controller knows of ---------------------------------------------
+    def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
+        out = np.zeros(arr.shape[3:])
+        for idx, wt in _weights(self.lpv.grid, u, w, 0.0):
+            out += wt * arr[idx]
+        return out
+
+    def _active_faults(self, t_s: float):
+        return [f for f in self.faults if t_s + 1e-9 >= f.start_time_s]
+
+    def _update_model(self, u: float, w: float, t_s: float) -> None:
+        t0 = time.perf_counter()
+        A = self._interp(self.lpv.A, u, w)
+        B = self._interp(self.lpv.B, u, w).copy()
+        for f in self._active_faults(t_s):
+            B[:, f.index] *= 0.0 if f.stuck else f.scale
+        Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
+        self._m = self.qp.model(Ad, Bd)
+        self._Ad, self._Bd = Ad, Bd
+        att = self._m["M"].reshape(self.cfg.hp, N_X, self.n)[:, [THETA, PHI], :].transpose(1, 0, 2).reshape(2 * self.cfg.hp, self.n)
+        A_con = np.vstack([self.qp.lower_tri, att])
+        self.solver.update_matrices(self._m["H"], A_con)
+        self._model_p = (u, w)
+        self._model_age = 0
+        self.stats.model_updates += 1
+        self.stats.build_time_s.append(time.perf_counter() - t0)
+
+    def _bounds(self, rotors_on: bool, t_s: float, u_trim: np.ndarray):
+        lo, hi = effector_bounds(rotors_on)
+        lo, hi, u_trim = lo.copy(), hi.copy(), u_trim.copy()
+        for f in self._active_faults(t_s):
+            if f.stuck:
+                continue
+            if f.scale > 0:
+                # the controller commands; the effector delivers scale * command
+                lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
+                u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
+        return lo, hi, u_trim
+
+    def update(self, t_s: float, measurement) -> np.ndarray:
+        cfg = self.cfg
+        ref = self.reference.sample(t_s)
+        x8 = lpv_state(measurement.state, measurement.euler_rad)
+        psi = float(measurement.euler_rad[2])
+        cmd = outer_loop(cfg.outer_loop, measurement.position_ned_ft, psi, ref)
+        vx, vy, vz = cmd.velocity_heading_ft_s
+        if self.u_prev is None:
+            self.reset(measurement)
+        # the model: at the commanded flight condition, refreshed when it has moved enough
+        p = (vx, vz)
+        if (self._m is None or self._model_age >= cfg.model_update_max_steps
+                or math.hypot(p[0] - self._model_p[0], p[1] - self._model_p[1]) > cfg.model_update_fps):
+            self._update_model(vx, vz, t_s)
+        self._model_age += 1
+        x_trim = self._interp(self.lpv.x_trim, *self._model_p)
+        u_trim = self._interp(self.lpv.u_trim, *self._model_p)
+        lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, t_s, u_trim)
+        # one-step model error, filtered (offset-free tracking)
+        dx0 = x8 - x_trim
+        if self.x_prev is not None:
+            err = dx0 - (self._Ad @ self.x_prev + self._Bd @ (self.u_prev - u_trim))
+            a = cfg.disturbance_filter
+            self.d = a * self.d + (1.0 - a) * err
+        # references over the horizon (held): velocity in body axes at the trim attitude, turn rates and bank
+        r = x_trim + turn_state_offset(cmd.psi_dot_rad_s, cmd.phi_rad, x_trim[THETA])
+        cth, sth = math.cos(x_trim[THETA]), math.sin(x_trim[THETA])
+        r[0] = cth * vx - sth * vz
+        r[1] = sth * vx + cth * vz
+        r[4] = vy
+        m = self._m
+        du_prev = self.u_prev - u_trim
+        free_dev = self.qp.free_response(m, dx0, du_prev, self.d)
+        q = self.qp.linear_term(m, free_dev + np.tile(x_trim - r, cfg.hp), du_prev)
+        # input rows: lo - u_prev <= cumsum(du) <= hi - u_prev ; attitude rows: |x_trim + free + M du| <= limit
+        lim = math.radians(cfg.attitude_limit_deg)
+        free_att = free_dev.reshape(cfg.hp, N_X)[:, [THETA, PHI]].T.ravel()
+        base_att = np.r_[np.full(cfg.hp, x_trim[THETA]), np.full(cfg.hp, x_trim[PHI])] + free_att
+        l_in = np.tile(lo - self.u_prev, cfg.hc)
+        u_in = np.tile(hi - self.u_prev, cfg.hc)
+        for f in self._active_faults(t_s):
+            if f.stuck:
+                l_in[f.index::N_U] = 0.0
+                u_in[f.index::N_U] = 0.0
+        l_all = np.r_[l_in, -lim - base_att]
+        u_all = np.r_[u_in, lim - base_att]
+        warm = np.r_[self.plan[N_U:], np.zeros(N_U)]
+        t0 = time.perf_counter()
+        sol, ok, iters, status = self.solver.solve(q, l_all, u_all, warm)
+        self.stats.solve_time_s.append(time.perf_counter() - t0)
+        self.stats.iterations.append(iters)
+        self.stats.status.append(status)
+        if not ok or sol is None or not np.all(np.isfinite(sol)):
+            self.stats.fallbacks += 1
+            sol = warm
+        self.plan = np.asarray(sol, dtype=float)
+        u = np.clip(self.u_prev + self.plan[:N_U], lo, hi)
+        self.x_prev = dx0
+        self.u_prev = u
+        self.last_command = u
+        return u
+
+
+def measurement_commands_guess(measurement) -> np.ndarray:
+    """The 13 commands that reproduce the measured effector positions (the start of a flight)."""
+    e = np.asarray(measurement.effectors)
+    surf = e[9:14]
+    flap = 0.5 * (surf[0] + surf[1])
+    aileron = 0.5 * (surf[1] - surf[0])
+    elevator = 0.5 * (surf[2] + surf[3])
+    return np.r_[e[:9], flap, aileron, elevator, surf[4]]

@@ -1,0 +1,179 @@
+"""The MPC's quadratic program against an independent LQ solution, its constraints, warm start and fallback."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from guamtune.control.mpc import N_U, N_X, CondensedQP, MPCConfig, OSQPSolver
+from guamtune.trim.linearize import discretize
+
+
+def small_lti(seed: int = 3):
+    """A stable random LTI system of the MPC's size, well scaled in the paper's normalised units."""
+    rng = np.random.default_rng(seed)
+    sy, su = np.asarray(MPCConfig().output_scale), np.asarray(MPCConfig().input_scale)
+    An = rng.normal(scale=0.3, size=(N_X, N_X)) - 1.0 * np.eye(N_X)
+    Bn = rng.normal(scale=1.0, size=(N_X, N_U))
+    return discretize(sy[:, None] * An / sy[None, :], sy[:, None] * Bn / su[None, :], 0.05)
+
+
+def dp_first_move(Ad, Bd, qp: CondensedQP, cfg: MPCConfig, x0, u_prev):
+    """Finite-horizon LQ by backward Riccati recursion on z = [x; u_prev], du the input for i < hc, 0 after."""
+    qy = np.diag(np.asarray(cfg.output_weights) / np.asarray(cfg.output_scale) ** 2)
+    qu = np.diag(cfg.input_weights() / np.asarray(cfg.input_scale) ** 2)
+    qdu = np.diag(cfg.rate_weights() / np.asarray(cfg.input_scale) ** 2)
+    F = np.block([[Ad, Bd], [np.zeros((N_U, N_X)), np.eye(N_U)]])
+    G = np.vstack([Bd, np.eye(N_U)])
+    S = np.block([[qy, np.zeros((N_X, N_U))], [np.zeros((N_U, N_X)), qu]])
+    P = np.zeros((N_X + N_U, N_X + N_U))
+    K0 = None
+    for i in reversed(range(cfg.hp)):
+        W = S + P
+        if i < cfg.hc:
+            K = np.linalg.solve(G.T @ W @ G + qdu, G.T @ W @ F)
+            P = F.T @ W @ F - F.T @ W @ G @ K
+            K0 = K
+        else:
+            P = F.T @ W @ F
+    return -K0 @ np.r_[x0, u_prev]
+
+
+@pytest.mark.parametrize("hp,hc", [(50, 10), (12, 3)])
+def test_unconstrained_first_move_equals_finite_horizon_lq(hp, hc):
+    cfg = MPCConfig(hp=hp, hc=hc)
+    qp = CondensedQP(cfg)
+    Ad, Bd = small_lti()
+    rng = np.random.default_rng(0)
+    x0 = rng.normal(size=N_X) * np.asarray(cfg.output_scale) * 0.05
+    u_prev = rng.normal(size=N_U) * np.asarray(cfg.input_scale) * 0.02
+    m = qp.model(Ad, Bd)
+    q = qp.linear_term(m, qp.free_response(m, x0, u_prev, np.zeros(N_X)), u_prev)
+    du = -np.linalg.solve(m["H"], q)
+    np.testing.assert_allclose(du[:N_U], dp_first_move(Ad, Bd, qp, cfg, x0, u_prev), rtol=1e-5, atol=1e-9)
+
+
+def _solver(cfg, warm=True, max_iter=4000, eps=1e-8):
+    n = cfg.hc * N_U
+    pattern = np.ones((n + 2 * cfg.hp, n), dtype=bool)
+    pattern[:n] = CondensedQP(cfg).lower_tri != 0
+    return OSQPSolver(n, pattern, max_iter, eps, warm_start=warm)
+
+
+def _constraints(qp, m, cfg, u_prev, lo, hi, att_base, lim):
+    att = m["M"].reshape(cfg.hp, N_X, -1)[:, [3, 7], :].transpose(1, 0, 2).reshape(2 * cfg.hp, -1)
+    A = np.vstack([qp.lower_tri, att])
+    l = np.r_[np.tile(lo - u_prev, cfg.hc), -lim - att_base]
+    u = np.r_[np.tile(hi - u_prev, cfg.hc), lim - att_base]
+    return A, l, u
+
+
+def test_osqp_without_active_constraints_matches_the_unconstrained_optimum():
+    cfg = MPCConfig(hp=20, hc=5)
+    qp = CondensedQP(cfg)
+    Ad, Bd = small_lti()
+    x0 = 0.01 * np.asarray(cfg.output_scale)
+    u_prev = np.zeros(N_U)
+    m = qp.model(Ad, Bd)
+    q = qp.linear_term(m, qp.free_response(m, x0, u_prev, np.zeros(N_X)), u_prev)
+    A, l, u = _constraints(qp, m, cfg, u_prev, np.full(N_U, -1e6), np.full(N_U, 1e6), np.zeros(2 * cfg.hp), 1e6)
+    s = _solver(cfg)
+    s.update_matrices(m["H"], A)
+    x, ok, _, _ = s.solve(q, l, u, None)
+    assert ok
+    exact = -np.linalg.solve(m["H"], q)
+    np.testing.assert_allclose(x[:N_U], exact[:N_U], rtol=1e-3, atol=1e-6 * np.abs(exact).max())
+
+
+def test_active_constraints_are_never_violated():
+    """Bounds set inside the unconstrained optimum's range: the solution meets them, some of them exactly."""
+    cfg = MPCConfig(hp=30, hc=6)
+    qp = CondensedQP(cfg)
+    Ad, Bd = small_lti()
+    x0 = 0.05 * np.asarray(cfg.output_scale)
+    u_prev = np.zeros(N_U)
+    m = qp.model(Ad, Bd)
+    free = qp.free_response(m, x0, u_prev, np.zeros(N_X))
+    base = free.reshape(cfg.hp, N_X)[:, [3, 7]].T.ravel()
+    q = qp.linear_term(m, free, u_prev)
+    best = -np.linalg.solve(m["H"], q)
+    att_rows = m["M"].reshape(cfg.hp, N_X, -1)[:, [3, 7], :].transpose(1, 0, 2).reshape(2 * cfg.hp, -1)
+    att_best = base + att_rows @ best
+    lim = max(0.7 * np.abs(att_best).max(), 1.05 * np.abs(base).reshape(2, cfg.hp)[:, :2].max())
+    umax = 0.7 * np.abs(qp.lower_tri @ best).reshape(cfg.hc, N_U).max(axis=0)
+    A, l, u = _constraints(qp, m, cfg, u_prev, -umax, umax, base, lim)
+    assert np.any((A @ best < l - 1e-9) | (A @ best > u + 1e-9))  # the unconstrained optimum violates them
+    s = _solver(cfg)
+    s.update_matrices(m["H"], A)
+    x, ok, _, _ = s.solve(q, l, u, None)
+    assert ok
+    ax = A @ x
+    tol = 1e-6 * np.maximum(1.0, np.abs(u))
+    assert np.all(ax >= l - tol) and np.all(ax <= u + tol)
+    assert np.sum(np.isclose(ax, l, rtol=1e-4) | np.isclose(ax, u, rtol=1e-4)) >= 3  # some bounds are active
+
+
+def _drifting_sequence(warm: bool) -> float:
+    cfg = MPCConfig()
+    qp = CondensedQP(cfg)
+    Ad, Bd = small_lti()
+    m = qp.model(Ad, Bd)
+    lo, hi = np.full(N_U, -0.3), np.full(N_U, 0.3)
+    s = _solver(cfg, warm=warm, eps=1e-3)
+    iters = []
+    plan = np.zeros(cfg.hc * N_U)
+    u_prev = np.zeros(N_U)
+    for k in range(40):
+        x0 = 0.05 * np.asarray(cfg.output_scale) * np.sin(0.05 * k + np.arange(N_X))
+        free = qp.free_response(m, x0, u_prev, np.zeros(N_X))
+        A, l, u = _constraints(qp, m, cfg, u_prev, lo, hi, free.reshape(cfg.hp, N_X)[:, [3, 7]].T.ravel(), 0.5)
+        if k == 0:
+            s.update_matrices(m["H"], A)
+        x, ok, it, _ = s.solve(qp.linear_term(m, free, u_prev), l, u, np.r_[plan[N_U:], np.zeros(N_U)])
+        iters.append(it)
+        plan = x
+    return float(np.mean(iters[1:]))
+
+
+def test_warm_start_lowers_iterations():
+    cold, warm = _drifting_sequence(False), _drifting_sequence(True)
+    assert warm < cold, (warm, cold)
+
+
+class _FailingSolver:
+    """A solver that never succeeds (the failure is forced, not hoped for)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def update_matrices(self, H, A):
+        self.inner.update_matrices(H, A)
+
+    def solve(self, q, lo, hi, warm):
+        return None, False, 0, "forced failure"
+
+
+def test_forced_solver_failure_falls_back_to_the_shifted_plan(polynomial_vehicle):
+    from guamtune.control.mpc import MPCController
+    from guamtune.control.outer_loop import ReferencePoint
+    from guamtune.simulation.plant import Plant
+    from guamtune.simulation.simulate import simulate
+    from guamtune.trim import trim
+    from guamtune.trim.lpv import LPVGrid, build_lpv
+
+    lpv = build_lpv(polynomial_vehicle, LPVGrid(u_fps=(0.0, 5.0), w_fps=(0.0,)))
+
+    class Hover:
+        def sample(self, t):
+            return ReferencePoint(np.array([0.0, 0.0, -50.0]), np.zeros(3), 0.0, 0.0)
+
+    plant = Plant(polynomial_vehicle)
+    r = trim(polynomial_vehicle, 0.0, plant=plant)
+    x0 = plant.initial_state(position_ned_ft=(0, 0, -50), euler_rad=(r.phi_rad, r.theta_rad, 0.0), effectors13=r.effectors)
+    ctrl = MPCController(lpv, MPCConfig(), Hover())
+    ctrl.solver = _FailingSolver(ctrl.solver)
+    res = simulate(plant, ctrl, x0, 1.0)
+    assert ctrl.stats.fallbacks == len(ctrl.stats.iterations) == 20
+    assert not res.diverged
+    # the plan was empty, so the shifted plan holds the first commands: the effectors never move
+    np.testing.assert_allclose(res.commands[-1], res.commands[0], atol=1e-12)
