@@ -3,7 +3,15 @@
 The library computes; the ``cli`` package only parses, calls and prints.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+import os as _os
+
+# The hot loops work on small matrices (8x8 to 400x130), where a multi-threaded BLAS only adds contention
+# (measured: the MPC's model update 1.1 ms single-threaded, 10-46 ms with OpenBLAS on two threads); parallelism
+# comes from running flights in separate processes.  Set before numpy is imported; an explicit setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
+
+from importlib.metadata import PackageNotFoundError, version as _version  # noqa: E402
 
 try:
     __version__ = _version("guamtune")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from guamtune.control.mpc import N_U, N_X, CondensedQP, MPCConfig, OSQPSolver
+from guamtune.control.mpc import N_U, N_X, SOLVERS, CondensedQP, MPCConfig
 from guamtune.trim.linearize import discretize
 
 
@@ -53,11 +53,11 @@ def test_unconstrained_first_move_equals_finite_horizon_lq(hp, hc):
     np.testing.assert_allclose(du[:N_U], dp_first_move(Ad, Bd, qp, cfg, x0, u_prev), rtol=1e-5, atol=1e-9)
 
 
-def _solver(cfg, warm=True, max_iter=4000, eps=1e-8):
+def _solver(cfg, warm=True, max_iter=4000, eps=1e-8, kind="osqp"):
     n = cfg.hc * N_U
     pattern = np.ones((n + 2 * cfg.hp, n), dtype=bool)
     pattern[:n] = CondensedQP(cfg).lower_tri != 0
-    return OSQPSolver(n, pattern, max_iter, eps, warm_start=warm)
+    return SOLVERS[kind](n, pattern, max_iter, eps, warm_start=warm)
 
 
 def _constraints(qp, m, cfg, u_prev, lo, hi, att_base, lim):
@@ -68,7 +68,8 @@ def _constraints(qp, m, cfg, u_prev, lo, hi, att_base, lim):
     return A, l, u
 
 
-def test_osqp_without_active_constraints_matches_the_unconstrained_optimum():
+@pytest.mark.parametrize("kind", sorted(SOLVERS))
+def test_solver_without_active_constraints_matches_the_unconstrained_optimum(kind):
     cfg = MPCConfig(hp=20, hc=5)
     qp = CondensedQP(cfg)
     Ad, Bd = small_lti()
@@ -77,7 +78,7 @@ def test_osqp_without_active_constraints_matches_the_unconstrained_optimum():
     m = qp.model(Ad, Bd)
     q = qp.linear_term(m, qp.free_response(m, x0, u_prev, np.zeros(N_X)), u_prev)
     A, l, u = _constraints(qp, m, cfg, u_prev, np.full(N_U, -1e6), np.full(N_U, 1e6), np.zeros(2 * cfg.hp), 1e6)
-    s = _solver(cfg)
+    s = _solver(cfg, kind=kind)
     s.update_matrices(m["H"], A)
     x, ok, _, _ = s.solve(q, l, u, None)
     assert ok
@@ -85,7 +86,8 @@ def test_osqp_without_active_constraints_matches_the_unconstrained_optimum():
     np.testing.assert_allclose(x[:N_U], exact[:N_U], rtol=1e-3, atol=1e-6 * np.abs(exact).max())
 
 
-def test_active_constraints_are_never_violated():
+@pytest.mark.parametrize("kind", sorted(SOLVERS))
+def test_active_constraints_are_never_violated(kind):
     """Bounds set inside the unconstrained optimum's range: the solution meets them, some of them exactly."""
     cfg = MPCConfig(hp=30, hc=6)
     qp = CondensedQP(cfg)
@@ -103,7 +105,7 @@ def test_active_constraints_are_never_violated():
     umax = 0.7 * np.abs(qp.lower_tri @ best).reshape(cfg.hc, N_U).max(axis=0)
     A, l, u = _constraints(qp, m, cfg, u_prev, -umax, umax, base, lim)
     assert np.any((A @ best < l - 1e-9) | (A @ best > u + 1e-9))  # the unconstrained optimum violates them
-    s = _solver(cfg)
+    s = _solver(cfg, kind=kind)
     s.update_matrices(m["H"], A)
     x, ok, _, _ = s.solve(q, l, u, None)
     assert ok
@@ -135,7 +137,7 @@ def _drifting_sequence(warm: bool) -> float:
     return float(np.mean(iters[1:]))
 
 
-def test_warm_start_lowers_iterations():
+def test_warm_start_lowers_osqp_iterations():
     cold, warm = _drifting_sequence(False), _drifting_sequence(True)
     assert warm < cold, (warm, cold)
 

@@ -16,7 +16,9 @@ offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_t
 ``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains.  While the lift rotors turn they are
 held at or above the polynomial models' 550 RPM floor, as in trim.
 
-The QP is condensed (130 variables, 230 constraints at the defaults), set up once in OSQP and updated in place:
+The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers: DAQP (dense active set,
+warm-started from the previous active set; the default, being the faster in ``bench/``) and OSQP, set up once and
+updated in place:
 its vectors every step, its matrices only when the scheduling parameter has moved by more than
 ``model_update_fps`` (or after ``model_update_max_steps`` steps), which spares OSQP's refactorisation on most
 steps.  Every solve is warm-started from the previous plan, shifted.  A failed or inaccurate solve falls back
@@ -67,7 +69,7 @@ class MPCConfig:
     model_update_fps: float = 2.0
     model_update_max_steps: int = 20
     disturbance_filter: float = 0.8
-    solver: str = "osqp"
+    solver: str = "daqp"  # "osqp" or "daqp": DAQP measured 3-4x faster per solve here (bench/)
     solver_max_iter: int = 200
     solver_eps: float = 1e-4
 
@@ -118,8 +120,8 @@ def mpc_config_from_mapping(data: Mapping[str, Any], source: str = "<mpc>") -> M
                 raise GuamtuneInputError(f"{where} must be a list of {n} positive numbers, got {val!r}.")
             kw[key] = tuple(float(v) for v in val)
         elif key == "solver":
-            if val not in ("osqp",):
-                raise GuamtuneInputError(f"{where} must be 'osqp', got {val!r}.")
+            if val not in ("osqp", "daqp"):
+                raise GuamtuneInputError(f"{where} must be 'osqp' or 'daqp', got {val!r}.")
             kw[key] = val
         else:
             raise GuamtuneInputError(f"{source}: unknown key '{key}'.")
@@ -241,6 +243,37 @@ class OSQPSolver:
         return res.x, ok, int(res.info.iter), str(res.info.status)
 
 
+class DAQPSolver:
+    """DAQP (dense active-set), warm-started from the previous active set; the faster alternative to OSQP."""
+
+    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
+        import daqp  # noqa: F401  (fail at construction, not at the first solve)
+
+        self.n, self.max_iter, self.warm = n, max_iter, warm_start
+        self.H = np.eye(n)
+        self.A = np.zeros(pattern_A.shape)
+        self.sense = np.zeros(pattern_A.shape[0], dtype=np.int32)
+
+    def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
+        self.H = np.ascontiguousarray(H)
+        self.A = np.ascontiguousarray(A)
+
+    def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
+        import daqp
+
+        sense = self.sense if self.warm else np.zeros_like(self.sense)
+        x, _fval, flag, info = daqp.solve(self.H, np.ascontiguousarray(q), self.A, np.ascontiguousarray(hi),
+                                          np.ascontiguousarray(lo), sense.copy(), iter_limit=self.max_iter)
+        ok = flag == 1
+        lam = np.asarray(info.get("lam", np.zeros(self.A.shape[0])))
+        if ok and self.warm:
+            self.sense = np.where(np.abs(lam) > 0, 1, 0).astype(np.int32)
+        return np.asarray(x), ok, int(info.get("iterations", 0)), "solved" if ok else f"daqp exit flag {flag}"
+
+
+SOLVERS = {"osqp": OSQPSolver, "daqp": DAQPSolver}
+
+
 @dataclass
 class MPCStatistics:
     """Per-step solver statistics (lists grow by one entry per control step)."""
@@ -280,7 +313,7 @@ class MPCController:
         pattern = np.zeros((self.n + 2 * hp, self.n), dtype=bool)
         pattern[: self.n] = self.qp.lower_tri != 0
         pattern[self.n:] = True  # attitude rows: dense (their zeros stay structural)
-        self.solver = OSQPSolver(self.n, pattern, config.solver_max_iter, config.solver_eps)
+        self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps)
         self.stats = MPCStatistics()
         self._model_p = None
         self._model_age = 0
