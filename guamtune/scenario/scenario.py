@@ -1,0 +1,460 @@
+"""A closed-loop flight scenario, read from YAML with strict validation.
+
+Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for commented examples)::
+
+    name, description
+    vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model
+    initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
+    trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
+    faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
+    wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
+    duration_s (default: the trajectory's), dt_s (default 0.005)
+    abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
+
+The initial condition is a trim request (heading-frame velocity ``(u, 0, w)``, w down, and turn rate) placed
+at a position and heading.  The designed trajectories start there; Bezier and CSV references carry their own
+start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default to the
+reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off its
+reference is almost always a mistake.  The reference must stay within the envelope: speed up to the trim's
+223.8 ft/s, vertical speed up to 30 ft/s, a coordinated-turn bank up to 30 deg (the attitude constraint),
+and above ``abort.min_altitude_ft``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.scenario._yaml import REQUIRED, Document, FieldError, Section
+from guamtune.scenario.designs import DESIGNS
+from guamtune.scenario.trajectory import Trajectory, bezier_trajectory, series_trajectory
+from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
+from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
+from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
+from guamtune.vehicle.config import RPM_TO_RAD_S, ActuatorConfig
+from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
+
+AERO_MODELS = ("auto", "polynomial", "buildup")
+TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "csv")
+CSV_COLUMNS = ("t", "x", "y", "z")
+#: MIL-F-8785C low-altitude Dryden: wind speed at 20 ft (knots) of each turbulence intensity.
+TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
+TURBULENCE_MODELS = ("dryden",)
+G_FT_S2 = 9.80665 / 0.3048
+#: The trim envelope (``guamtune.trim.trim``): |w| and |turn rate| limits.
+MAX_TRIM_W_FPS = 30.0
+MAX_TRIM_TURN_RATE_RPS = 0.5
+#: How closely a given initial condition must agree with the reference at t = 0.
+SPEED_TOLERANCE_FPS = 1.0
+TURN_RATE_TOLERANCE_DEG_S = 0.5
+POSITION_TOLERANCE_FT = 1.0
+HEADING_TOLERANCE_DEG = 1.0
+#: Largest coordinated-turn bank a reference may need: the attitude constraint of the paper.
+MAX_REFERENCE_BANK_DEG = 30.0
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """Which vehicle model flies (``guam_data``: the NASA database directory, resolved against the file)."""
+
+    aero: str = "auto"
+    guam_data: Path | None = None
+    propulsor_model: str = "ideal"
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """Trim request (heading-frame velocity ``(u, 0, w)``, w positive down, turn rate) and placement."""
+
+    u_fps: float
+    w_fps: float
+    turn_rate_rps: float
+    altitude_ft: float
+    heading_rad: float
+    position_ne_ft: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def position_ned_ft(self) -> np.ndarray:
+        return np.array([self.position_ne_ft[0], self.position_ne_ft[1], -self.altitude_ft])
+
+    def rigid_body_state(self, trim_point: TrimResult) -> np.ndarray:
+        """The plant's 13 rigid-body states at ``trim_point`` (trimmed at this condition), placed here."""
+        x = trim_point.rigid_body_state(self.heading_rad)
+        x[0:3] = self.position_ned_ft
+        return x
+
+
+@dataclass(frozen=True)
+class Turbulence:
+    """Dryden turbulence of a MIL-F-8785C intensity, from a seeded random stream."""
+
+    model: str = "dryden"
+    intensity: str = "light"
+    seed: int = 0
+
+    @property
+    def wind_speed_20ft_kt(self) -> float:
+        """The intensity's wind speed at 20 ft (sigma_w = 0.1 x this, low altitude)."""
+        return TURBULENCE_W20_KT[self.intensity]
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Steady wind (the air's velocity, NED ft/s) and optional turbulence."""
+
+    steady_ned_ft_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    turbulence: Turbulence | None = None
+
+
+@dataclass(frozen=True)
+class AbortLimits:
+    """A run stops, as failed, beyond any of these."""
+
+    max_abs_roll_deg: float = 60.0
+    max_abs_pitch_deg: float = 60.0
+    max_body_rate_deg_s: float = 120.0
+    max_path_deviation_ft: float = 1000.0
+    min_altitude_ft: float = 0.0
+
+    def stop_limits(self) -> StopLimits:
+        """The limits the plant checks every step (attitude, body rate, ground); path and altitude are the runner's."""
+        return StopLimits(
+            ground_contact=True,
+            max_abs_roll_rad=math.radians(self.max_abs_roll_deg),
+            max_abs_pitch_rad=math.radians(self.max_abs_pitch_deg),
+            max_body_rate_rad_s=math.radians(self.max_body_rate_deg_s),
+        )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop flight: vehicle, initial trim, reference, faults, wind, duration, abort limits."""
+
+    name: str
+    description: str
+    source: Path | None
+    vehicle: VehicleSpec
+    initial: InitialCondition
+    trajectory: Trajectory
+    faults: tuple[Fault, ...]
+    wind: Wind
+    duration_s: float
+    dt_s: float
+    abort: AbortLimits
+
+    def plant_options(self) -> PlantOptions:
+        return PlantOptions(
+            propulsor_model=self.vehicle.propulsor_model, wind_ned_ft_s=self.wind.steady_ned_ft_s, faults=self.faults
+        )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; any mistake raises ``GuamtuneInputError`` naming the file and key."""
+    doc = Document(path, "scenario")
+    root = doc.root()
+    name = root.text("name", Path(path).stem)
+    if not name.strip():
+        root.fail("name", "must not be empty")
+    description = root.text("description", "")
+    vehicle = _vehicle(root.section("vehicle"))
+    abort = _abort(root.section("abort"))
+
+    init = root.section("initial", required=True)
+    given = {
+        "altitude_ft": init.number("altitude_ft", None, lo=0.0, hi=30000.0),
+        "position_ne_ft": init.vector("position_ne_ft", 2, None, lo=-1.0e7, hi=1.0e7),
+        "heading_deg": init.number("heading_deg", None, lo=-360.0, hi=360.0),
+        "u_fps": init.number("u_fps", None, lo=0.0, hi=MAX_AIRSPEED_FPS),
+        "w_fps": init.number("w_fps", None, lo=-MAX_TRIM_W_FPS, hi=MAX_TRIM_W_FPS),
+        "turn_rate_deg_s": init.number(
+            "turn_rate_deg_s", None, lo=-math.degrees(MAX_TRIM_TURN_RATE_RPS), hi=math.degrees(MAX_TRIM_TURN_RATE_RPS)
+        ),
+    }
+    init.done()
+
+    traj_section = root.section("trajectory", required=True)
+    trajectory = _trajectory(traj_section, init, given)
+    initial = _initial(init, traj_section, trajectory, given)
+    if initial.altitude_ft <= abort.min_altitude_ft:
+        init.fail("altitude_ft", f"must be above abort.min_altitude_ft ({abort.min_altitude_ft:g})")
+    _check_reference(traj_section, trajectory, abort)
+
+    duration_s = root.number("duration_s", trajectory.duration_s, lo=0.0, hi=7200.0, lo_open=True)
+    dt_s = root.number("dt_s", DEFAULT_DT_S, lo=0.0, hi=0.05, lo_open=True)
+    if duration_s < dt_s:
+        root.fail("duration_s", f"must be at least one step (dt_s = {dt_s:g} s)")
+    faults = _faults(root, duration_s)
+    wind = _wind(root.section("wind"))
+    root.done()
+    return Scenario(name, description, Path(path), vehicle, initial, trajectory, faults, wind, duration_s, dt_s, abort)
+
+
+def _vehicle(sec: Section) -> VehicleSpec:
+    aero = sec.choice("aero", AERO_MODELS, "auto")
+    propulsor_model = sec.choice("propulsor_model", PROPULSOR_MODELS, "ideal")
+    guam_data = sec.text("guam_data", None)
+    resolved = None
+    if guam_data is not None:
+        resolved = sec.doc.resolve(guam_data)
+        if not resolved.is_dir():
+            sec.fail("guam_data", f"no such directory '{resolved}' (relative paths are read from the file's directory)")
+    sec.done()
+    return VehicleSpec(aero, resolved, propulsor_model)
+
+
+def _abort(sec: Section) -> AbortLimits:
+    d = AbortLimits()
+
+    def positive(name: str, hi: float) -> float:
+        return sec.number(name, getattr(d, name), lo=0.0, hi=hi, lo_open=True)
+
+    limits = AbortLimits(
+        max_abs_roll_deg=positive("max_abs_roll_deg", 180.0),
+        max_abs_pitch_deg=positive("max_abs_pitch_deg", 90.0),
+        max_body_rate_deg_s=positive("max_body_rate_deg_s", 2000.0),
+        max_path_deviation_ft=positive("max_path_deviation_ft", 1.0e6),
+        min_altitude_ft=sec.number("min_altitude_ft", d.min_altitude_ft, lo=-1000.0, hi=30000.0),
+    )
+    sec.done()
+    return limits
+
+
+# ------------------------------------------------------------------------------------------------ trajectory
+
+
+def _trajectory(sec: Section, init: Section, given: dict[str, Any]) -> Trajectory:
+    kind = sec.choice("type", TRAJECTORY_TYPES)
+    if kind in DESIGNS:
+        cls = DESIGNS[kind]
+        values = {}
+        for f in fields(cls):
+            m = f.metadata
+            if m["choices"] is not None:
+                values[f.name] = sec.choice(f.name, m["choices"], f.default)
+            else:
+                values[f.name] = sec.number(f.name, f.default, lo=m["lo"], hi=m["hi"], lo_open=m["lo_open"])
+        sec.done(context=f" for trajectory type '{kind}'")
+        try:
+            design = cls(**values)
+        except FieldError as exc:
+            sec.reraise(exc)
+        if given["altitude_ft"] is None:
+            init.fail("altitude_ft", f"is needed: trajectory type '{kind}' starts at the initial position")
+        ne = given["position_ne_ft"] or (0.0, 0.0)
+        origin = np.array([ne[0], ne[1], -given["altitude_ft"]])
+        return design.build(origin, math.radians(given["heading_deg"] or 0.0))
+    heading0 = math.radians(given["heading_deg"] or 0.0)
+    if kind == "bezier":
+        return _bezier(sec, heading0)
+    return _csv(sec, heading0)
+
+
+def _bezier(sec: Section, heading0_rad: float) -> Trajectory:
+    points = sec.sections("waypoints")
+    if len(points) < 2:
+        sec.fail("waypoints", "needs at least two: {t_s, north_ft, east_ft, altitude_ft[, velocity_ned_ft_s]} each")
+    t, p, v, record = [], [], [], []
+    for i, wp in enumerate(points):
+        ti = wp.number("t_s", REQUIRED, lo=0.0, hi=7200.0)
+        if i == 0 and ti != 0.0:
+            wp.fail("t_s", "the first waypoint must be at 0 s")
+        if i > 0 and ti <= t[-1]:
+            wp.fail("t_s", f"must be after the previous waypoint's ({t[-1]:g} s)")
+        north = wp.number("north_ft", REQUIRED, lo=-1.0e7, hi=1.0e7)
+        east = wp.number("east_ft", REQUIRED, lo=-1.0e7, hi=1.0e7)
+        alt = wp.number("altitude_ft", REQUIRED, lo=-1000.0, hi=30000.0)
+        vel = wp.vector("velocity_ned_ft_s", 3, None, lo=-MAX_AIRSPEED_FPS, hi=MAX_AIRSPEED_FPS)
+        wp.done()
+        t.append(ti)
+        p.append((north, east, -alt))
+        v.append(vel if vel is not None else (math.nan,) * 3)
+        record.append({"t_s": ti, "north_ft": north, "east_ft": east, "altitude_ft": alt, "velocity_ned_ft_s": vel})
+    sec.done(context=" for trajectory type 'bezier'")
+    return bezier_trajectory(np.array(t), np.array(p), np.array(v), heading0_rad, {"waypoints": record})
+
+
+def _csv(sec: Section, heading0_rad: float) -> Trajectory:
+    name = sec.text("file")
+    sec.done(context=" for trajectory type 'csv'")
+    path = sec.doc.resolve(name)
+
+    def bad(detail: str) -> None:
+        sec.fail("file", f"{path}: {detail}")
+
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except FileNotFoundError:
+        bad("no such file (relative paths are read from the scenario's directory)")
+    except (OSError, UnicodeDecodeError) as exc:
+        bad(f"cannot read it ({exc})")
+    rows = [r for r in rows if any(c.strip() for c in r)]
+    header = tuple(c.strip() for c in rows[0]) if rows else ()
+    if header not in (CSV_COLUMNS, CSV_COLUMNS + ("psi",)):
+        bad(f"the header must be 't,x,y,z' or 't,x,y,z,psi' (t s, x y z NED ft, psi deg), got '{','.join(header)}'")
+    data = np.empty((len(rows) - 1, len(header)))
+    for i, row in enumerate(rows[1:]):
+        if len(row) != len(header):
+            bad(f"line {i + 2}: {len(row)} values, the header has {len(header)}")
+        for j, cell in enumerate(row):
+            try:
+                data[i, j] = float(cell)
+            except ValueError:
+                bad(f"line {i + 2}, column '{header[j]}': not a number: '{cell.strip()}'")
+            if not math.isfinite(data[i, j]):
+                bad(f"line {i + 2}, column '{header[j]}': not finite: '{cell.strip()}'")
+    if len(data) < 2:
+        bad("needs at least two rows of data")
+    if data[0, 0] != 0.0:
+        bad(f"the first time must be 0, got {data[0, 0]:g}")
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0.0):
+        bad(f"line {int(np.argmax(steps <= 0.0)) + 3}: times must increase")
+    psi = np.radians(data[:, 4]) if len(header) == 5 else None
+    return series_trajectory(data[:, 0], data[:, 1:4], psi, heading0_rad, {"file": str(path)})
+
+
+# ------------------------------------------------------------------------------------------------ initial
+
+
+def _initial(init: Section, traj: Section, trajectory: Trajectory, given: dict[str, Any]) -> InitialCondition:
+    """The initial condition: the given keys, checked against the reference at t = 0, else the reference's."""
+    ref = trajectory.evaluate(0.0)
+    psi = float(ref.heading_rad)
+    vn, ve, vd = ref.velocity_ned_ft_s
+    u_h = vn * math.cos(psi) + ve * math.sin(psi)
+    v_h = -vn * math.sin(psi) + ve * math.cos(psi)
+    turn = float(ref.heading_rate_rad_s)
+    if abs(v_h) > SPEED_TOLERANCE_FPS:
+        traj.fail("type", f"the reference starts moving sideways ({v_h:.2f} ft/s): a trim has no sideslip")
+    for key, ref_value, tol in (("u_fps", u_h, SPEED_TOLERANCE_FPS), ("w_fps", vd, SPEED_TOLERANCE_FPS),
+                                ("turn_rate_deg_s", math.degrees(turn), TURN_RATE_TOLERANCE_DEG_S)):
+        value = given[key]
+        if value is not None and abs(value - ref_value) > tol:
+            init.fail(key, f"{value:g} does not match the reference at t = 0 ({ref_value:.3f}, within {tol:g}); "
+                           "leave it out to start from the reference")
+    gap = ref.position_ned_ft - _given_position(given, ref.position_ned_ft)
+    if np.linalg.norm(gap) > POSITION_TOLERANCE_FT:
+        key = "altitude_ft" if abs(gap[2]) > POSITION_TOLERANCE_FT else "position_ne_ft"
+        n, e, d = ref.position_ned_ft
+        init.fail(key, f"the reference starts at north {n:.1f} ft, east {e:.1f} ft, altitude {-d:.1f} ft; "
+                       "leave it out to start there")
+    if given["heading_deg"] is not None:
+        off = (given["heading_deg"] - math.degrees(psi) + 180.0) % 360.0 - 180.0
+        if abs(off) > HEADING_TOLERANCE_DEG:
+            init.fail("heading_deg", f"the reference starts moving on heading {math.degrees(psi) % 360.0:.1f} deg; "
+                                     "leave it out to start on it")
+    u = given["u_fps"] if given["u_fps"] is not None else u_h
+    w = given["w_fps"] if given["w_fps"] is not None else vd
+    turn_rps = math.radians(given["turn_rate_deg_s"]) if given["turn_rate_deg_s"] is not None else turn
+    if not (0.0 <= u <= MAX_AIRSPEED_FPS and abs(w) <= MAX_TRIM_W_FPS and abs(turn_rps) <= MAX_TRIM_TURN_RATE_RPS):
+        traj.fail("type", f"the reference starts at u = {u:.2f} ft/s, w = {w:.2f} ft/s, turn rate "
+                          f"{math.degrees(turn_rps):.2f} deg/s, outside the trim envelope")
+    p = ref.position_ned_ft
+    return InitialCondition(float(u), float(w), float(turn_rps), float(-p[2]), psi, (float(p[0]), float(p[1])))
+
+
+def _given_position(given: dict[str, Any], ref_position: np.ndarray) -> np.ndarray:
+    ne = given["position_ne_ft"] if given["position_ne_ft"] is not None else ref_position[:2]
+    alt = given["altitude_ft"] if given["altitude_ft"] is not None else -ref_position[2]
+    return np.array([ne[0], ne[1], -alt])
+
+
+def _check_reference(sec: Section, trajectory: Trajectory, abort: AbortLimits) -> None:
+    """The reference must stay in the envelope the vehicle and the constraints allow."""
+    t = np.linspace(0.0, trajectory.duration_s, max(2, int(trajectory.duration_s / 0.02) + 1))
+    ref = trajectory.evaluate(t)
+    v, a = ref.velocity_ned_ft_s, ref.acceleration_ned_ft_s2
+    vh = np.hypot(v[:, 0], v[:, 1])
+    speed = np.linalg.norm(v, axis=1)
+    k = int(np.argmax(speed))
+    if speed[k] > MAX_AIRSPEED_FPS:
+        sec.fail("type", f"the reference reaches {speed[k]:.1f} ft/s at t = {t[k]:.2f} s, beyond the envelope "
+                         f"({MAX_AIRSPEED_FPS:.1f} ft/s)")
+    k = int(np.argmax(np.abs(v[:, 2])))
+    if abs(v[k, 2]) > MAX_TRIM_W_FPS:
+        sec.fail("type", f"the reference's vertical speed reaches {abs(v[k, 2]):.1f} ft/s at t = {t[k]:.2f} s "
+                         f"(at most {MAX_TRIM_W_FPS:g})")
+    lateral = np.where(vh > 1.0, (v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / np.maximum(vh, 1.0), 0.0)
+    bank = np.degrees(np.arctan(np.abs(lateral) / G_FT_S2))
+    k = int(np.argmax(bank))
+    if bank[k] > MAX_REFERENCE_BANK_DEG:
+        sec.fail("type", f"the reference needs a {bank[k]:.1f} deg bank at t = {t[k]:.2f} s (at most "
+                         f"{MAX_REFERENCE_BANK_DEG:g}): widen the turn or slow down")
+    alt = -ref.position_ned_ft[:, 2]
+    k = int(np.argmin(alt))
+    if alt[k] <= abort.min_altitude_ft:
+        sec.fail("type", f"the reference descends to {alt[k]:.1f} ft at t = {t[k]:.2f} s, not above "
+                         f"abort.min_altitude_ft ({abort.min_altitude_ft:g})")
+
+
+# ------------------------------------------------------------------------------------------------ faults, wind
+
+
+_ROTOR_MAX_RPM = {name: 1600.0 for name in PAPER_ROTOR_NAMES[:-1]} | {PAPER_ROTOR_NAMES[-1]: 2000.0}
+
+
+def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
+    act = ActuatorConfig()
+    out: list[Fault] = []
+    seen: dict[tuple[str, str], int] = {}
+    for i, sec in enumerate(root.sections("faults")):
+        effector = sec.choice("effector", PHYSICAL_EFFECTOR_NAMES)
+        kind = sec.choice("kind", FAULT_KINDS)
+        start = sec.number("start_time_s", 0.0, lo=0.0, hi=duration_s)
+        if (effector, kind) in seen:
+            sec.fail("kind", f"a second '{kind}' fault on {effector} (the first is faults[{seen[effector, kind]}])")
+        seen[effector, kind] = i
+        rotor = effector in PAPER_ROTOR_NAMES
+        if rotor:
+            unit, rate_unit, to_si, rate_to_si = "rpm", "rpm_s", RPM_TO_RAD_S, RPM_TO_RAD_S
+            lo, hi, rate_hi = 0.0, _ROTOR_MAX_RPM[effector], act.rotor_accel_limit_rad_s2 / RPM_TO_RAD_S
+        else:
+            unit, rate_unit, to_si, rate_to_si = "deg", "deg_s", math.radians(1.0), math.radians(1.0)
+            lo, hi = (math.degrees(x) for x in act.surface_limit_rad)
+            rate_hi = math.degrees(act.surface_rate_limit_rad_s)
+        kw: dict[str, Any] = {}
+        if kind == "scale":
+            kw["factor"] = sec.number("factor", REQUIRED, lo=0.0, hi=1.0)
+        elif kind == "stuck":
+            value = sec.number(f"value_{unit}", None, lo=lo, hi=hi)
+            kw["value"] = None if value is None else value * to_si
+        else:
+            lower = sec.number(f"lower_{unit}", None, lo=lo, hi=hi)
+            upper = sec.number(f"upper_{unit}", None, lo=lo, hi=hi)
+            rate = sec.number(f"rate_limit_{rate_unit}", None, lo=0.0, hi=rate_hi, lo_open=True)
+            if lower is None and upper is None and rate is None:
+                sec.fail("kind", f"a 'limits' fault needs lower_{unit}, upper_{unit} or rate_limit_{rate_unit}")
+            if not (lower if lower is not None else lo) < (upper if upper is not None else hi):
+                key = f"upper_{unit}" if upper is not None else f"lower_{unit}"
+                sec.fail(key, "leaves no range: lower must be below upper")
+            kw.update(lower=None if lower is None else lower * to_si, upper=None if upper is None else upper * to_si,
+                      rate_limit=None if rate is None else rate * rate_to_si)
+        sec.done(context=f" for a '{kind}' fault on a {'rotor' if rotor else 'surface'}")
+        try:
+            out.append(Fault(effector=effector, kind=kind, start_time_s=start, **kw))
+        except GuamtuneInputError as exc:
+            sec.fail("kind", str(exc))
+    return tuple(out)
+
+
+def _wind(sec: Section) -> Wind:
+    steady = sec.vector("steady_ned_ft_s", 3, (0.0, 0.0, 0.0), lo=-150.0, hi=150.0)
+    present = sec.has("turbulence")
+    tsec = sec.section("turbulence")
+    turbulence = None
+    if present:
+        turbulence = Turbulence(
+            model=tsec.choice("model", TURBULENCE_MODELS, "dryden"),
+            intensity=tsec.choice("intensity", tuple(TURBULENCE_W20_KT), "light"),
+            seed=tsec.integer("seed", 0, lo=0, hi=2**32 - 1),
+        )
+    tsec.done()
+    sec.done()
+    return Wind(steady, turbulence)

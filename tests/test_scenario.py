@@ -1,0 +1,310 @@
+"""Scenario files: the shipped ones load, every kind of bad input names the file, the key and the line."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.scenario import load_scenario
+from guamtune.simulation.effectors import Fault
+from guamtune.trim.trim import TrimResult
+from guamtune.vehicle.config import RPM_TO_RAD_S
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"
+
+BASE = """\
+name: quick
+initial:
+  altitude_ft: 200.0
+trajectory:
+  type: hover_to_cruise
+  cruise_speed_ft_s: 40.0
+  accelerate_s: 20.0
+  cruise_s: 5.0
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def error_of(path: Path) -> str:
+    with pytest.raises(GuamtuneInputError) as err:
+        load_scenario(path)
+    message = str(err.value)
+    assert "\n" not in message, "one paragraph"
+    assert message.startswith(str(path)), "names the file"
+    return message
+
+
+# ------------------------------------------------------------------------------------------------ shipped
+
+
+@pytest.mark.parametrize("name", ["all_regime", "all_regime_n7_50", "hover_to_60"])
+def test_shipped_scenarios_load_and_are_commented(name):
+    path = SCENARIOS / f"{name}.yaml"
+    s = load_scenario(path)
+    assert s.name == name and s.vehicle.aero == "auto" and s.dt_s == 0.005
+    assert s.duration_s == s.trajectory.duration_s
+    assert sum(line.lstrip().startswith("#") for line in path.read_text().splitlines()) >= 3
+    assert s.initial.u_fps == 0.0 and s.initial.altitude_ft == 200.0  # a trimmed hover
+
+
+def test_shipped_all_regime_pair_differs_only_by_the_n7_fault():
+    nominal = load_scenario(SCENARIOS / "all_regime.yaml")
+    faulty = load_scenario(SCENARIOS / "all_regime_n7_50.yaml")
+    assert nominal.trajectory.kind == "all_regime" and 240.0 <= nominal.duration_s <= 260.0
+    assert dict(nominal.trajectory.parameters) == dict(faulty.trajectory.parameters)
+    assert nominal.initial == faulty.initial and nominal.abort == faulty.abort and nominal.wind == faulty.wind
+    assert nominal.faults == ()
+    assert faulty.faults == (Fault(effector="N7", kind="scale", start_time_s=0.0, factor=0.5),)
+    assert faulty.plant_options().faults == faulty.faults
+
+
+def test_shipped_short_scenario_is_under_a_minute():
+    s = load_scenario(SCENARIOS / "hover_to_60.yaml")
+    assert s.duration_s < 60.0
+    v = s.trajectory.velocity_ned_ft_s(s.duration_s)
+    assert math.hypot(v[0], v[1]) == pytest.approx(60.0)
+
+
+def test_scenario_objects_map_to_the_plant():
+    path = SCENARIOS / "all_regime.yaml"
+    s = load_scenario(path)
+    assert s.source == path and s.wind.turbulence is None
+    opts = s.plant_options()
+    assert opts.propulsor_model == "ideal" and opts.wind_ned_ft_s == (0.0, 0.0, 0.0)
+    stop = s.abort.stop_limits()
+    assert stop.ground_contact and stop.max_abs_roll_rad == pytest.approx(math.radians(60.0))
+    assert stop.max_body_rate_rad_s == pytest.approx(math.radians(120.0))
+    np.testing.assert_allclose(s.initial.position_ned_ft, [0.0, 0.0, -200.0])
+
+
+def test_initial_rigid_body_state_places_the_trim():
+    trim_point = TrimResult(
+        success=True, residual=0.0, message="", u_fps=50.0, w_fps=0.0, turn_rate_rps=0.0,
+        velocity_body_ft_s=np.array([49.9, 0.0, 2.6]), rates_rad_s=np.zeros(3), phi_rad=0.0, theta_rad=0.05,
+        effectors=np.zeros(13), rotors_on=True, rho_slug_ft3=0.0023769, a_fps=1116.0, cost=0.0,
+    )
+    s = load_scenario(SCENARIOS / "hover_to_60.yaml")
+    x = s.initial.rigid_body_state(trim_point)
+    np.testing.assert_allclose(x[0:3], [0.0, 0.0, -200.0])
+    np.testing.assert_allclose(x[3:6], [49.9, 0.0, 2.6])
+
+
+# ------------------------------------------------------------------------------------------------ the message
+
+
+def test_out_of_range_message_names_file_key_path_and_line(tmp_path):
+    path = write(tmp_path, BASE + "faults:\n  - effector: N7\n    kind: scale\n    factor: 1.5\n")
+    assert error_of(path) == f"{path}: key 'faults[0].factor': must be between 0 and 1, got 1.5 (line 12)."
+
+
+@pytest.mark.parametrize(
+    "extra, expected",
+    [
+        ("durration_s: 10.0\n", "key 'durration_s': unknown key (keys here: "),
+        ("duration_s: abc\n", "key 'duration_s': must be a number, got 'abc' (text)"),
+        ("duration_s: 1e3\n", "(YAML reads this as text: write it with a dot"),
+        ("dt_s: true\n", "key 'dt_s': must be a number, got true (a boolean)"),
+        ("dt_s: 0.1\n", "key 'dt_s': must be above 0 and at most 0.05, got 0.1"),
+        ("duration_s: .nan\n", "key 'duration_s': must be a finite number"),
+        ("vehicle:\n  aero: cfd\n", "key 'vehicle.aero': must be one of auto, polynomial, buildup, got 'cfd' (text)"),
+        ("vehicle:\n  propulsor_model: third_order\n", "key 'vehicle.propulsor_model': must be one of ideal"),
+        ("vehicle:\n  guam_data: nowhere\n", "key 'vehicle.guam_data': no such directory"),
+        ("vehicle: polynomial\n", "key 'vehicle': must be a mapping of keys, got 'polynomial' (text)"),
+        ("abort:\n  min_altitude_ft: 250.0\n", "key 'initial.altitude_ft': must be above abort.min_altitude_ft (250)"),
+        ("abort:\n  max_abs_roll_deg: -5.0\n", "key 'abort.max_abs_roll_deg': must be above 0"),
+        ("wind:\n  steady_ned_ft_s: [1.0, 2.0]\n", "key 'wind.steady_ned_ft_s': must be a list of 3 numbers"),
+        ("wind:\n  steady_ned_ft_s: [1.0, 2.0, x]\n", "key 'wind.steady_ned_ft_s[2]': must be a finite number"),
+        ("wind:\n  turbulence: {intensity: extreme}\n", "key 'wind.turbulence.intensity': must be one of light, moderate, severe"),
+        ("wind:\n  turbulence: {seed: -1}\n", "key 'wind.turbulence.seed': must be between 0 and"),
+        ("wind:\n  turbulence: {seed: 1.5}\n", "key 'wind.turbulence.seed': must be a whole number"),
+        ("faults: N7\n", "key 'faults': must be a list, got 'N7' (text)"),
+        ("faults:\n  - effector: N10\n    kind: scale\n", "key 'faults[0].effector': must be one of N1, N2"),
+        ("faults:\n  - effector: N7\n    kind: broken\n", "key 'faults[0].kind': must be one of scale, stuck, limits"),
+        ("faults:\n  - effector: N7\n    kind: scale\n", "key 'faults[0].factor' is missing: 'faults[0]' needs it"),
+        ("faults:\n  - effector: N7\n    kind: scale\n    factor: 0.5\n    value_rpm: 100.0\n",
+         "key 'faults[0].value_rpm': unknown key for a 'scale' fault on a rotor (keys here: effector, factor, kind, start_time_s)"),
+        ("faults:\n  - effector: rudder\n    kind: stuck\n    value_rpm: 100.0\n",
+         "key 'faults[0].value_rpm': unknown key for a 'stuck' fault on a surface (keys here: effector, kind, start_time_s, value_deg)"),
+        ("faults:\n  - effector: rudder\n    kind: stuck\n    value_deg: 40.0\n",
+         "key 'faults[0].value_deg': must be between -30 and 30, got 40"),
+        ("faults:\n  - effector: N1\n    kind: limits\n",
+         "key 'faults[0].kind': a 'limits' fault needs lower_rpm, upper_rpm or rate_limit_rpm_s"),
+        ("faults:\n  - effector: N1\n    kind: limits\n    lower_rpm: 900.0\n    upper_rpm: 800.0\n",
+         "key 'faults[0].upper_rpm': leaves no range"),
+        ("faults:\n  - effector: N9\n    kind: limits\n    upper_rpm: 2500.0\n",
+         "key 'faults[0].upper_rpm': must be between 0 and 2000"),
+        ("faults:\n  - effector: N7\n    kind: scale\n    factor: 0.5\n    start_time_s: 100.0\n",
+         "key 'faults[0].start_time_s': must be between 0 and 30, got 100"),
+        ("faults:\n  - {effector: N7, kind: scale, factor: 0.5}\n  - {effector: N7, kind: scale, factor: 0.2}\n",
+         "key 'faults[1].kind': a second 'scale' fault on N7 (the first is faults[0])"),
+        ("faults:\n  - [N7, scale]\n", "key 'faults[0]': must be a mapping of keys"),
+    ],
+)
+def test_bad_values_are_reported_with_their_key(tmp_path, extra, expected):
+    path = write(tmp_path, BASE + extra)
+    assert expected in error_of(path)
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("name: x\ninitial: [1, 2\n", "YAML syntax error at line"),
+        ("name: x\n  bad: indent\n", "YAML syntax error at line 2"),
+        ("- a\n- b\n", "a scenario file must be a mapping of keys, got a list of 2"),
+        ("", "a scenario file must be a mapping of keys, got nothing (null)"),
+        ("name: x\ninitial: {altitude_ft: 200.0}\n", "key 'trajectory' is missing: the file needs it"),
+        ("name: x\ntrajectory: {type: hover_to_cruise}\n", "key 'initial' is missing"),
+        ("name: a\nname: b\n", "key 'name' is given twice (line 2): keep one"),
+        ("name: ''\n" + BASE.split("\n", 1)[1], "key 'name': must not be empty"),
+    ],
+)
+def test_malformed_documents(tmp_path, text, expected):
+    path = write(tmp_path, text)
+    assert expected in error_of(path)
+
+
+def test_missing_and_unreadable_files(tmp_path):
+    assert error_of(tmp_path / "nope.yaml") == f"{tmp_path / 'nope.yaml'}: no such scenario file."
+    assert "is a directory" in error_of(tmp_path)
+
+
+# ------------------------------------------------------------------------------------------------ trajectory keys
+
+
+@pytest.mark.parametrize(
+    "trajectory, expected",
+    [
+        ("  type: spline\n", "key 'trajectory.type': must be one of all_regime, hover_to_cruise, cruise_climbing_turn, bezier, csv"),
+        ("  type: all_regime\n  radius: 1000.0\n", "key 'trajectory.radius': unknown key for trajectory type 'all_regime'"),
+        ("  type: all_regime\n  radius_ft: 50.0\n", "key 'trajectory.radius_ft': must be between 200 and 20000, got 50"),
+        ("  type: all_regime\n  turn: up\n", "key 'trajectory.turn': must be one of right, left"),
+        ("  type: all_regime\n  climb_rate_ft_s: 9.0\n", "key 'trajectory.climb_rate_ft_s': must be above 0 and at most 7.5"),
+        ("  type: all_regime\n  low_speed_ft_s: 85.0\n", "key 'trajectory.transition_speed_ft_s': must be above low_speed_ft_s (85)"),
+        ("  type: all_regime\n  accelerate_s: 1.0\n", "key 'trajectory.accelerate_s': 1 s is too short"),
+        ("  type: all_regime\n  descent_rate_ft_s: 11.0\n",
+         "key 'trajectory.type': the reference descends to -346.0 ft at t = 236.00 s, not above abort.min_altitude_ft (0)"),
+        ("  type: cruise_climbing_turn\n  speed_ft_s: 200.0\n  radius_ft: 500.0\n",
+         "key 'trajectory.type': the reference needs a 68.1 deg bank"),
+        ("  type: hover_to_cruise\n  radius_ft: null\n  cruise_speed_ft_s: 250.0\n",
+         "key 'trajectory.cruise_speed_ft_s': must be above 0 and at most 223.8"),
+    ],
+)
+def test_bad_trajectory_keys(tmp_path, trajectory, expected):
+    path = write(tmp_path, "initial:\n  altitude_ft: 200.0\ntrajectory:\n" + trajectory)
+    assert expected in error_of(path)
+
+
+def test_designed_trajectories_need_an_altitude(tmp_path):
+    path = write(tmp_path, "initial:\n  heading_deg: 10.0\ntrajectory:\n  type: all_regime\n")
+    assert "key 'initial.altitude_ft': is needed: trajectory type 'all_regime' starts at the initial position" in error_of(path)
+
+
+def test_the_initial_condition_defaults_to_the_reference_and_must_agree_with_it(tmp_path):
+    cruise = ("initial:\n  altitude_ft: 300.0\n  heading_deg: 90.0\n{extra}"
+              "trajectory:\n  type: cruise_climbing_turn\n  speed_ft_s: 120.0\n")
+    s = load_scenario(write(tmp_path, cruise.format(extra="")))
+    assert s.initial.u_fps == pytest.approx(120.0) and s.initial.w_fps == 0.0 and s.initial.turn_rate_rps == 0.0
+    assert s.initial.heading_rad == pytest.approx(math.pi / 2)
+    assert s.trajectory.velocity_ned_ft_s(0.0)[1] == pytest.approx(120.0)  # east
+    s = load_scenario(write(tmp_path, cruise.format(extra="  u_fps: 120.5\n")))
+    assert s.initial.u_fps == 120.5
+    message = error_of(write(tmp_path, cruise.format(extra="  u_fps: 100.0\n")))
+    assert "key 'initial.u_fps': 100 does not match the reference at t = 0 (120.000, within 1); leave it out" in message
+    message = error_of(write(tmp_path, cruise.format(extra="  turn_rate_deg_s: 3.0\n")))
+    assert "key 'initial.turn_rate_deg_s': 3 does not match the reference at t = 0 (0.000, within 0.5)" in message
+
+
+def test_bezier_scenario(tmp_path):
+    text = """\
+    initial:
+      heading_deg: 0.0
+    trajectory:
+      type: bezier
+      waypoints:
+        - {t_s: 0.0, north_ft: 10.0, east_ft: 20.0, altitude_ft: 150.0}
+        - {t_s: 20.0, north_ft: 400.0, east_ft: 20.0, altitude_ft: 170.0, velocity_ned_ft_s: [30.0, 0.0, -1.0]}
+        - {t_s: 40.0, north_ft: 900.0, east_ft: 300.0, altitude_ft: 170.0}
+    """
+    s = load_scenario(write(tmp_path, text))
+    assert s.trajectory.kind == "bezier" and s.duration_s == 40.0
+    assert s.initial.position_ne_ft == (10.0, 20.0) and s.initial.altitude_ft == 150.0 and s.initial.u_fps == 0.0
+    np.testing.assert_allclose(s.trajectory.velocity_ned_ft_s(20.0), [30.0, 0.0, -1.0])
+    assert s.trajectory.parameters["waypoints"][1]["t_s"] == 20.0
+    assert "key 'initial.altitude_ft': the reference starts at north 10.0 ft, east 20.0 ft, altitude 150.0 ft" in error_of(
+        write(tmp_path, text.replace("heading_deg: 0.0", "altitude_ft: 100.0"))
+    )
+    assert "key 'trajectory.waypoints[0].t_s': the first waypoint must be at 0 s" in error_of(
+        write(tmp_path, text.replace("{t_s: 0.0,", "{t_s: 1.0,"))
+    )
+    assert "key 'trajectory.waypoints[2].t_s': must be after the previous waypoint's (20 s)" in error_of(
+        write(tmp_path, text.replace("{t_s: 40.0,", "{t_s: 20.0,"))
+    )
+    assert "key 'trajectory.waypoints[1].east_ft' is missing" in error_of(
+        write(tmp_path, text.replace("north_ft: 400.0, east_ft: 20.0,", "north_ft: 400.0,"))
+    )
+
+
+def test_csv_scenario_reads_its_file_relative_to_the_scenario(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    t = np.linspace(0.0, 30.0, 31)
+    rows = "\n".join(f"{ti},{20.0 * ti},{0.0},{-100.0 - 0.1 * ti}" for ti in t)
+    (data / "ref.csv").write_text("t,x,y,z\n" + rows + "\n")
+    text = "initial: {heading_deg: 0.0}\ntrajectory:\n  type: csv\n  file: data/ref.csv\n"
+    s = load_scenario(write(tmp_path, text))
+    assert s.trajectory.kind == "csv" and s.duration_s == 30.0
+    assert s.initial.u_fps == pytest.approx(20.0) and s.initial.w_fps == pytest.approx(-0.1)
+    np.testing.assert_allclose(s.trajectory.position_ned_ft(15.0), [300.0, 0.0, -101.5], atol=1e-9)
+
+    def bad(content: str) -> str:
+        (data / "ref.csv").write_text(content)
+        return error_of(write(tmp_path, text))
+
+    assert "key 'trajectory.file':" in bad("t,x,y\n0,0,0\n")
+    assert "the header must be 't,x,y,z' or 't,x,y,z,psi'" in bad("t,x,y\n0,0,0\n")
+    assert "line 3, column 'y': not a number: 'abc'" in bad("t,x,y,z\n0,0,0,-100\n1,20,abc,-100\n")
+    assert "line 3: 3 values, the header has 4" in bad("t,x,y,z\n0,0,0,-100\n1,20,0\n")
+    assert "line 4: times must increase" in bad("t,x,y,z\n0,0,0,-100\n1,20,0,-100\n1,40,0,-100\n")
+    assert "the first time must be 0, got 1" in bad("t,x,y,z\n1,0,0,-100\n2,20,0,-100\n")
+    assert "needs at least two rows of data" in bad("t,x,y,z\n0,0,0,-100\n")
+    assert "line 2, column 'z': not finite: 'nan'" in bad("t,x,y,z\n0,0,0,nan\n1,20,0,-100\n")
+    (data / "ref.csv").unlink()
+    assert "ref.csv: no such file" in error_of(write(tmp_path, text))
+
+
+def test_guam_data_is_resolved_against_the_scenario_file(tmp_path):
+    (tmp_path / "guam").mkdir()
+    s = load_scenario(write(tmp_path, BASE + "vehicle:\n  aero: polynomial\n  guam_data: guam\n"))
+    assert s.vehicle.aero == "polynomial" and s.vehicle.guam_data == tmp_path / "guam"
+
+
+def test_fault_units_are_converted_to_the_plants(tmp_path):
+    text = BASE + """\
+faults:
+  - {effector: N3, kind: stuck, value_rpm: 800.0, start_time_s: 2.0}
+  - {effector: N5, kind: stuck}
+  - {effector: left_elevator, kind: limits, lower_deg: -10.0, upper_deg: 12.0, rate_limit_deg_s: 50.0}
+  - {effector: N9, kind: limits, rate_limit_rpm_s: 300.0}
+wind:
+  steady_ned_ft_s: [5.0, -3.0, 0.0]
+  turbulence: {model: dryden, intensity: moderate, seed: 7}
+"""
+    s = load_scenario(write(tmp_path, text))
+    stuck, held, limits, pusher = s.faults
+    assert stuck == Fault("N3", "stuck", 2.0, value=800.0 * RPM_TO_RAD_S)
+    assert held == Fault("N5", "stuck", 0.0, value=None)
+    assert limits.lower == pytest.approx(math.radians(-10.0)) and limits.upper == pytest.approx(math.radians(12.0))
+    assert limits.rate_limit == pytest.approx(math.radians(50.0))
+    assert pusher.rate_limit == pytest.approx(300.0 * RPM_TO_RAD_S) and pusher.lower is None
+    assert s.plant_options().wind_ned_ft_s == (5.0, -3.0, 0.0)
+    assert s.wind.turbulence.seed == 7 and s.wind.turbulence.wind_speed_20ft_kt == 30.0
