@@ -8,6 +8,11 @@ flight, gains are interpolated at the measured heading-frame velocity; the trim 
 reference at the commanded one, plus the coordinated-turn bank and rates; ``u = u_trim - K_x dx - K_i x_i``,
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
+
+The controller sees the measured rotor speeds.  Like any allocator with effector monitoring, it divides each
+rotor's command by that rotor's measured effectiveness (measured over commanded speed, filtered), so that a
+rotor turning slower than commanded still delivers the speed the control law asks for, within its command
+limit.  This needs no fault declaration, and no gain is redesigned: the paper's baseline is not reconfigured.
 """
 
 from __future__ import annotations
@@ -137,6 +142,7 @@ class RSLQRController:
         self.rotor_stop_fps = rotor_stop_fps
         self.xi = np.zeros(4)
         self.last_command = None
+        self.effectiveness = np.ones(9)
 
     def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
         out = np.zeros(arr.shape[3:])
@@ -146,6 +152,16 @@ class RSLQRController:
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
+        self.effectiveness[:] = 1.0
+
+    def _monitor_rotors(self, measured: np.ndarray) -> None:
+        """Update each rotor's effectiveness from its last command and its measured speed."""
+        if self.last_command is None:
+            return
+        cmd = self.last_command[:9]
+        seen = cmd > 10.0
+        ratio = np.clip(measured[:9] / np.where(seen, cmd, 1.0), 0.05, 1.0)
+        self.effectiveness[seen] = 0.7 * self.effectiveness[seen] + 0.3 * ratio[seen]
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
@@ -164,6 +180,8 @@ class RSLQRController:
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = effector_bounds(vx < self.rotor_stop_fps)
+        self._monitor_rotors(np.asarray(measurement.effectors))
+        u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)
         lim = np.asarray(self.gains.design.integral_limit)
         self.xi = np.clip(self.xi + self.sample_time_s * err, -lim, lim)

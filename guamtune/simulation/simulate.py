@@ -129,10 +129,12 @@ def simulate(
     dt_s: float = DEFAULT_DT_S,
     limits: StopLimits = StopLimits(),
     progress: Callable[[float, float], None] | None = None,
+    monitor: Callable[[Measurement], str | None] | None = None,
 ) -> SimulationResult:
     """Fly ``controller`` on ``plant`` from ``initial_state`` for ``duration_s`` (rounded to whole steps of ``dt_s``).
 
-    ``progress(t_s, duration_s)`` is called after every controller period.
+    ``progress(t_s, duration_s)`` is called after every controller period; ``monitor(measurement)`` too, and a
+    reason it returns (e.g. an abort limit of the scenario) stops the run as diverged.
     """
     if not (math.isfinite(dt_s) and dt_s > 0.0):
         raise GuamtuneInputError(f"simulation: dt_s must be > 0, got {dt_s}.")
@@ -162,7 +164,7 @@ def simulate(
     if callable(reset):
         reset(_measurement(0.0, x_log[0], eff_log[0]))
 
-    i, status = 0, STATUS_OK
+    i, status, abort = 0, STATUS_OK, None
     while i < n_total:
         t_s = i * dt_s
         u = np.ascontiguousarray(controller.update(t_s, _measurement(t_s, x_log[i], eff_log[i])), dtype=float)
@@ -176,6 +178,10 @@ def simulate(
             progress(i * dt_s, n_total * dt_s)
         if status != STATUS_OK:
             break
+        if monitor is not None:
+            abort = monitor(_measurement(i * dt_s, x_log[i], eff_log[i]))
+            if abort:
+                break
     cmd_log[i] = u  # held at the end, or being applied when the run stopped
 
     rows = i + 1
@@ -184,7 +190,7 @@ def simulate(
         state=x_log[:rows],
         commands=cmd_log[:rows],
         effectors=eff_log[:rows],
-        stop_reason=STOP_REASONS[status],
-        diverged=status not in (STATUS_OK, STATUS_GROUND),
+        stop_reason=abort if abort else STOP_REASONS[status],
+        diverged=bool(abort) or status not in (STATUS_OK, STATUS_GROUND),
         wall_time_s=time.perf_counter() - wall0,
     )

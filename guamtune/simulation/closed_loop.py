@@ -1,0 +1,134 @@
+"""One closed-loop flight of a scenario by a controller: trim, fly, log, score.
+
+The plant steps at the scenario's ``dt_s``; the controller runs at its own sample time against the
+reference sampled once on its time grid; the scenario's abort limits stop the run early (as failed) with
+the reason recorded; the metrics are computed from the log.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from guamtune.control.mpc import EffectorFaultModel, MPCController
+from guamtune.control.outer_loop import ReferencePoint
+from guamtune.control.rslqr import RSLQRController, design_rslqr
+from guamtune.control.specs import ControllerSpec
+from guamtune.metrics import FlightLog, compute_metrics
+from guamtune.scenario.scenario import Scenario
+from guamtune.scenario.trajectory import Trajectory
+from guamtune.simulation.plant import Plant
+from guamtune.simulation.simulate import SimulationResult, simulate
+from guamtune.trim import trim
+from guamtune.trim.lpv import LPVModel
+from guamtune.vehicle.base import Vehicle
+from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
+
+
+class SampledReference:
+    """The trajectory evaluated once on the controller's time grid (one call per flight, not per sample)."""
+
+    def __init__(self, trajectory: Trajectory, sample_time_s: float, duration_s: float):
+        self.ts = sample_time_s
+        n = int(math.ceil(duration_s / sample_time_s)) + 2
+        ref = trajectory.evaluate(np.arange(n) * sample_time_s)
+        self.pos, self.vel = ref.position_ned_ft, ref.velocity_ned_ft_s
+        self.psi, self.psi_dot = ref.heading_rad, ref.heading_rate_rad_s
+
+    def sample(self, t_s: float) -> ReferencePoint:
+        k = min(int(round(t_s / self.ts)), len(self.psi) - 1)
+        return ReferencePoint(self.pos[k], self.vel[k], float(self.psi[k]), float(self.psi_dot[k]))
+
+
+class PathMonitor:
+    """The scenario's abort limits the plant does not check: distance to the reference path, minimum altitude."""
+
+    def __init__(self, trajectory: Trajectory, max_path_deviation_ft: float, min_altitude_ft: float):
+        self.tree = cKDTree(trajectory.sample_path(spacing_ft=2.0))
+        self.max_dev, self.min_alt = max_path_deviation_ft, min_altitude_ft
+
+    def __call__(self, measurement) -> str | None:
+        pos = measurement.position_ned_ft
+        if -pos[2] < self.min_alt:
+            return f"altitude below the abort limit of {self.min_alt:g} ft"
+        dist, _ = self.tree.query(pos)
+        if dist > self.max_dev + 2.0:  # the tree holds points 2 ft apart: within 1 ft of the true distance
+            return f"path deviation above the abort limit of {self.max_dev:g} ft"
+        return None
+
+
+def controller_faults(scenario: Scenario) -> tuple[EffectorFaultModel, ...]:
+    """The scenario's rotor faults as the MPC knows them (surface faults stay unknown to it)."""
+    out = []
+    for f in scenario.faults:
+        if f.effector in PAPER_ROTOR_NAMES and f.kind in ("scale", "stuck"):
+            out.append(EffectorFaultModel(index=PAPER_ROTOR_NAMES.index(f.effector), scale=float(f.factor),
+                                          stuck=f.kind == "stuck", start_time_s=float(f.start_time_s)))
+    return tuple(out)
+
+
+_GAINS: dict[Any, Any] = {}
+
+
+def build_controller(spec: ControllerSpec, lpv: LPVModel, reference: SampledReference, scenario: Scenario):
+    """The controller of ``spec`` on ``lpv`` (RSLQR gains are designed once per LPV model and design)."""
+    if spec.kind == "rslqr":
+        key = (lpv.key, spec.config)
+        if key not in _GAINS:
+            _GAINS[key] = design_rslqr(lpv, spec.config)
+        return RSLQRController(lpv, _GAINS[key], reference)
+    return MPCController(lpv, spec.config, reference, faults=controller_faults(scenario))
+
+
+@dataclass(frozen=True, eq=False)
+class FlightResult:
+    """A flight: its log, its metrics and what flew it."""
+
+    scenario: str
+    controller: str
+    aero: str
+    log: FlightLog
+    metrics: dict[str, Any]
+    simulation: SimulationResult = field(repr=False)
+
+
+def fly(
+    scenario: Scenario,
+    spec: ControllerSpec,
+    vehicle: Vehicle,
+    lpv: LPVModel,
+    progress: Callable[[float, float], None] | None = None,
+) -> FlightResult:
+    """Trim at the scenario's initial condition, fly it with the controller of ``spec``, score it."""
+    t0 = time.perf_counter()
+    plant = Plant(vehicle, scenario.plant_options())
+    ic = scenario.initial
+    start = trim(vehicle, ic.u_fps, ic.w_fps, ic.turn_rate_rps, altitude_ft=ic.altitude_ft, plant=plant)
+    x_rb = ic.rigid_body_state(start)
+    from guamtune.simulation.kinematics import euler_from_quaternion
+
+    x0 = plant.initial_state(position_ned_ft=x_rb[0:3], velocity_body_ft_s=x_rb[3:6], rates_rad_s=x_rb[6:9],
+                             euler_rad=euler_from_quaternion(x_rb[9:13]), effectors13=start.effectors)
+    sample_s = spec.config.sample_time_s
+    reference = SampledReference(scenario.trajectory, sample_s, scenario.duration_s)
+    controller = build_controller(spec, lpv, reference, scenario)
+    monitor = PathMonitor(scenario.trajectory, scenario.abort.max_path_deviation_ft, scenario.abort.min_altitude_ft)
+    result = simulate(plant, controller, x0, scenario.duration_s, scenario.dt_s, scenario.abort.stop_limits(),
+                      progress=progress, monitor=monitor)
+    stats = controller.stats.summary() if hasattr(controller, "stats") else {}
+    log = FlightLog.from_simulation(result, command_sample_time_s=sample_s, solver_stats=stats)
+    metrics = compute_metrics(log, scenario.trajectory)
+    metrics["wall_time_s"] = time.perf_counter() - t0
+    metrics["flight_wall_time_s"] = result.wall_time_s
+    metrics["realtime_factor"] = result.time_s[-1] / result.wall_time_s if result.wall_time_s > 0 else 0.0
+    metrics["aero"] = vehicle.aero
+    metrics["trim_residual"] = start.residual
+    for k, v in stats.items():
+        metrics[f"solver_{k}"] = v
+    return FlightResult(scenario=scenario.name, controller=spec.name, aero=vehicle.aero, log=log, metrics=metrics,
+                        simulation=result)
