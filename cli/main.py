@@ -14,6 +14,7 @@ from rich.table import Table
 from rich.text import Text
 
 from cli.guam import guam_app
+from cli.evaluate_cmd import evaluate_command
 from cli.trim_cmd import lpv_app, trim_command
 from guamtune.errors import GuamtuneInputError
 
@@ -27,6 +28,7 @@ app = typer.Typer(
 app.add_typer(guam_app, name="guam")
 app.add_typer(lpv_app, name="lpv")
 app.command("trim")(trim_command)
+app.command("evaluate")(evaluate_command)
 
 #: Packages whose versions ``guamtune info`` reports.
 REPORTED_PACKAGES = ("numpy", "numba", "scipy", "osqp", "pymoo")

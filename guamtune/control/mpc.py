@@ -19,7 +19,7 @@ held at or above the polynomial models' 550 RPM floor, as in trim.
 The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers: DAQP (dense active set,
 warm-started from the previous active set; the default, being the faster in ``bench/``) and OSQP, set up once and
 updated in place:
-its vectors every step, its matrices only when the scheduling parameter has moved by more than
+its vectors (and the trim it deviates from) every step, its matrices only when the scheduling parameter has moved by more than
 ``model_update_fps`` (or after ``model_update_max_steps`` steps), which spares OSQP's refactorisation on most
 steps.  Every solve is warm-started from the previous plan, shifted.  A failed or inaccurate solve falls back
 to that shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales
@@ -369,6 +369,45 @@ class MPCController:
                 u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
         return lo, hi, u_trim
 
+    def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
+        """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
+
+        The position and heading corrections of the outer loop are held; the reference's own velocity, heading
+        and heading rate are previewed (when the reference can: ``preview``), else held.  Velocities go to body
+        axes at the trim pitch, rotated by the heading change the reference makes over the horizon.
+        """
+        hp = self.cfg.hp
+        gains = self.cfg.outer_loop
+        if hasattr(self.reference, "preview"):
+            vel, psi_ref, psi_dot_ref = self.reference.preview(t_s, hp)
+        else:
+            vel = np.tile(ref.velocity_ned_ft_s, (hp, 1))
+            psi_ref, psi_dot_ref = np.full(hp, ref.psi_rad), np.full(hp, ref.psi_dot_rad_s)
+        c0, s0 = math.cos(psi), math.sin(psi)
+        corr_ned = np.array([c0 * cmd.velocity_heading_ft_s[0] - s0 * cmd.velocity_heading_ft_s[1],
+                             s0 * cmd.velocity_heading_ft_s[0] + c0 * cmd.velocity_heading_ft_s[1],
+                             cmd.velocity_heading_ft_s[2]]) - np.asarray(ref.velocity_ned_ft_s)
+        v_ned = vel + corr_ned
+        heading = psi + (psi_ref - ref.psi_rad)
+        ch, sh = np.cos(heading), np.sin(heading)
+        vx = ch * v_ned[:, 0] + sh * v_ned[:, 1]
+        vy = -sh * v_ned[:, 0] + ch * v_ned[:, 1]
+        vz = v_ned[:, 2]
+        psi_dot = np.clip(psi_dot_ref + (cmd.psi_dot_rad_s - ref.psi_dot_rad_s), -gains.max_heading_rate_rad_s,
+                          gains.max_heading_rate_rad_s)
+        phi = np.clip(np.arctan(vx * psi_dot / 32.17404855643044), -gains.max_bank_rad, gains.max_bank_rad)
+        th = x_trim[THETA]
+        cth, sth = math.cos(th), math.sin(th)
+        r = np.tile(x_trim, (hp, 1))
+        r[:, 0] = cth * vx - sth * vz
+        r[:, 1] = sth * vx + cth * vz
+        r[:, 4] = vy
+        r[:, 2] = psi_dot * np.sin(phi) * cth  # q
+        r[:, 5] = -psi_dot * sth  # p
+        r[:, 6] = psi_dot * np.cos(phi) * cth  # r
+        r[:, 7] = phi
+        return r
+
     def update(self, t_s: float, measurement) -> np.ndarray:
         cfg = self.cfg
         ref = self.reference.sample(t_s)
@@ -384,38 +423,34 @@ class MPCController:
                 or math.hypot(p[0] - self._model_p[0], p[1] - self._model_p[1]) > cfg.model_update_fps):
             self._update_model(vx, vz, t_s)
         self._model_age += 1
-        x_trim = self._interp(self.lpv.x_trim, *self._model_p)
-        u_trim = self._interp(self.lpv.u_trim, *self._model_p)
+        # the trim (the operating point of the deviation model) follows the commanded condition every step
+        x_trim = self._interp(self.lpv.x_trim, vx, vz)
+        u_trim = self._interp(self.lpv.u_trim, vx, vz)
         lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, t_s, u_trim)
-        # one-step model error, filtered (offset-free tracking)
+        # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
+        # model and trim, so a model update does not show up as a disturbance
         dx0 = x8 - x_trim
         if self.x_prev is not None:
-            err = dx0 - (self._Ad @ self.x_prev + self._Bd @ (self.u_prev - u_trim))
             a = cfg.disturbance_filter
-            self.d = a * self.d + (1.0 - a) * err
-        # references over the horizon (held): velocity in body axes at the trim attitude, turn rates and bank
-        r = x_trim + turn_state_offset(cmd.psi_dot_rad_s, cmd.phi_rad, x_trim[THETA])
-        cth, sth = math.cos(x_trim[THETA]), math.sin(x_trim[THETA])
-        r[0] = cth * vx - sth * vz
-        r[1] = sth * vx + cth * vz
-        r[4] = vy
+            self.d = a * self.d + (1.0 - a) * (x8 - self.x_prev)
+        r = self._references(t_s, ref, cmd, psi, x_trim)
         m = self._m
         du_prev = self.u_prev - u_trim
         free_dev = self.qp.free_response(m, dx0, du_prev, self.d)
-        q = self.qp.linear_term(m, free_dev + np.tile(x_trim - r, cfg.hp), du_prev)
+        q = self.qp.linear_term(m, free_dev + (x_trim[None, :] - r).ravel(), du_prev)
         # input rows: lo - u_prev <= cumsum(du) <= hi - u_prev ; attitude rows: |x_trim + free + M du| <= limit
         lim = math.radians(cfg.attitude_limit_deg)
         free_att = free_dev.reshape(cfg.hp, N_X)[:, [THETA, PHI]].T.ravel()
-        base_att = np.r_[np.full(cfg.hp, x_trim[THETA]), np.full(cfg.hp, x_trim[PHI])] + free_att
+        base_att = np.repeat(x_trim[[THETA, PHI]], cfg.hp) + free_att
         l_in = np.tile(lo - self.u_prev, cfg.hc)
         u_in = np.tile(hi - self.u_prev, cfg.hc)
         for f in self._active_faults(t_s):
             if f.stuck:
                 l_in[f.index::N_U] = 0.0
                 u_in[f.index::N_U] = 0.0
-        l_all = np.r_[l_in, -lim - base_att]
-        u_all = np.r_[u_in, lim - base_att]
-        warm = np.r_[self.plan[N_U:], np.zeros(N_U)]
+        l_all = np.concatenate((l_in, -lim - base_att))
+        u_all = np.concatenate((u_in, lim - base_att))
+        warm = np.concatenate((self.plan[N_U:], np.zeros(N_U)))
         t0 = time.perf_counter()
         sol, ok, iters, status = self.solver.solve(q, l_all, u_all, warm)
         self.stats.solve_time_s.append(time.perf_counter() - t0)
@@ -426,7 +461,7 @@ class MPCController:
             sol = warm
         self.plan = np.asarray(sol, dtype=float)
         u = np.clip(self.u_prev + self.plan[:N_U], lo, hi)
-        self.x_prev = dx0
+        self.x_prev = x_trim + self._Ad @ dx0 + self._Bd @ (u - u_trim)  # this step's prediction of the next state
         self.u_prev = u
         self.last_command = u
         return u

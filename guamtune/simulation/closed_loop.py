@@ -44,6 +44,12 @@ class SampledReference:
         k = min(int(round(t_s / self.ts)), len(self.psi) - 1)
         return ReferencePoint(self.pos[k], self.vel[k], float(self.psi[k]), float(self.psi_dot[k]))
 
+    def preview(self, t_s: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Velocity NED (n, 3), heading (n,) and heading rate (n,) at the next ``n`` samples after ``t_s``."""
+        k = int(round(t_s / self.ts))
+        idx = np.minimum(np.arange(k + 1, k + 1 + n), len(self.psi) - 1)
+        return self.vel[idx], self.psi[idx], self.psi_dot[idx]
+
 
 class PathMonitor:
     """The scenario's abort limits the plant does not check: distance to the reference path, minimum altitude."""

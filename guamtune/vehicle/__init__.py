@@ -7,19 +7,38 @@ import os
 from guamtune.vehicle.base import Vehicle, VehicleKernel
 from guamtune.vehicle.config import VehicleConfig
 
-AERO_MODELS = ("polynomial",)
+#: The aero models; a scenario may also ask for "auto" (see :func:`resolve_aero`).
+AERO_MODELS = ("polynomial", "buildup")
+
+
+def resolve_aero(aero: str, guam_data: str | os.PathLike[str] | None = None) -> str:
+    """The model ``aero`` names: "auto" is "polynomial" when a valid NASA database is found, else "buildup"."""
+    from guamtune.errors import GuamtuneInputError
+
+    if aero == "auto":
+        from guamtune.io.guam_data import guam_data_status
+
+        return "polynomial" if guam_data_status(guam_data).ok else "buildup"
+    if aero not in AERO_MODELS:
+        raise GuamtuneInputError(f"unknown aero model '{aero}' (available: auto, {', '.join(AERO_MODELS)}).")
+    return aero
 
 
 def load_vehicle(aero: str = "polynomial", guam_data: str | os.PathLike[str] | None = None) -> Vehicle:
-    """Return the vehicle model ``aero`` ("polynomial"); NASA data is read from ``guam_data`` or ``$GUAMTUNE_GUAM_DATA``."""
-    from guamtune.errors import GuamtuneInputError
+    """Return the vehicle model ``aero`` ("polynomial", "buildup" or "auto"); ``vehicle.aero`` says which it is.
 
-    if aero == "polynomial":
+    NASA's data for the polynomial model is read from ``guam_data`` or ``$GUAMTUNE_GUAM_DATA``; the buildup
+    model ships with guamtune.
+    """
+    name = resolve_aero(aero, guam_data)
+    if name == "polynomial":
         from guamtune.io.guam_data import load_guam_database
         from guamtune.vehicle.polynomial import PolynomialVehicle
 
         return PolynomialVehicle(load_guam_database(guam_data))
-    raise GuamtuneInputError(f"unknown aero model '{aero}' (available: {', '.join(AERO_MODELS)}).")
+    from guamtune.vehicle.buildup import BuildupVehicle
+
+    return BuildupVehicle()
 
 
-__all__ = ["Vehicle", "VehicleKernel", "VehicleConfig", "load_vehicle", "AERO_MODELS"]
+__all__ = ["Vehicle", "VehicleKernel", "VehicleConfig", "load_vehicle", "resolve_aero", "AERO_MODELS"]

@@ -1,0 +1,68 @@
+"""Writing the results of closed-loop flights: metrics as JSON, time histories as CSV."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import pandas as pd
+
+from guamtune.simulation.closed_loop import FlightResult
+from guamtune.vehicle.numbering import EFFECTOR_NAMES, PAPER_ROTOR_NAMES, SURFACE_NAMES
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    if isinstance(value, Mapping):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def write_json(path: str | os.PathLike[str], data: Any) -> None:
+    """Write ``data`` as JSON atomically (non-finite numbers become null)."""
+    p = Path(path)
+    tmp = p.with_suffix(p.suffix + f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(_json_safe(data), indent=2, sort_keys=False), encoding="utf-8")
+    os.replace(tmp, p)
+
+
+def history_frame(flight: FlightResult, trajectory, every: int = 10) -> pd.DataFrame:
+    """The flight's time history, every ``every``-th plant step, with the reference beside it."""
+    log = flight.log
+    idx = np.arange(0, len(log.time_s), every)
+    if idx[-1] != len(log.time_s) - 1:
+        idx = np.r_[idx, len(log.time_s) - 1]
+    t = log.time_s[idx]
+    ref = trajectory.evaluate(t)
+    cols: dict[str, np.ndarray] = {"time_s": t}
+    for j, n in enumerate(("north_ft", "east_ft", "down_ft")):
+        cols[n] = log.position_ned_ft[idx, j]
+        cols[f"ref_{n}"] = ref.position_ned_ft[:, j]
+    for j, n in enumerate(("vn_ft_s", "ve_ft_s", "vd_ft_s")):
+        cols[n] = log.velocity_ned_ft_s[idx, j]
+        cols[f"ref_{n}"] = ref.velocity_ned_ft_s[:, j]
+    for j, n in enumerate(("u_fps", "v_fps", "w_fps")):
+        cols[n] = log.velocity_body_ft_s[idx, j]
+    for j, n in enumerate(("phi_deg", "theta_deg", "psi_deg")):
+        cols[n] = np.degrees(log.euler_rad[idx, j])
+    cols["ref_psi_deg"] = np.degrees(ref.heading_rad)
+    for j, n in enumerate(("p_deg_s", "q_deg_s", "r_deg_s")):
+        cols[n] = np.degrees(log.rates_rad_s[idx, j])
+    for j, n in enumerate(EFFECTOR_NAMES):
+        cols[f"cmd_{n}" + ("_rad_s" if j < 9 else "_rad")] = log.commands[idx, j]
+    eff_names = [f"{n}_rad_s" for n in PAPER_ROTOR_NAMES] + [f"{n}_rad" for n in SURFACE_NAMES]
+    for j, n in enumerate(eff_names[: log.effectors.shape[1]]):
+        cols[f"actual_{n}"] = log.effectors[idx, j]
+    return pd.DataFrame(cols)

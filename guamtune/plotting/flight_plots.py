@@ -1,0 +1,127 @@
+"""The paper's figures of closed-loop flights: one or more controllers on one scenario, reference dashed."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from guamtune.plotting.style import plt
+from guamtune.simulation.closed_loop import FlightResult
+
+RPM = 60.0 / (2.0 * math.pi)
+G_FT_S2 = 9.80665 / 0.3048
+
+
+def _heading_frame(velocity_ned: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([c * velocity_ned[:, 0] + s * velocity_ned[:, 1], -s * velocity_ned[:, 0] + c * velocity_ned[:, 1],
+                     velocity_ned[:, 2]], axis=1)
+
+
+def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write the six figures of the paper for ``flights`` (same scenario) into ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    colors = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+    t_end = max(f.log.time_s[-1] for f in flights)
+    t_ref = np.linspace(0.0, t_end, 2000)
+    ref = trajectory.evaluate(t_ref)
+    title = flights[0].scenario
+    paths = []
+
+    # 1. 3D trajectory
+    fig = plt.figure(figsize=(9, 7))
+    ax = fig.add_subplot(projection="3d")
+    p = ref.position_ned_ft
+    ax.plot(p[:, 1], p[:, 0], -p[:, 2], "k--", lw=1.2, label="reference")
+    for f, c in zip(flights, colors):
+        q = f.log.position_ned_ft
+        ax.plot(q[:, 1], q[:, 0], -q[:, 2], color=c, lw=1.1,
+                label=f"{f.controller} (max path deviation {f.metrics['max_path_deviation_ft']:.1f} ft)")
+    ax.set_xlabel("east [ft]")
+    ax.set_ylabel("north [ft]")
+    ax.set_zlabel("altitude [ft]")
+    ax.set_title(f"{title}: trajectory")
+    ax.legend(loc="upper left")
+    paths.append(_save(fig, out / "trajectory_3d.png"))
+
+    # 2. translational (heading frame) and rotational velocities
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
+    vh_ref = _heading_frame(ref.velocity_ned_ft_s, ref.heading_rad)
+    labels = ["Vx (heading frame) [ft/s]", "Vy (heading frame) [ft/s]", "Vz (heading frame, down) [ft/s]"]
+    for j in range(3):
+        axes[0, j].plot(t_ref, vh_ref[:, j], "k--", lw=1.1, label="reference")
+        axes[0, j].set_title(labels[j])
+    rate_labels = ["roll rate p [deg/s]", "pitch rate q [deg/s]", "yaw rate r [deg/s]"]
+    for f, c in zip(flights, colors):
+        t = f.log.time_s
+        vh = _heading_frame(f.log.velocity_ned_ft_s, f.log.euler_rad[:, 2])
+        for j in range(3):
+            axes[0, j].plot(t, vh[:, j], color=c, lw=1.0, label=f.controller)
+            axes[1, j].plot(t, np.degrees(f.log.rates_rad_s[:, j]), color=c, lw=0.9, label=f.controller)
+    axes[1, 2].plot(t_ref, np.degrees(ref.heading_rate_rad_s), "k--", lw=1.1, label="reference heading rate")
+    for j in range(3):
+        axes[1, j].set_title(rate_labels[j])
+        axes[1, j].set_xlabel("time [s]")
+    axes[0, 0].legend()
+    axes[1, 2].legend()
+    fig.suptitle(f"{title}: translational and rotational velocities")
+    paths.append(_save(fig, out / "velocities.png"))
+
+    # 3. roll and pitch
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    speed = np.hypot(ref.velocity_ned_ft_s[:, 0], ref.velocity_ned_ft_s[:, 1])
+    axes[0].plot(t_ref, np.degrees(np.arctan(speed * ref.heading_rate_rad_s / G_FT_S2)), "k--", lw=1.1,
+                 label="coordinated-turn bank of the reference")
+    for f, c in zip(flights, colors):
+        axes[0].plot(f.log.time_s, np.degrees(f.log.euler_rad[:, 0]), color=c, lw=1.0, label=f.controller)
+        axes[1].plot(f.log.time_s, np.degrees(f.log.euler_rad[:, 1]), color=c, lw=1.0, label=f.controller)
+    for ax, name in zip(axes, ["roll phi [deg]", "pitch theta [deg]"]):
+        ax.axhline(30.0, color="0.5", lw=0.8, ls=":")
+        ax.axhline(-30.0, color="0.5", lw=0.8, ls=":", label="constraint +-30 deg")
+        ax.set_ylabel(name)
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend()
+    fig.suptitle(f"{title}: roll and pitch")
+    paths.append(_save(fig, out / "attitude.png"))
+
+    # 4. control surfaces and pusher
+    fig, axes = plt.subplots(5, 1, figsize=(10, 10), sharex=True)
+    names = ["flap [deg]", "aileron [deg]", "elevator [deg]", "rudder [deg]", "pusher N9 [RPM]"]
+    for f, c in zip(flights, colors):
+        cmd = f.log.commands
+        for j in range(4):
+            axes[j].plot(f.log.time_s, np.degrees(cmd[:, 9 + j]), color=c, lw=0.9, label=f.controller)
+        axes[4].plot(f.log.time_s, f.log.effectors[:, 8] * RPM, color=c, lw=0.9, label=f.controller)
+    for ax, name in zip(axes, names):
+        ax.set_ylabel(name, fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend()
+    fig.suptitle(f"{title}: control surfaces (commands) and pusher speed")
+    paths.append(_save(fig, out / "surfaces_pusher.png"))
+
+    # 5-6. front and rear rotors
+    for fname, rotors, row in (("rotors_front.png", (1, 3, 5, 7), "front"), ("rotors_rear.png", (2, 4, 6, 8), "rear")):
+        fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
+        for ax, n in zip(axes, rotors):
+            for f, c in zip(flights, colors):
+                ax.plot(f.log.time_s, f.log.effectors[:, n - 1] * RPM, color=c, lw=0.9, label=f"{f.controller} (actual)")
+                ax.plot(f.log.time_s, f.log.commands[:, n - 1] * RPM, color=c, lw=0.6, ls=":", alpha=0.8,
+                        label=f"{f.controller} (command)")
+            ax.set_ylabel(f"N{n} [RPM]")
+        axes[-1].set_xlabel("time [s]")
+        axes[0].legend(fontsize=7, ncol=2)
+        fig.suptitle(f"{title}: {row} rotors")
+        paths.append(_save(fig, out / fname))
+    return paths
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
