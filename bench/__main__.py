@@ -11,7 +11,7 @@ from pathlib import Path
 
 import bench.common  # noqa: F401  (one core: sets the thread counts before numpy is imported)
 
-SUITES = {"vehicle": "bench.bench_vehicle", "lpv": "bench.bench_lpv"}
+SUITES = {"vehicle": "bench.bench_vehicle", "lpv": "bench.bench_lpv", "closed_loop": "bench.bench_closed_loop"}
 
 
 def main() -> None:

@@ -15,6 +15,7 @@ from rich.text import Text
 
 from cli.guam import guam_app
 from cli.evaluate_cmd import evaluate_command
+from cli.optimize_cmd import optimize_command, plot_pareto_command
 from cli.trim_cmd import lpv_app, trim_command
 from guamtune.errors import GuamtuneInputError
 
@@ -29,6 +30,8 @@ app.add_typer(guam_app, name="guam")
 app.add_typer(lpv_app, name="lpv")
 app.command("trim")(trim_command)
 app.command("evaluate")(evaluate_command)
+app.command("optimize")(optimize_command)
+app.command("plot-pareto")(plot_pareto_command)
 
 #: Packages whose versions ``guamtune info`` reports.
 REPORTED_PACKAGES = ("numpy", "numba", "scipy", "osqp", "pymoo")
@@ -92,3 +95,7 @@ def main() -> None:
     except GuamtuneInputError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -43,7 +43,7 @@ from guamtune.control.tracking import lpv_state, turn_state_offset
 from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.trim.linearize import discretize
-from guamtune.trim.lpv import LPVModel, _weights
+from guamtune.trim.lpv import LPVModel, _weights, interpolate
 
 N_X, N_U = 8, 13
 THETA, PHI = 3, 7
@@ -332,10 +332,7 @@ class MPCController:
 
     # -- the model at p, with the faults the controller knows of ---------------------------------------------
     def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
-        out = np.zeros(arr.shape[3:])
-        for idx, wt in _weights(self.lpv.grid, u, w, 0.0):
-            out += wt * arr[idx]
-        return out
+        return interpolate(arr, _weights(self.lpv.grid, u, w, 0.0))
 
     def _active_faults(self, t_s: float):
         return [f for f in self.faults if t_s + 1e-9 >= f.start_time_s]

@@ -31,7 +31,7 @@ from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outpu
 from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.trim.linearize import discretize
-from guamtune.trim.lpv import LPVModel, _weights
+from guamtune.trim.lpv import LPVModel, _weights, interpolate
 
 #: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
@@ -41,7 +41,7 @@ INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
 class RSLQRDesign:
     """Design weights (relative, on normalised variables) and the sample time."""
 
-    sample_time_s: float = 0.02
+    sample_time_s: float = 0.05
     integral_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
     state_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     input_weights: tuple[float, ...] = (1.0,) * 13
@@ -143,12 +143,11 @@ class RSLQRController:
         self.xi = np.zeros(4)
         self.last_command = None
         self.effectiveness = np.ones(9)
+        self._bounds = {on: effector_bounds(on) for on in (False, True)}
+        self._xi_limit = np.asarray(gains.design.integral_limit)
 
     def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
-        out = np.zeros(arr.shape[3:])
-        for idx, wt in _weights(self.lpv.grid, u, w, 0.0):
-            out += wt * arr[idx]
-        return out
+        return interpolate(arr, _weights(self.lpv.grid, u, w, 0.0))
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
@@ -172,18 +171,18 @@ class RSLQRController:
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
         K = self._interp(self.gains.K, z[0], z[1])
-        x_trim = self._interp(self.lpv.x_trim, vx, vz)
-        u_trim = self._interp(self.lpv.u_trim, vx, vz)
+        at_cmd = _weights(self.lpv.grid, vx, vz, 0.0)
+        x_trim = interpolate(self.lpv.x_trim, at_cmd)
+        u_trim = interpolate(self.lpv.u_trim, at_cmd)
         x_ref = x_trim + turn_state_offset(cmd.psi_dot_rad_s, cmd.phi_rad, x_trim[3])
         x_ref[4] += vy  # sideways velocity command (hover and low speed)
         dx = x8 - x_ref
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
-        lo, hi = effector_bounds(vx < self.rotor_stop_fps)
-        self._monitor_rotors(np.asarray(measurement.effectors))
+        lo, hi = self._bounds[vx < self.rotor_stop_fps]
+        self._monitor_rotors(measurement.effectors)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)
-        lim = np.asarray(self.gains.design.integral_limit)
-        self.xi = np.clip(self.xi + self.sample_time_s * err, -lim, lim)
+        self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
         self.last_command = u
         return u

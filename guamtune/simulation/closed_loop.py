@@ -13,13 +13,12 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from guamtune.control.mpc import EffectorFaultModel, MPCController
 from guamtune.control.outer_loop import ReferencePoint
 from guamtune.control.rslqr import RSLQRController, design_rslqr
 from guamtune.control.specs import ControllerSpec
-from guamtune.metrics import FlightLog, compute_metrics
+from guamtune.metrics import FlightLog, compute_metrics, path_distance
 from guamtune.scenario.scenario import Scenario
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.simulation.plant import Plant
@@ -54,16 +53,22 @@ class SampledReference:
 class PathMonitor:
     """The scenario's abort limits the plant does not check: distance to the reference path, minimum altitude."""
 
-    def __init__(self, trajectory: Trajectory, max_path_deviation_ft: float, min_altitude_ft: float):
-        self.tree = cKDTree(trajectory.sample_path(spacing_ft=2.0))
+    def __init__(self, trajectory: Trajectory, max_path_deviation_ft: float, min_altitude_ft: float,
+                 path_check_period_s: float = 0.25):
+        self.path = path_distance(trajectory)
         self.max_dev, self.min_alt = max_path_deviation_ft, min_altitude_ft
+        self.period = path_check_period_s
+        self.next_check_s = 0.0
 
     def __call__(self, measurement) -> str | None:
         pos = measurement.position_ned_ft
         if -pos[2] < self.min_alt:
             return f"altitude below the abort limit of {self.min_alt:g} ft"
-        dist, _ = self.tree.query(pos)
-        if dist > self.max_dev + 2.0:  # the tree holds points 2 ft apart: within 1 ft of the true distance
+        if measurement.t_s < self.next_check_s:  # the path check is the costly one: a few times a second
+            return None
+        self.next_check_s = measurement.t_s + self.period
+        dist = float(self.path.distance(np.asarray(pos)[None, :])[0])
+        if dist > self.max_dev:
             return f"path deviation above the abort limit of {self.max_dev:g} ft"
         return None
 

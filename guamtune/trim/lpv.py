@@ -10,6 +10,7 @@ that changes with the vehicle, the grid, the trim schedule and the linearisation
 
 from __future__ import annotations
 
+import bisect
 import hashlib
 import json
 import os
@@ -69,21 +70,10 @@ class LPVModel:
 
     def at(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0) -> LinearModel:
         """The model interpolated at ``p``; outside the grid the nearest edge is used."""
-        weights = _weights(self.grid, u_fps, w_fps, turn_rate_rps)
-        A = np.zeros(self.A.shape[3:])
-        B = np.zeros(self.B.shape[3:])
-        C = np.zeros(self.C.shape[3:])
-        D = np.zeros(self.D.shape[3:])
-        x = np.zeros(self.x_trim.shape[3:])
-        u = np.zeros(self.u_trim.shape[3:])
-        for idx, wt in weights:
-            A += wt * self.A[idx]
-            B += wt * self.B[idx]
-            C += wt * self.C[idx]
-            D += wt * self.D[idx]
-            x += wt * self.x_trim[idx]
-            u += wt * self.u_trim[idx]
-        return LinearModel(A=A, B=B, C=C, D=D, x_trim=x, u_trim=u)
+        wts = _weights(self.grid, u_fps, w_fps, turn_rate_rps)
+        return LinearModel(A=interpolate(self.A, wts), B=interpolate(self.B, wts), C=interpolate(self.C, wts),
+                           D=interpolate(self.D, wts), x_trim=interpolate(self.x_trim, wts),
+                           u_trim=interpolate(self.u_trim, wts))
 
     def save(self, path: str | os.PathLike[str]) -> None:
         np.savez_compressed(
@@ -102,23 +92,33 @@ class LPVModel:
 
 
 def _axis_weights(axis: tuple[float, ...], value: float) -> list[tuple[int, float]]:
-    pts = np.asarray(axis)
-    if len(pts) == 1 or value <= pts[0]:
+    """Linear interpolation weights on one axis; outside it, the nearest edge."""
+    if len(axis) == 1 or value <= axis[0]:
         return [(0, 1.0)]
-    if value >= pts[-1]:
-        return [(len(pts) - 1, 1.0)]
-    i = int(np.searchsorted(pts, value, side="right") - 1)
-    t = (value - pts[i]) / (pts[i + 1] - pts[i])
+    if value >= axis[-1]:
+        return [(len(axis) - 1, 1.0)]
+    i = bisect.bisect_right(axis, value) - 1
+    t = (value - axis[i]) / (axis[i + 1] - axis[i])
     return [(i, 1.0 - t), (i + 1, t)]
 
 
 def _weights(grid: LPVGrid, u: float, w: float, turn: float) -> list[tuple[tuple[int, int, int], float]]:
+    """Multilinear weights of the grid points around ``(u, w, turn)`` (zero weights left out)."""
     out = []
     for iu, wu in _axis_weights(grid.u_fps, u):
         for iw, ww in _axis_weights(grid.w_fps, w):
             for it, wt in _axis_weights(grid.turn_rate_rps, turn):
                 if wu * ww * wt > 0.0:
                     out.append(((iu, iw, it), wu * ww * wt))
+    return out
+
+
+def interpolate(arr: np.ndarray, weights: list[tuple[tuple[int, int, int], float]]) -> np.ndarray:
+    """``sum weight * arr[index]`` over ``weights`` (from ``_weights``): the scheduled value of ``arr``."""
+    (idx, wt), *rest = weights
+    out = wt * arr[idx]
+    for idx, wt in rest:
+        out += wt * arr[idx]
     return out
 
 

@@ -1,0 +1,96 @@
+"""Closed-loop flights on the short scenario: both controllers fly it, within the constraints, and the runner's
+logs, metrics and abort handling are consistent with the physics and the scenario."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from guamtune.control.specs import load_controller
+from guamtune.scenario.scenario import load_scenario
+from guamtune.simulation.closed_loop import fly
+from guamtune.trim.lpv import load_or_build_lpv
+
+REPO = Path(__file__).resolve().parents[1]
+SHORT = REPO / "configs" / "scenarios" / "hover_to_60.yaml"
+
+
+@pytest.fixture(scope="module")
+def lpv(polynomial_vehicle):
+    return load_or_build_lpv(polynomial_vehicle)[0]
+
+
+@pytest.fixture(scope="module")
+def short():
+    return load_scenario(SHORT)
+
+
+@pytest.mark.parametrize("controller", ["rslqr", "mpc"])
+def test_controllers_fly_the_short_scenario(polynomial_vehicle, lpv, short, controller):
+    flight = fly(short, load_controller(controller), polynomial_vehicle, lpv)
+    m = flight.metrics
+    assert m["completed"] and not m["diverged"], m["stop_reason"]
+    assert m["constraints_satisfied"]
+    assert m["max_abs_roll_deg"] <= 30.0 and m["max_abs_pitch_deg"] <= 30.0
+    assert m["max_path_deviation_ft"] < 50.0
+    # the log ends where the scenario does and the reference was followed to its end point
+    assert flight.log.time_s[-1] == pytest.approx(short.duration_s)
+    end_ref = short.trajectory.evaluate(short.duration_s).position_ned_ft
+    assert np.linalg.norm(flight.log.position_ned_ft[-1] - end_ref) < 50.0
+    # effectors stayed inside their limits
+    eff = flight.log.effectors
+    assert np.all(eff[:, :8] <= 1600 * 2 * math.pi / 60 + 1e-9) and np.all(eff[:, 8] <= 2000 * 2 * math.pi / 60 + 1e-9)
+    assert np.all(np.abs(eff[:, 9:]) <= math.radians(30) + 1e-9)
+
+
+def test_rotor_fault_is_applied_and_flown(polynomial_vehicle, lpv, tmp_path):
+    """N7 at 50% from the start: the logged N7 turns at half its command, and the MPC still tracks."""
+    text = SHORT.read_text().replace("faults: []", "faults:\n  - {effector: N7, kind: scale, factor: 0.5, start_time_s: 0.0}")
+    assert "N7" in text
+    path = tmp_path / "short_n7.yaml"
+    path.write_text(text)
+    sc = load_scenario(path)
+    flight = fly(sc, load_controller("mpc"), polynomial_vehicle, lpv)
+    log = flight.log
+    # row i holds the output after the step that applied command row i-1 (ideal propulsors)
+    np.testing.assert_allclose(log.effectors[1:, 6], 0.5 * log.commands[:-1, 6], rtol=1e-12)
+    assert flight.metrics["completed"] and flight.metrics["max_path_deviation_ft"] < 60.0
+
+
+def test_abort_limit_stops_the_flight_with_its_reason(polynomial_vehicle, lpv, tmp_path):
+    text = SHORT.read_text()
+    import re
+
+    text = re.sub(r"max_path_deviation_ft: *[0-9.]+", "max_path_deviation_ft: 0.01", text)
+    path = tmp_path / "tight.yaml"
+    path.write_text(text)
+    flight = fly(load_scenario(path), load_controller("rslqr"), polynomial_vehicle, lpv)
+    assert not flight.metrics["completed"] and flight.metrics["diverged"]
+    assert "path deviation" in flight.metrics["stop_reason"]
+    assert flight.log.time_s[-1] < load_scenario(path).duration_s
+
+
+def test_evaluate_cli_writes_metrics_histories_and_figures(tmp_path, guam_data_dir):
+    out = tmp_path / "ev"
+    cmd = [sys.executable, "-m", "cli.main", "evaluate", "mpc", "--scenario", str(SHORT), "--baseline", "rslqr",
+           "--out", str(out), "--aero", "polynomial", "--guam-data", str(guam_data_dir)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    data = json.loads((out / "metrics.json").read_text())
+    per = data["scenarios"]["hover_to_60"]
+    assert set(per) == {"mpc", "rslqr"} and data["aero"] == "polynomial"
+    assert per["rslqr"]["completed"] and per["mpc"]["completed"]
+    for name in ("trajectory_3d", "velocities", "attitude", "surfaces_pusher", "rotors_front", "rotors_rear"):
+        assert (out / "hover_to_60" / f"{name}.png").stat().st_size > 10_000
+    hist = (out / "hover_to_60" / "history_mpc.csv").read_text().splitlines()
+    assert len(hist) > 100 and "ref_north_ft" in hist[0]
+    assert "max path deviation" in proc.stdout
+    # an existing results directory is not overwritten
+    again = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert again.returncode == 2 and "overwrite" in again.stderr and "Traceback" not in again.stderr
