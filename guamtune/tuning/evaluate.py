@@ -1,0 +1,90 @@
+"""The closed-loop evaluator of a search: a candidate's MPC parameters fly every scenario, and are scored.
+
+``FlightEvaluator`` is picklable and light: it carries scenario files, not flights.  In each worker process it
+loads the scenarios, the vehicle and the LPV model once (the LPV model from the disk cache, which
+``prepare`` fills in the main process before any worker starts) and keeps them for the next candidates.
+Parameters are the paper's names (``w_u``..``w_phi``, ``k_a``, ``k_ra``, ``k_r``, ``k_rr``, ``kx``, ``kp``,
+``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.mpc_config_from_mapping``); any the MPC
+does not know is an error of that candidate.
+"""
+
+from __future__ import annotations
+
+import os
+import traceback
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+from guamtune.control.mpc import mpc_config_from_mapping
+from guamtune.control.specs import ControllerSpec
+
+_WORKER: dict[Any, Any] = {}
+
+
+@dataclass(frozen=True)
+class FlightEvaluator:
+    """Fly candidates' MPC parameters on scenarios: ``scenarios`` holds ``(name, path)`` pairs."""
+
+    scenarios: tuple[tuple[str, str], ...]
+    aero: str | None = None
+    guam_data: str | None = None
+
+    def _state(self) -> dict[str, Any]:
+        """Scenarios, vehicles and LPV models of this process, loaded on first use."""
+        state = _WORKER.get(self)
+        if state is None:
+            from guamtune.scenario.scenario import load_scenario
+            from guamtune.trim.lpv import load_or_build_lpv
+            from guamtune.vehicle import load_vehicle
+
+            loaded = {name: load_scenario(path) for name, path in self.scenarios}
+            vehicles, lpvs, flights = {}, {}, {}
+            for name, sc in loaded.items():
+                aero = self.aero or sc.vehicle.aero
+                data = self.guam_data or (str(sc.vehicle.guam_data) if sc.vehicle.guam_data else None)
+                key = (aero, data)
+                if key not in vehicles:
+                    vehicles[key] = load_vehicle(aero=aero, guam_data=data)
+                veh = vehicles[key]
+                if veh.fingerprint not in lpvs:
+                    lpvs[veh.fingerprint] = load_or_build_lpv(veh)[0]
+                flights[name] = (sc, veh, lpvs[veh.fingerprint])
+            state = _WORKER[self] = {"flights": flights}
+        return state
+
+    def prepare(self) -> dict[str, str]:
+        """Load everything here (building and caching the LPV models), so that workers only read caches."""
+        flights = self._state()["flights"]
+        return {name: veh.aero for name, (_, veh, _) in flights.items()}
+
+    def __call__(self, params: Mapping[str, Any], scenario_names: Sequence[str]) -> dict[str, Any]:
+        from guamtune.errors import GuamtuneInputError
+        from guamtune.simulation.closed_loop import fly
+
+        try:
+            config = mpc_config_from_mapping(dict(params), "candidate parameters")
+        except GuamtuneInputError as exc:
+            return {"metrics": {}, "status": "error", "error": str(exc)}
+        spec = ControllerSpec(kind="mpc", name="candidate", config=config, source="search")
+        flights = self._state()["flights"]
+        metrics, status, errors, aero = {}, "ok", [], ""
+        for name in scenario_names:
+            sc, veh, lpv = flights[name]
+            aero = veh.aero
+            try:
+                m = fly(sc, spec, veh, lpv).metrics
+            except Exception as exc:  # a candidate that breaks the simulation is infeasible; the search goes on
+                return {"metrics": metrics, "status": "error", "aero": aero,
+                        "error": f"{name}: {type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}"}
+            metrics[name] = m
+            if not m.get("completed", False):
+                status = "diverged"
+                errors.append(f"{name}: {m.get('stop_reason', 'stopped')} at t={m.get('simulated_time_s', 0):.1f} s")
+        return {"metrics": metrics, "status": status, "error": "; ".join(errors), "aero": aero}
+
+
+def make_evaluator(bounds, scenarios: Sequence[Any] = ()) -> FlightEvaluator:
+    """The evaluator of a bounds file (its scenarios, by name and path); aero and data from the environment."""
+    pairs = tuple((s.name, str(s.path)) for s in bounds.scenarios)
+    return FlightEvaluator(scenarios=pairs, aero=os.environ.get("GUAMTUNE_AERO") or None,
+                           guam_data=os.environ.get("GUAMTUNE_GUAM_DATA") or None)
