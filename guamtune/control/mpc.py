@@ -13,7 +13,8 @@ with ``du = 0`` after the control horizon, ``s`` the paper's scale factors, ``u*
 ``d`` a filtered estimate of the one-step model error (the usual output-disturbance model that makes MPC
 offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_theta, w_v, w_p, w_r, w_phi]``;
 ``w^u = k_r`` for the nine propulsors and ``k_a`` for the four surfaces; ``w^du = k_rr`` for the propulsors and
-``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains.  While the lift rotors turn they are
+``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains (``ki``, an integral gain on the
+position error, is this project's extension, 0 by default).  While the lift rotors turn they are
 held at or above the polynomial models' 550 RPM floor, as in trim.
 
 The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers: DAQP (dense active set,
@@ -108,7 +109,7 @@ def mpc_config_from_mapping(data: Mapping[str, Any], source: str = "<mpc>") -> M
             if not isinstance(val, int) or isinstance(val, bool) or not lo <= val <= hi:
                 raise GuamtuneInputError(f"{where} must be an integer in [{lo}, {hi}], got {val!r}.")
             kw[key] = int(val)
-        elif key in ("kx", "kp"):
+        elif key in ("kx", "kp", "ki"):
             if not isinstance(val, (int, float)) or isinstance(val, bool) or val < 0:
                 raise GuamtuneInputError(f"{where} must be a non-negative number, got {val!r}.")
             outer[key] = float(val)
@@ -322,6 +323,7 @@ class MPCController:
         self.u_prev: np.ndarray | None = None
         self.x_prev: np.ndarray | None = None
         self.d = np.zeros(N_X)
+        self.position_integral = np.zeros(3)
         self.last_command: np.ndarray | None = None
 
     def reset(self, measurement) -> None:
@@ -410,7 +412,8 @@ class MPCController:
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad)
         psi = float(measurement.euler_rad[2])
-        cmd = outer_loop(cfg.outer_loop, measurement.position_ned_ft, psi, ref)
+        cmd = outer_loop(cfg.outer_loop, measurement.position_ned_ft, psi, ref, self.position_integral,
+                         self.sample_time_s)
         vx, vy, vz = cmd.velocity_heading_ft_s
         if self.u_prev is None:
             self.reset(measurement)

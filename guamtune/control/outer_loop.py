@@ -1,7 +1,8 @@
 """The outer loop both controllers share: position error to velocity command, heading error to heading rate.
 
 Commands are in the heading frame (x along the current heading, z down): the velocity command is the
-reference velocity plus ``kx`` times the position error (each correction limited), the heading-rate
+reference velocity plus ``kx`` times the position error, plus ``ki`` times its integral (an extension of the
+paper's outer loop, 0 by default: the paper's is proportional; each correction limited), the heading-rate
 command the reference heading rate plus ``kp`` times the heading error, and the bank reference is that of
 a coordinated turn at the commanded speed and heading rate, ``tan(phi) = V psi_dot / g``.
 """
@@ -37,6 +38,8 @@ class OuterLoopGains:
 
     kx: float = 0.1
     kp: float = 0.1
+    ki: float = 0.0
+    max_integral_ft: float = 200.0
     max_horizontal_correction_ft_s: float = 20.0
     max_vertical_correction_ft_s: float = 5.0
     max_heading_rate_rad_s: float = math.radians(10.0)
@@ -62,10 +65,19 @@ def heading_rotation(psi: float) -> np.ndarray:
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: float, ref: ReferencePoint) -> InnerLoopCommand:
-    """The inner-loop command for the vehicle at ``position_ned_ft`` heading ``psi_rad``."""
+def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: float, ref: ReferencePoint,
+               integral_ft_s: np.ndarray | None = None, dt_s: float = 0.0) -> InnerLoopCommand:
+    """The inner-loop command for the vehicle at ``position_ned_ft`` heading ``psi_rad``.
+
+    ``integral_ft_s`` (3,), the running integral of the position error, is updated in place by ``dt_s``
+    when ``ki`` is not zero.
+    """
     err = np.asarray(ref.position_ned_ft) - np.asarray(position_ned_ft)
     corr = gains.kx * err
+    if gains.ki > 0.0 and integral_ft_s is not None:
+        integral_ft_s += err * dt_s
+        np.clip(integral_ft_s, -gains.max_integral_ft, gains.max_integral_ft, out=integral_ft_s)
+        corr = corr + gains.ki * integral_ft_s
     h = math.hypot(corr[0], corr[1])
     if h > gains.max_horizontal_correction_ft_s:
         corr[:2] *= gains.max_horizontal_correction_ft_s / h

@@ -143,6 +143,7 @@ class RSLQRController:
         self.xi = np.zeros(4)
         self.last_command = None
         self.effectiveness = np.ones(9)
+        self.position_integral = np.zeros(3)
         self._bounds = {on: effector_bounds(on) for on in (False, True)}
         self._xi_limit = np.asarray(gains.design.integral_limit)
 
@@ -166,7 +167,8 @@ class RSLQRController:
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad)
         psi = float(measurement.euler_rad[2])
-        cmd = outer_loop(self.gains.design.outer_loop, measurement.position_ned_ft, psi, ref)
+        cmd = outer_loop(self.gains.design.outer_loop, measurement.position_ned_ft, psi, ref, self.position_integral,
+                         self.sample_time_s)
         z = tracked_outputs(x8)
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
