@@ -63,7 +63,7 @@ def lpv_build(
     """Trim and linearise over the default grid (0-220 ft/s, five climb rates); cached by key."""
     import shutil
 
-    from guamtune.trim.lpv import LPVGrid, build_lpv, default_cache_dir, load_or_build_lpv
+    from guamtune.trim.lpv import LPVGrid, build_lpv, load_or_build_lpv
 
     vehicle = load_vehicle_announced(aero, guam_data)
     grid = LPVGrid()

@@ -32,7 +32,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -40,7 +39,7 @@ import scipy.sparse as sp
 
 from guamtune.control.limits import effector_bounds
 from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
-from guamtune.control.tracking import lpv_state, turn_state_offset
+from guamtune.control.tracking import lpv_state
 from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.trim.linearize import discretize
@@ -132,24 +131,6 @@ def mpc_config_from_mapping(data: Mapping[str, Any], source: str = "<mpc>") -> M
     if outer:
         kw["outer_loop"] = OuterLoopGains(**{**OuterLoopGains().__dict__, **outer})
     return MPCConfig(**kw)
-
-
-def load_mpc_config(path: str | Path) -> MPCConfig:
-    import yaml
-
-    p = Path(path)
-    if not p.is_file():
-        raise GuamtuneInputError(f"{p}: file not found.")
-    try:
-        data = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise GuamtuneInputError(f"{p}: not valid YAML ({exc}).") from None
-    if not isinstance(data, Mapping):
-        raise GuamtuneInputError(f"{p}: the top level must be a mapping.")
-    body = data.get("mpc", data)
-    if not isinstance(body, Mapping):
-        raise GuamtuneInputError(f"{p}: key 'mpc' must be a mapping.")
-    return mpc_config_from_mapping({k: v for k, v in body.items() if k not in ("controller", "description")}, str(p))
 
 
 @dataclass(frozen=True)

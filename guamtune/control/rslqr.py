@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -87,22 +86,6 @@ def outer_loop_from_mapping(data: Any, where: str) -> OuterLoopGains:
             raise GuamtuneInputError(f"{where}.{key} must be a non-negative number, got {val!r}.")
         kw[key] = math.radians(val) if key.endswith("_rad") or key.endswith("_rad_s") else float(val)
     return OuterLoopGains(**kw)
-
-
-def load_rslqr_design(path: str | Path) -> RSLQRDesign:
-    import yaml
-
-    p = Path(path)
-    if not p.is_file():
-        raise GuamtuneInputError(f"{p}: file not found.")
-    try:
-        data = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise GuamtuneInputError(f"{p}: not valid YAML ({exc}).") from None
-    if not isinstance(data, Mapping):
-        raise GuamtuneInputError(f"{p}: the top level must be a mapping.")
-    body = data.get("rslqr", data)
-    return RSLQRDesign.from_mapping({k: v for k, v in body.items() if k not in ("controller", "description")}, str(p))
 
 
 @dataclass(frozen=True)
