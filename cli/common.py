@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Iterator, Optional
@@ -20,7 +21,10 @@ GuamDataOption = Annotated[
 
 
 def console(stderr: bool = False) -> Console:
-    return Console(highlight=False, soft_wrap=True, stderr=stderr)
+    """A rich console; when the output is not a terminal (a file, a pipe, CI), wide enough for the tables."""
+    stream = sys.stderr if stderr else sys.stdout
+    width = None if stream.isatty() else 200
+    return Console(highlight=False, soft_wrap=True, stderr=stderr, width=width)
 
 
 def load_vehicle_announced(aero: str, guam_data: Optional[Path]):

@@ -1,0 +1,138 @@
+"""``guamtune optimize`` (NSGA-II search of MPC parameters) and ``guamtune plot-pareto``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.table import Table
+
+from cli.common import console, progress_bar
+
+def _make_evaluator(bounds):
+    """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``, ``scenarios``
+    the loaded scenarios of ``bounds.scenarios``), prepared here (vehicle, LPV cache) before workers start."""
+    from guamtune.scenario import load_scenario
+    from guamtune.tuning.evaluate import make_evaluator
+
+    evaluator = make_evaluator(bounds, tuple(load_scenario(s.path) for s in bounds.scenarios))
+    prepare = getattr(evaluator, "prepare", None)
+    if callable(prepare):
+        with progress_bar("vehicle and LPV model") as bar:
+            bar.add_task("loading (the LPV model is built and cached the first time)", total=None, note="")
+            aero = prepare()
+        console(stderr=True).print("vehicle: " + ", ".join(f"aero model '{a}' on {n}" for n, a in aero.items()))
+    return evaluator
+
+
+def optimize_command(
+    bounds_file: Annotated[Path, typer.Option("--bounds", help="Bounds YAML: variables, objectives, constraints, "
+                                                               "search size, scenarios.")],
+    out: Annotated[Path, typer.Option("--out", help="Search directory (history, front, controllers, figures).")],
+    scenario: Annotated[Optional[list[Path]], typer.Option(
+        "--scenario", help="Scenario YAML to fly instead of the bounds file's list (repeat for several).")] = None,
+    add_scenario: Annotated[Optional[list[Path]], typer.Option(
+        "--add-scenario", help="Scenario YAML to fly besides the bounds file's (repeat); constraints with "
+                               "'scenario: all' apply to it.")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the search in --out; finished evaluations "
+                                                          "are not repeated.")] = False,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace the search in --out.")] = False,
+    jobs: Annotated[int, typer.Option("--jobs", help="Parallel evaluations on this machine (joblib, loky).")] = 1,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="Dask scheduler address (tcp://HOST:PORT): evaluate on its cluster.")] = None,
+    searches: Annotated[int, typer.Option("--searches", help="Independent searches (seeds seed..seed+K-1) run "
+                                                             "side by side; their fronts are merged.")] = 1,
+    generations: Annotated[Optional[int], typer.Option("--generations", help="Override the bounds' generations "
+                                                                             "(a resumed search may be extended).")] = None,
+    population: Annotated[Optional[int], typer.Option("--population", help="Override the bounds' population.")] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", help="Override the bounds' seed.")] = None,
+) -> None:
+    """Tune the MPC by NSGA-II: every candidate flies the scenarios; write the Pareto front and chosen controllers.
+
+    Objectives and constraints name scenarios by their 'name'; --scenario replaces the bounds' scenarios, --add-scenario adds.
+    Every finished evaluation is in OUT/history.csv at once: continue an interrupted search with the same command and --resume.
+    """
+    from guamtune.errors import GuamtuneInputError
+    from guamtune.tuning import RunOptions, TuningCallback, TuningError, load_bounds, optimize
+
+    if scheduler and jobs != 1:
+        raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
+    bounds = load_bounds(bounds_file, scenarios=scenario or None, add_scenarios=add_scenario or ())
+    bounds = bounds.with_search(population=population, generations=generations, seed=seed)
+    evaluator = _make_evaluator(bounds)
+    names = [o.name for o in bounds.objectives]
+    err = console(stderr=True)
+    err.print(f"search '{bounds.name}': {len(bounds.variables)} variables, objectives {', '.join(names)}; "
+              f"scenarios {', '.join(bounds.scenario_names)}; {searches} x population {bounds.population} x "
+              f"{bounds.generations} generations (seed {bounds.seed})")
+
+    class Progress(TuningCallback):
+        def __init__(self, bar, task) -> None:
+            self.bar, self.task, self.failed, self.note = bar, task, 0, ""
+
+        def evaluation_finished(self, record, replayed) -> None:
+            self.failed += record.status != "ok"
+            self.bar.update(self.task, advance=1, note=f"{self.note}failed {self.failed}")
+
+        def generation_finished(self, stats) -> None:
+            best = (" ".join(f"{o.name} {o.metric_value(stats.best[o.name]):.4g}" for o in bounds.objectives)
+                    if stats.best else "no feasible run yet")
+            self.note = f"HV {stats.hypervolume:.4g} | best {best} | "
+            self.bar.update(self.task, description=f"generation {stats.generation + 1}/{stats.generations}",
+                            completed=stats.evaluations_done, note=f"{self.note}failed {self.failed}")
+
+    total = searches * bounds.population * bounds.generations
+    options = RunOptions(out, searches=searches, jobs=jobs, scheduler=scheduler, resume=resume, overwrite=overwrite)
+    try:
+        with progress_bar("evaluations") as bar:
+            task = bar.add_task(f"generation 1/{bounds.generations}", total=total, note="")
+            result = optimize(bounds, evaluator, options, callbacks=[Progress(bar, task)])
+    except TuningError as exc:
+        err.print(f"error: the search failed: {exc}")
+        raise typer.Exit(1)
+    except KeyboardInterrupt:
+        err.print(f"interrupted: the finished evaluations are in {out / 'history.csv'}; continue with --resume.")
+        raise typer.Exit(130)
+    _report(result, bounds)
+    if not result.controllers:
+        err.print("error: no feasible controller was found (every run failed or violated a constraint).")
+        raise typer.Exit(1)
+
+
+def _report(result, bounds) -> None:
+    con = console()
+    table = Table(title=f"chosen controllers ({len(result.front)} on the front)")
+    table.add_column("controller")
+    table.add_column("eval_id")
+    for o in bounds.objectives:
+        table.add_column(f"{o.name}\n{o.metric}@{o.scenario}", justify="right")
+    table.add_column("file")
+    for label, path in result.controllers.items():
+        row = result.front[result.front["eval_id"] == result.chosen[label]].iloc[0]
+        values = [f"{o.metric_value(row[f'obj.{o.name}']):.4g}" for o in bounds.objectives]
+        table.add_row(label, result.chosen[label], *values, str(path))
+    con.print(table)
+    hv = result.generations[-1].hypervolume if result.generations else 0.0
+    con.print(f"{result.evaluated} evaluated, {result.replayed} from the history, {result.failed} failed; "
+              f"hypervolume {hv:.4g}; {result.wall_time_s:.1f} s on {result.backend}"
+              + (f"; aero model {', '.join(result.aero)}" if result.aero else ""))
+    con.print(f"results: {result.out_dir}")
+
+
+def plot_pareto_command(
+    directory: Annotated[Path, typer.Argument(help="A search directory (finished or running).")],
+    objectives: Annotated[Optional[str], typer.Option(
+        "--objectives", help="Two or three objective names, comma-separated: one 2D or 3D front.")] = None,
+    out: Annotated[Optional[Path], typer.Option("--out", help="The front figure's file (with --objectives).")] = None,
+) -> None:
+    """Pareto-front figures of a search: all evaluations faint, the front bold, the chosen controllers labelled."""
+    from guamtune.errors import GuamtuneInputError
+    from guamtune.plotting.pareto import plot_pareto
+
+    names = [n.strip() for n in objectives.split(",") if n.strip()] if objectives else None
+    if out is not None and not names:
+        raise GuamtuneInputError("--out names the figure of --objectives: give both (without them every figure "
+                                 "goes to DIR/figures).")
+    for path in plot_pareto(directory, names, out):
+        console().print(str(path))

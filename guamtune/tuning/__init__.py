@@ -1,0 +1,46 @@
+"""Multi-objective tuning of MPC parameters by NSGA-II (the paper's "Tuning of MPC Parameters").
+
+``load_bounds`` reads what is tuned and how it is scored; ``optimize`` runs (or resumes) the searches with
+an evaluator, a picklable ``evaluator(params, scenario_names) -> {"metrics", "status", "error"}`` (see
+``guamtune.tuning.evaluation``), and writes history, front, controllers, summary and figures to a directory.
+The command line builds its evaluator with ``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``
+(``bounds``: the ``TuningBounds``; ``scenarios``: the loaded ``Scenario`` objects, in the bounds' order).
+"""
+
+from guamtune.tuning.bounds import METRIC_NAMES, Constraint, Objective, TuningBounds, Variable, load_bounds
+from guamtune.tuning.engine import GenerationStats, RunOptions, TuningCallback, TuningError, TuningResult, optimize
+from guamtune.tuning.evaluation import Evaluator, Outcome, evaluate_candidate, make_backend
+from guamtune.tuning.history import EvaluationRecord
+from guamtune.tuning.problem import FAIL_F, FAIL_G, IntegerRepair, Score, TuningProblem, score
+from guamtune.tuning.results import choose, history_frame, pareto_front
+from guamtune.tuning.rundir import RunSpec
+
+__all__ = [
+    "METRIC_NAMES",
+    "Constraint",
+    "Objective",
+    "TuningBounds",
+    "Variable",
+    "load_bounds",
+    "GenerationStats",
+    "RunOptions",
+    "TuningCallback",
+    "TuningError",
+    "TuningResult",
+    "optimize",
+    "Evaluator",
+    "Outcome",
+    "evaluate_candidate",
+    "make_backend",
+    "EvaluationRecord",
+    "FAIL_F",
+    "FAIL_G",
+    "IntegerRepair",
+    "Score",
+    "TuningProblem",
+    "score",
+    "choose",
+    "history_frame",
+    "pareto_front",
+    "RunSpec",
+]

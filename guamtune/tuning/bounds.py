@@ -1,0 +1,403 @@
+"""The bounds file of a search (YAML, strictly validated): what is tuned, within what, scored how.
+
+Keys (see ``configs/bounds/*.yaml`` for commented examples)::
+
+    name, description
+    scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
+    variables:   {param: {lower, upper, scale: linear|log (default linear), integer: bool (default false)}}
+    fixed:       {param: value}   (numbers, text or lists of numbers; passed to the evaluator as they are)
+    objectives:  [{name, metric, scenario, reference (> 0), sense: minimise|maximise (default minimise)}]
+    constraints: [{name, metric, scenario (a name or "all", default all), max | min, scale (> 0, default 1)}]
+    population, generations, seed, hypervolume_reference (default 2.0)
+
+An objective is ``metric / reference`` (negated when maximised): objectives of different units become
+comparable numbers near 1 at the reference.  A constraint ``metric <= max`` is satisfied when
+``(metric - max) / scale <= 0`` (``min`` likewise); ``scenario: all`` makes one constraint per scenario.
+The built-in constraint ``no_divergence`` makes every run that diverged or failed infeasible.
+
+Parameter names are the evaluator's (the paper's MPC names w_u..w_phi, k_a, k_ra, k_r, k_rr, kx, kp, hp, hc,
+or anything else it accepts): the engine does not interpret them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.scenario._yaml import REQUIRED, Document, Section, describe
+
+SCALES = ("linear", "log")
+SENSES = {"minimise": 1.0, "minimize": 1.0, "maximise": -1.0, "maximize": -1.0}
+ALL_SCENARIOS = "all"
+#: The constraint every search has: a run that diverged or failed is infeasible.
+NO_DIVERGENCE = "no_divergence"
+NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+TOP_KEYS = ("name", "description", "scenarios", "variables", "fixed", "objectives", "constraints", "population",
+            "generations", "seed", "hypervolume_reference")
+
+#: The numeric metrics of ``guamtune.metrics.compute_metrics`` a search may use (booleans count 0/1);
+#: ``solver_*`` statistics are accepted too (their keys depend on the controller).
+METRIC_NAMES = frozenset({
+    "max_path_deviation_ft", "rms_path_deviation_ft", "max_position_error_ft", "rms_position_error_ft",
+    "final_position_error_ft", "rms_velocity_error_ft_s", "max_velocity_error_ft_s", "rms_along_track_error_ft",
+    "rms_cross_track_error_ft", "max_cross_track_error_ft", "rms_altitude_error_ft", "max_altitude_error_ft",
+    "rms_heading_error_deg", "max_heading_error_deg",
+    "rms_roll_error_deg", "rms_roll_rate_deg_s", "rms_pitch_rate_deg_s", "rms_heading_rate_error_deg_s",
+    "max_abs_roll_deg", "max_abs_pitch_deg",
+    "control_effort_rms", "rotor_effort_rms", "pusher_effort_rms", "surface_effort_rms",
+    "control_rate_rms", "rotor_rate_rms", "pusher_rate_rms", "surface_rate_rms",
+    "rms_specific_force_deviation_g", "max_specific_force_deviation_g", "rms_jerk_g_s", "max_jerk_g_s",
+    "longitudinal_manoeuvre_time_s", "lateral_manoeuvre_time_s", "lateral_error_in_longitudinal_rms_ft",
+    "lateral_error_in_longitudinal_max_ft", "roll_error_in_longitudinal_rms_deg",
+    "longitudinal_error_in_lateral_rms_ft", "longitudinal_error_in_lateral_max_ft",
+    "pitch_rate_in_lateral_rms_deg_s",
+    "attitude_violation_time_s", "attitude_violation_count", "attitude_violation_max_deg",
+    "command_limit_violation_time_s", "command_limit_violation_fraction", "constraints_satisfied",
+    "saturation_time_fraction", "most_saturated_effector_fraction",
+    "energy_estimate_kwh", "mean_power_kw",
+    "diverged", "completed", "simulated_time_s", "wall_time_s", "realtime_factor", "n_samples",
+    "n_nonfinite_samples",
+})
+SOLVER_PREFIX = "solver_"
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A decision variable: searched in ``[lower, upper]``, as ``log10`` of the value when ``scale`` is log."""
+
+    name: str
+    lower: float
+    upper: float
+    scale: str = "linear"
+    integer: bool = False
+
+    def encode(self, value: float) -> float:
+        """The search coordinate of a value."""
+        return math.log10(value) if self.scale == "log" else float(value)
+
+    def decode(self, x: float) -> float | int:
+        """The value of a search coordinate, within the bounds (an ``int`` for an integer variable)."""
+        value = min(max(10.0 ** x if self.scale == "log" else float(x), self.lower), self.upper)
+        return int(round(value)) if self.integer else value
+
+    @property
+    def search_bounds(self) -> tuple[float, float]:
+        return self.encode(self.lower), self.encode(self.upper)
+
+
+@dataclass(frozen=True)
+class Objective:
+    """``sense * metric / reference`` of one scenario's run, minimised."""
+
+    name: str
+    metric: str
+    scenario: str
+    reference: float
+    sense: str = "minimise"
+
+    @property
+    def sign(self) -> float:
+        return SENSES[self.sense]
+
+    def value(self, metric_value: float) -> float:
+        return self.sign * metric_value / self.reference
+
+    def metric_value(self, value: float) -> float:
+        """The metric of an objective value (for tables and figures in the metric's units)."""
+        return self.sign * value * self.reference
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """``metric <= upper`` and/or ``metric >= lower`` on one scenario or on all of them."""
+
+    name: str
+    metric: str
+    scenario: str = ALL_SCENARIOS
+    upper: float | None = None
+    lower: float | None = None
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class ConstraintTerm:
+    """One column of the constraint vector G: ``(metric - bound) / scale`` (sign flipped for a lower bound)."""
+
+    label: str
+    metric: str
+    scenario: str
+    bound: float
+    sign: float
+    scale: float
+
+    def g(self, metric_value: float) -> float:
+        return self.sign * (metric_value - self.bound) / self.scale
+
+
+@dataclass(frozen=True)
+class ScenarioFile:
+    """A scenario the candidates fly: its name (the file's ``name`` key), file and content hash."""
+
+    name: str
+    path: Path
+    sha256: str
+
+
+@dataclass(frozen=True)
+class TuningBounds:
+    """A validated bounds file, with the scenarios it is scored on (picklable; treat ``fixed`` as read-only)."""
+
+    path: Path
+    name: str
+    description: str
+    variables: tuple[Variable, ...]
+    fixed: Mapping[str, Any]
+    objectives: tuple[Objective, ...]
+    constraints: tuple[Constraint, ...]
+    scenarios: tuple[ScenarioFile, ...]
+    population: int
+    generations: int
+    seed: int
+    hypervolume_reference: float = 2.0
+
+    @property
+    def scenario_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.scenarios)
+
+    @property
+    def constraint_terms(self) -> tuple[ConstraintTerm, ...]:
+        """The columns of G besides ``no_divergence``: each constraint on each scenario it applies to."""
+        terms = []
+        for c in self.constraints:
+            names = self.scenario_names if c.scenario == ALL_SCENARIOS else (c.scenario,)
+            for s in names:
+                label = f"{c.name}@{s}" if c.scenario == ALL_SCENARIOS else c.name
+                if c.upper is not None:
+                    terms.append(ConstraintTerm(label + ("" if c.lower is None else ":max"), c.metric, s, c.upper,
+                                                1.0, c.scale))
+                if c.lower is not None:
+                    terms.append(ConstraintTerm(label + ("" if c.upper is None else ":min"), c.metric, s, c.lower,
+                                                -1.0, c.scale))
+        return tuple(terms)
+
+    @property
+    def constraint_labels(self) -> tuple[str, ...]:
+        """The names of the columns of G, ``no_divergence`` last."""
+        return tuple(t.label for t in self.constraint_terms) + (NO_DIVERGENCE,)
+
+    def decode(self, x: Sequence[float]) -> dict[str, Any]:
+        """The evaluator's parameters of a decision vector: the fixed ones and the decoded variables."""
+        return {**self.fixed, **{v.name: v.decode(xi) for v, xi in zip(self.variables, x)}}
+
+    def with_search(self, population: int | None = None, generations: int | None = None,
+                    seed: int | None = None) -> "TuningBounds":
+        """These bounds with the search's size or seed replaced (command-line overrides)."""
+        for what, value, lo in (("population", population, 2), ("generations", generations, 1), ("seed", seed, 0)):
+            if value is not None and value < lo:
+                raise GuamtuneInputError(f"--{what} must be at least {lo}, got {value}.")
+        return replace(self, population=self.population if population is None else population,
+                       generations=self.generations if generations is None else generations,
+                       seed=self.seed if seed is None else seed)
+
+    def fingerprint(self) -> dict[str, Any]:
+        """What makes a search what it is (all but its length): a resumed search must have the same."""
+        return {
+            "variables": [vars(v) for v in self.variables],
+            "fixed": dict(self.fixed),
+            "objectives": [vars(o) for o in self.objectives],
+            "constraints": [vars(c) for c in self.constraints],
+            "scenarios": {s.name: s.sha256 for s in self.scenarios},
+            "population": self.population,
+            "seed": self.seed,
+        }
+
+
+def load_bounds(
+    path: str | Path,
+    scenarios: Sequence[str | Path] | None = None,
+    add_scenarios: Sequence[str | Path] = (),
+) -> TuningBounds:
+    """Read and validate a bounds file; ``scenarios`` replaces its scenario list, ``add_scenarios`` extends it.
+
+    Every mistake raises ``GuamtuneInputError`` naming the file and the key path.
+    """
+    doc = Document(path, "bounds")
+    root = doc.root()
+    name = root.text("name", Path(path).stem)
+    description = root.text("description", "")
+    files = _scenario_files(root, scenarios, add_scenarios)
+    variables = _variables(root)
+    fixed = _fixed(root, {v.name for v in variables})
+    known = {f.name for f in files}
+    replaced = " (--scenario replaced the file's list)" if scenarios is not None else ""
+    objectives = _objectives(root, known, replaced)
+    constraints = _constraints(root, known, replaced)
+    population = root.integer("population", lo=2, hi=100000)
+    generations = root.integer("generations", lo=1, hi=100000)
+    seed = root.integer("seed", 1, lo=0, hi=2**32 - 1)
+    hv_ref = root.number("hypervolume_reference", 2.0, lo=0.0, lo_open=True)
+    root.done(TOP_KEYS)
+    return TuningBounds(Path(path), name, description, variables, fixed, objectives, constraints, files, population,
+                        generations, seed, hv_ref)
+
+
+def _identifier(sec: Section, key: str, value: Any) -> str:
+    if not isinstance(value, str) or not NAME.match(value):
+        sec.fail(key, f"must be a name of letters, digits and underscores, got {describe(value)}")
+    return value
+
+
+def _boolean(sec: Section, key: str, default: bool) -> bool:
+    given, value = sec._get(key, default)
+    if given and not isinstance(value, bool):
+        sec.fail(key, f"must be true or false, got {describe(value)}")
+    return value
+
+
+def _scenario_files(root: Section, override: Sequence[str | Path] | None,
+                    extra: Sequence[str | Path]) -> tuple[ScenarioFile, ...]:
+    from guamtune.scenario import load_scenario
+
+    doc = root.doc
+    if override is None:
+        _, entries = root._get("scenarios", REQUIRED)
+        if not isinstance(entries, list) or not entries:
+            root.fail("scenarios", f"must be a non-empty list of scenario files, got {describe(entries)}")
+        paths = []
+        for i, entry in enumerate(entries):
+            if not isinstance(entry, str):
+                root.fail(f"scenarios[{i}]", f"must be the path of a scenario file, got {describe(entry)}")
+            p = doc.resolve(entry)
+            if not p.is_file():
+                root.fail(f"scenarios[{i}]", f"no such scenario file {p}")
+            paths.append(p)
+    else:
+        root._get("scenarios", None)  # replaced: not read
+        paths = [Path(p) for p in override]
+    paths += [Path(p) for p in extra]
+    if not paths:
+        raise GuamtuneInputError(f"{doc.file}: no scenario to fly (--scenario was given no file).")
+    out: list[ScenarioFile] = []
+    for p in paths:
+        if not p.is_file():
+            raise GuamtuneInputError(f"{p}: no such scenario file.")
+        scenario = load_scenario(p)
+        if any(f.name == scenario.name for f in out):
+            other = next(f.path for f in out if f.name == scenario.name)
+            raise GuamtuneInputError(f"{p}: scenario name '{scenario.name}' is also that of {other}: "
+                                     "the scenarios of a search must have different names.")
+        out.append(ScenarioFile(scenario.name, p.resolve(), hashlib.sha256(p.read_bytes()).hexdigest()))
+    return tuple(out)
+
+
+def _variables(root: Section) -> tuple[Variable, ...]:
+    sec = root.section("variables", required=True)
+    if not sec.mapping:
+        root.fail("variables", "must name at least one variable")
+    out = []
+    for name in list(sec.mapping):
+        _identifier(sec, str(name), name)
+        v = sec.section(name, required=True)
+        integer = _boolean(v, "integer", False)
+        scale = v.choice("scale", SCALES, "linear")
+        lower, upper = v.number("lower"), v.number("upper")
+        if integer:
+            for key, value in (("lower", lower), ("upper", upper)):
+                if value != int(value):
+                    v.fail(key, f"must be a whole number for an integer variable, got {value:g}")
+        if lower >= upper:
+            v.fail("upper", f"must be above lower ({lower:g}), got {upper:g} (a constant belongs under 'fixed')")
+        if scale == "log" and lower <= 0.0:
+            v.fail("lower", f"must be above 0 on a log scale, got {lower:g}")
+        v.done(("lower", "upper", "scale", "integer"))
+        out.append(Variable(str(name), lower, upper, scale, integer))
+    return tuple(out)
+
+
+def _fixed(root: Section, variables: set[str]) -> dict[str, Any]:
+    sec = root.section("fixed")
+    out: dict[str, Any] = {}
+    for name in list(sec.mapping):
+        _identifier(sec, str(name), name)
+        if name in variables:
+            sec.fail(name, "is also a variable: a parameter is either searched or fixed")
+        raw = sec.mapping[name]
+        if isinstance(raw, bool):
+            value: Any = _boolean(sec, name, False)
+        elif isinstance(raw, int):
+            value = sec.integer(name)
+        elif isinstance(raw, float):
+            value = sec.number(name)
+        elif isinstance(raw, str):
+            value = sec.text(name)
+        elif isinstance(raw, list):
+            value = list(sec.vector(name, len(raw)))
+        else:
+            sec.fail(name, f"must be a number, text, true/false or a list of numbers, got {describe(raw)}")
+        out[name] = value
+    sec.done()
+    return out
+
+
+def _metric(sec: Section, key: str = "metric") -> str:
+    metric = sec.text(key)
+    if metric not in METRIC_NAMES and not metric.startswith(SOLVER_PREFIX):
+        sec.fail(key, f"unknown metric '{metric}' (metrics: {', '.join(sorted(METRIC_NAMES))}, solver_*)")
+    return metric
+
+
+def _scenario_ref(sec: Section, known: set[str], replaced: str, allow_all: bool) -> str:
+    name = sec.text("scenario", ALL_SCENARIOS if allow_all else REQUIRED)
+    if (name == ALL_SCENARIOS and allow_all) or name in known:
+        return name
+    choices = ", ".join(sorted(known)) + (f", or {ALL_SCENARIOS}" if allow_all else "")
+    sec.fail("scenario", f"no scenario named '{name}' is flown{replaced} (scenarios: {choices})")
+
+
+def _unique_names(root: Section, key: str, items: list[Section]) -> list[str]:
+    names: list[str] = []
+    for item in items:
+        name = _identifier(item, "name", item.text("name"))
+        if name in names:
+            item.fail("name", f"'{name}' is the name of another of the {key}")
+        if name == NO_DIVERGENCE:
+            item.fail("name", f"'{NO_DIVERGENCE}' is the built-in constraint (every failed run is infeasible)")
+        names.append(name)
+    return names
+
+
+def _objectives(root: Section, known: set[str], replaced: str) -> tuple[Objective, ...]:
+    items = root.sections("objectives")
+    if not items:
+        root.fail("objectives", "must list at least one objective")
+    out = []
+    for item, name in zip(items, _unique_names(root, "objectives", items)):
+        metric = _metric(item)
+        scenario = _scenario_ref(item, known, replaced, allow_all=False)
+        reference = item.number("reference", lo=0.0, lo_open=True)
+        sense = item.choice("sense", tuple(SENSES), "minimise")
+        item.done(("name", "metric", "scenario", "reference", "sense"))
+        out.append(Objective(name, metric, scenario, reference, sense.replace("ize", "ise")))
+    return tuple(out)
+
+
+def _constraints(root: Section, known: set[str], replaced: str) -> tuple[Constraint, ...]:
+    items = root.sections("constraints")
+    out = []
+    for item, name in zip(items, _unique_names(root, "constraints", items)):
+        metric = _metric(item)
+        scenario = _scenario_ref(item, known, replaced, allow_all=True)
+        upper, lower = item.number("max", None), item.number("min", None)
+        if upper is None and lower is None:
+            item.fail("max", "missing: a constraint needs max, min or both")
+        if upper is not None and lower is not None and lower > upper:
+            item.fail("min", f"must not exceed max ({upper:g}), got {lower:g}")
+        scale = item.number("scale", 1.0, lo=0.0, lo_open=True)
+        item.done(("name", "metric", "scenario", "max", "min", "scale"))
+        out.append(Constraint(name, metric, scenario, upper, lower, scale))
+    return tuple(out)

@@ -1,0 +1,342 @@
+"""The tuning engine: K independent NSGA-II searches in lockstep, every evaluation recorded as it finishes.
+
+Each generation asks every search (seed ``seed + k`` for search k) for its candidates, evaluates all of them
+in one parallel batch, and tells each search its own.  Results are put back in candidate order, never
+completion order, and the algorithm's random stream is its own (pymoo's per-algorithm generator), so a
+search's result depends on its seed and inputs only: not on the job count, the backend, the number of
+searches beside it, or interruptions.
+
+Resuming re-runs the searches from their seeds: a candidate whose (search, generation, index) is in the
+history, with the same parameters (hash), takes its recorded result instead of being flown again; only the
+missing ones are evaluated.  Since the algorithm is deterministic, it asks for the same candidates.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import platform
+import shutil
+import time
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.evaluator import Evaluator as PymooEvaluator
+from pymoo.core.population import Population
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.tuning.bounds import TuningBounds
+from guamtune.tuning.evaluation import Evaluator, make_backend
+from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, param_hash, read_history_rows, record_from_row
+from guamtune.tuning.problem import IntegerRepair, Score, TuningProblem, score, score_outcome
+from guamtune.tuning.results import choose, history_frame, hypervolume, nondominated, pareto_front, write_controller, \
+    write_pareto
+from guamtune.tuning.rundir import HISTORY_FILE, PARETO_FILE, SUMMARY_FILE, RunSpec, open_run_dir, write_json_atomic
+
+VERSIONED = ("guamtune", "pymoo", "numpy", "joblib", "distributed")
+
+
+class TuningError(RuntimeError):
+    """The search cannot go on (not bad input): e.g. every evaluation of the first generation failed."""
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Where a search writes and how it runs: searches side by side, jobs or a Dask scheduler, resume."""
+
+    out_dir: Path
+    searches: int = 1
+    jobs: int = 1
+    scheduler: str | None = None
+    resume: bool = False
+    overwrite: bool = False
+    figures: bool = True
+
+
+@dataclass(frozen=True)
+class GenerationStats:
+    """One generation of all searches: counts, hypervolume of the merged front so far, best objectives, time."""
+
+    generation: int
+    generations: int
+    evaluations_done: int
+    evaluations_total: int
+    evaluated: int
+    replayed: int
+    failed: int
+    hypervolume: float
+    hypervolume_per_search: tuple[float, ...]
+    best: Mapping[str, float]
+    front_size: int
+    wall_time_s: float
+    evaluation_time_s: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: (dict(v) if isinstance(v, Mapping) else list(v) if isinstance(v, tuple) else v)
+                for k, v in vars(self).items()}
+
+
+class TuningCallback:
+    """Hooks called from the search's thread (override what you need; the defaults do nothing)."""
+
+    def evaluation_finished(self, record: EvaluationRecord, replayed: bool) -> None:
+        """An evaluation finished (``replayed``: taken from the history of an earlier session)."""
+
+    def generation_finished(self, stats: GenerationStats) -> None:
+        """Every search finished a generation; the history, pareto.csv and summary.json are up to date."""
+
+
+@dataclass(frozen=True)
+class TuningResult:
+    """A finished search: the merged front, the chosen controllers, statistics per generation."""
+
+    out_dir: Path
+    front: pd.DataFrame
+    chosen: Mapping[str, str]
+    controllers: Mapping[str, Path]
+    generations: tuple[GenerationStats, ...]
+    evaluated: int
+    replayed: int
+    failed: int
+    wall_time_s: float
+    aero: tuple[str, ...]
+    backend: str
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            pass
+    return out
+
+
+def _now() -> str:
+    return dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+
+
+class _Run:
+    """The state of one session of a search (see the module docstring)."""
+
+    def __init__(self, bounds: TuningBounds, evaluator: Evaluator, options: RunOptions,
+                 callbacks: Sequence[TuningCallback]) -> None:
+        self.bounds, self.options, self.callbacks = bounds, options, tuple(callbacks)
+        self.out = Path(options.out_dir)
+        self.spec = RunSpec.from_bounds(bounds)
+        self.objective_names = [o.name for o in bounds.objectives]
+        self.variable_names = [v.name for v in bounds.variables]
+        self.backend = make_backend(evaluator, options.jobs, options.scheduler)
+        self.started, self.clock = _now(), time.perf_counter()
+        self.evaluated = self.replayed = 0
+        self.feasible_F: list[list[np.ndarray]] = [[] for _ in range(options.searches)]
+        self.failed_total = 0
+        self.aero: set[str] = set()
+        self.stats: list[GenerationStats] = []
+        self.generation_records: list[EvaluationRecord] = []
+        self.previous: dict[Key, EvaluationRecord] = {}
+        self.writer: HistoryWriter | None = None
+
+    # ------------------------------------------------------------------ evaluation of a batch
+
+    def _load_previous(self) -> dict[Key, EvaluationRecord]:
+        rows = read_history_rows(self.out / HISTORY_FILE)
+        labels = self.bounds.constraint_labels
+        records = (record_from_row(r, self.bounds.variables, self.objective_names, labels) for r in rows)
+        return {r.key: r for r in reversed(list(records))}  # the first of a key wins
+
+    def _finished(self, record: EvaluationRecord, s: Score, replayed: bool) -> None:
+        self.generation_records.append(record)
+        if s.feasible:
+            self.feasible_F[record.search].append(np.array(s.objectives))
+        if s.failed:
+            self.failed_total += 1
+        if record.aero:
+            self.aero.add(record.aero)
+        for cb in self.callbacks:
+            cb.evaluation_finished(record, replayed)
+
+    def evaluate_batch(self, keys: Sequence[Key], params: Sequence[dict[str, Any]]) -> list[Score]:
+        """Scores of a batch: recorded ones replayed, the others evaluated, recorded as each finishes."""
+        scores: list[Score | None] = [None] * len(keys)
+        todo = []
+        for pos, (key, p) in enumerate(zip(keys, params)):
+            variables = {name: p[name] for name in self.variable_names}
+            h = param_hash(variables)
+            old = self.previous.get(key)
+            if old is None:
+                todo.append((pos, key, variables, h, p))
+                continue
+            if old.param_hash != h:
+                raise GuamtuneInputError(
+                    f"{self.out / HISTORY_FILE}: evaluation {old.eval_id} was of other parameters than the search "
+                    "replayed from its seed asks for: the inputs or the library versions changed since it ran; "
+                    "start a new run.")
+            s = score(self.bounds, old.status, old.error, old.metrics)
+            scores[pos] = s
+            self.replayed += 1
+            self._finished(old, s, replayed=True)
+        names = self.bounds.scenario_names
+        for i, outcome in self.backend.run([(p, names) for *_, p in todo]):
+            pos, key, variables, h, _ = todo[i]
+            s = score_outcome(self.bounds, outcome)
+            record = EvaluationRecord(*key, h, variables, s.status, s.error, s.objectives, s.constraints,
+                                      s.feasible, outcome.metrics, outcome.wall_time_s, outcome.worker,
+                                      outcome.aero, _now())
+            self.writer.append(record)
+            scores[pos] = s
+            self.evaluated += 1
+            self._finished(record, s, replayed=False)
+        return scores  # type: ignore[return-value]
+
+    # ------------------------------------------------------------------ the search
+
+    def run(self) -> TuningResult:
+        b, o = self.bounds, self.options
+        try:
+            lock = open_run_dir(self.out, b, resume=o.resume, overwrite=o.overwrite)
+            try:
+                self.previous = self._load_previous() if o.resume else {}
+                self.writer = HistoryWriter(self.out / HISTORY_FILE, self.variable_names, self.objective_names,
+                                            b.constraint_labels)
+                try:
+                    self._generations()
+                    return self._finish()
+                finally:
+                    self.writer.close()
+            finally:
+                lock.close()
+        finally:
+            self.backend.close()
+
+    def _generations(self) -> None:
+        b, K = self.bounds, self.options.searches
+        problem = TuningProblem(b, self.evaluate_batch)
+        algorithms = []
+        for k in range(K):
+            algorithm = NSGA2(pop_size=b.population, repair=IntegerRepair(b))
+            algorithm.setup(problem, termination=("n_gen", b.generations), seed=b.seed + k)
+            algorithms.append(algorithm)
+        done = 0
+        for gen in range(b.generations):
+            t0, n_eval0, n_replay0 = time.perf_counter(), self.evaluated, self.replayed
+            self.generation_records = []
+            pops = [a.ask() for a in algorithms]
+            keys = [(k, gen, i) for k, pop in enumerate(pops) for i in range(len(pop))]
+            merged = Population.create(*[ind for pop in pops for ind in pop])
+            PymooEvaluator().eval(problem, merged, keys=keys)
+            for a, pop in zip(algorithms, pops):
+                a.tell(infills=pop)
+            done += len(keys)
+            recs = self.generation_records
+            if gen == 0 and all(r.status == "error" for r in recs):
+                first = min(recs, key=lambda r: r.key)
+                raise TuningError(f"every evaluation of the first generation failed; {first.eval_id}: {first.error}")
+            self.stats.append(self._stats(gen, done, self.evaluated - n_eval0, self.replayed - n_replay0,
+                                          time.perf_counter() - t0))
+            self._write_progress(gen)
+            for cb in self.callbacks:
+                cb.generation_finished(self.stats[-1])
+
+    def _stats(self, gen: int, done: int, evaluated: int, replayed: int, wall: float) -> GenerationStats:
+        b, recs = self.bounds, self.generation_records
+        per_search = [np.array(F) for F in self.feasible_F]
+        everything = np.array([f for F in self.feasible_F for f in F]).reshape(-1, len(b.objectives))
+        front = everything[nondominated(everything)]
+        best = {name: float(front[:, j].min()) for j, name in enumerate(self.objective_names)} if len(front) else {}
+        return GenerationStats(
+            generation=gen, generations=b.generations, evaluations_done=done,
+            evaluations_total=self.options.searches * b.population * b.generations, evaluated=evaluated,
+            replayed=replayed, failed=sum(r.status != "ok" for r in recs),
+            hypervolume=hypervolume(front, b.hypervolume_reference),
+            hypervolume_per_search=tuple(hypervolume(F[nondominated(F)], b.hypervolume_reference) if len(F) else 0.0
+                                         for F in per_search),
+            best=best, front_size=len(front), wall_time_s=wall,
+            evaluation_time_s=float(sum(r.wall_time_s for r in recs)))
+
+    # ------------------------------------------------------------------ outputs
+
+    def _history(self, last_generation: int) -> pd.DataFrame:
+        df = history_frame(self.out, self.spec)
+        return df[(df["search"] < self.options.searches) & (df["generation"] <= last_generation)]
+
+    def _summary(self, state: str, chosen: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        b, o = self.bounds, self.options
+        old = {}
+        if (self.out / SUMMARY_FILE).is_file():
+            try:
+                old = json.loads((self.out / SUMMARY_FILE).read_text(encoding="utf-8"))
+            except ValueError:
+                old = {}
+        sessions = [s for s in old.get("sessions", []) if s.get("started") != self.started]
+        sessions.append({"started": self.started, "updated": _now(), "state": state, "backend": self.backend.description,
+                         "evaluated": self.evaluated, "replayed": self.replayed,
+                         "wall_time_s": time.perf_counter() - self.clock})
+        return {
+            "name": b.name,
+            "state": state,
+            "versions": _versions(),
+            "aero": sorted(self.aero),
+            "backend": self.backend.description,
+            "searches": o.searches,
+            "seeds": [b.seed + k for k in range(o.searches)],
+            "population": b.population,
+            "generations": b.generations,
+            "scenarios": list(b.scenario_names),
+            "objectives": [vars(x) for x in b.objectives],
+            "constraints": list(b.constraint_labels),
+            "hypervolume_reference": b.hypervolume_reference,
+            "evaluations": {"finished": sum(s.evaluated + s.replayed for s in self.stats),
+                            "evaluated_this_session": self.evaluated, "replayed": self.replayed,
+                            "failed": self.failed_total},
+            "per_generation": [s.as_dict() for s in self.stats],
+            "chosen": dict(chosen or {}),
+            "sessions": sessions,
+        }
+
+    def _write_progress(self, gen: int) -> None:
+        front = pareto_front(self._history(gen), self.spec)
+        write_pareto(front, self.spec, choose(front, self.spec), self.out / PARETO_FILE)
+        write_json_atomic(self.out / SUMMARY_FILE, self._summary("running"))
+
+    def _finish(self) -> TuningResult:
+        history = self._history(self.bounds.generations - 1)
+        front = pareto_front(history, self.spec)
+        chosen = choose(front, self.spec)
+        write_pareto(front, self.spec, chosen, self.out / PARETO_FILE)
+        controllers_dir = self.out / "controllers"
+        shutil.rmtree(controllers_dir, ignore_errors=True)
+        controllers, described = {}, {}
+        for label, i in chosen.items():
+            row = front.iloc[i]
+            path = controllers_dir / f"{label}.yaml"
+            write_controller(path, label, row, self.spec, self.out)
+            controllers[label] = path
+            described[label] = {"eval_id": row["eval_id"], "file": str(path.relative_to(self.out)),
+                                "objectives": {n: float(row[f"obj.{n}"]) for n in self.objective_names}}
+        if self.options.figures:
+            from guamtune.plotting.pareto import plot_run
+
+            plot_run(self.out, self.spec, history, front, chosen, [s.hypervolume for s in self.stats])
+        write_json_atomic(self.out / SUMMARY_FILE, self._summary("finished", described))
+        return TuningResult(self.out, front, {k: v["eval_id"] for k, v in described.items()}, controllers,
+                            tuple(self.stats), self.evaluated, self.replayed, self.failed_total,
+                            time.perf_counter() - self.clock, tuple(sorted(self.aero)), self.backend.description)
+
+
+def optimize(bounds: TuningBounds, evaluator: Evaluator, options: RunOptions,
+             callbacks: Sequence[TuningCallback] = ()) -> TuningResult:
+    """Run (or resume) the search of ``bounds`` with ``evaluator``; every output goes to ``options.out_dir``.
+
+    Raises ``GuamtuneInputError`` for bad input (an existing directory without resume/overwrite, a resume
+    whose inputs changed, an unreachable scheduler) and ``TuningError`` when the search cannot go on.
+    """
+    if options.searches < 1:
+        raise GuamtuneInputError(f"--searches must be at least 1, got {options.searches}.")
+    return _Run(bounds, evaluator, options, callbacks).run()

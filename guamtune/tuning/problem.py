@@ -1,0 +1,118 @@
+"""The search as a pymoo problem: decision vectors -> parameters -> evaluations -> objectives F and constraints G.
+
+The problem knows nothing of the algorithm.  Its decision vector is in search coordinates (``log10`` of the
+value for a log-scaled variable); ``IntegerRepair`` keeps integer variables on whole values, so that a vector
+and the parameters it decodes to are one and the same candidate.  A candidate that failed (diverged, raised,
+lost its worker, or gave a non-finite objective) is infeasible: every objective ``FAIL_F``, every constraint
+``FAIL_G``; pymoo's constraint domination ranks it below every run that finished.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
+
+from guamtune.tuning.bounds import TuningBounds
+from guamtune.tuning.evaluation import Outcome
+from guamtune.tuning.history import Key
+
+FAIL_F = 1.0e6
+FAIL_G = 1.0e6
+
+
+@dataclass(frozen=True)
+class Score:
+    """What the search sees of one evaluation: F and G (None for a failed run), status and error text."""
+
+    status: str
+    error: str
+    objectives: tuple[float, ...] | None
+    constraints: tuple[float, ...] | None
+
+    @property
+    def failed(self) -> bool:
+        return self.objectives is None
+
+    @property
+    def feasible(self) -> bool:
+        return not self.failed and all(g <= 0.0 for g in self.constraints)
+
+    def F(self, n_obj: int) -> np.ndarray:
+        return np.full(n_obj, FAIL_F) if self.failed else np.array(self.objectives)
+
+    def G(self, n_constr: int) -> np.ndarray:
+        return np.full(n_constr, FAIL_G) if self.failed else np.array(self.constraints)
+
+
+def _number(value: Any) -> float | None:
+    """A metric as a finite float (true/false as 1/0), or None."""
+    if isinstance(value, bool):
+        return float(value)
+    if isinstance(value, (int, float)) and math.isfinite(value):
+        return float(value)
+    return None
+
+
+def score(bounds: TuningBounds, status: str, error: str, metrics: Mapping[str, Mapping[str, Any]]) -> Score:
+    """The objectives and constraints of an evaluation's metrics; a run without a finite needed metric fails."""
+    if status != "ok":
+        return Score(status, error or f"the run {status}", None, None)
+    values: dict[tuple[str, str], float] = {}
+    needed = [(o.scenario, o.metric) for o in bounds.objectives] + [(t.scenario, t.metric)
+                                                                     for t in bounds.constraint_terms]
+    for scenario, metric in needed:
+        value = _number(metrics.get(scenario, {}).get(metric))
+        if value is None:
+            got = metrics.get(scenario, {}).get(metric, "nothing")
+            return Score("error", f"metric '{metric}' of scenario '{scenario}' is not a finite number (got {got})",
+                         None, None)
+        values[scenario, metric] = value
+    F = tuple(o.value(values[o.scenario, o.metric]) for o in bounds.objectives)
+    G = tuple(t.g(values[t.scenario, t.metric]) for t in bounds.constraint_terms) + (0.0,)
+    return Score("ok", "", F, G)
+
+
+def score_outcome(bounds: TuningBounds, outcome: Outcome) -> Score:
+    return score(bounds, outcome.status, outcome.error, outcome.metrics)
+
+
+class IntegerRepair(Repair):
+    """Rounds the integer variables of decision vectors to whole values (in search coordinates)."""
+
+    def __init__(self, bounds: TuningBounds) -> None:
+        super().__init__()
+        self.integers = [(j, v) for j, v in enumerate(bounds.variables) if v.integer]
+
+    def _do(self, problem, X, **kwargs):
+        X = np.array(X, dtype=float)
+        for j, v in self.integers:
+            X[:, j] = [v.encode(v.decode(x)) for x in X[:, j]]
+        return X
+
+
+BatchEvaluator = Callable[[Sequence[Key], Sequence[dict[str, Any]]], Sequence[Score]]
+
+
+class TuningProblem(Problem):
+    """``n_var`` search coordinates, one objective per bounds objective, G = constraint terms + no_divergence.
+
+    ``evaluate_batch(keys, params)`` scores a batch of candidates; ``keys`` (search, generation, index)
+    are passed to ``evaluate`` as a keyword and only label the candidates.
+    """
+
+    def __init__(self, bounds: TuningBounds, evaluate_batch: BatchEvaluator) -> None:
+        lower, upper = np.array([v.search_bounds for v in bounds.variables]).T
+        super().__init__(n_var=len(bounds.variables), n_obj=len(bounds.objectives),
+                         n_ieq_constr=len(bounds.constraint_labels), xl=lower, xu=upper, requires_kwargs=True)
+        self.tuning = bounds  # not 'bounds': pymoo's Problem.bounds() is a method
+        self.evaluate_batch = evaluate_batch
+
+    def _evaluate(self, X, out, *args, keys: Sequence[Key], **kwargs):
+        scores = self.evaluate_batch(keys, [self.tuning.decode(x) for x in X])
+        out["F"] = np.array([s.F(self.n_obj) for s in scores])
+        out["G"] = np.array([s.G(self.n_ieq_constr) for s in scores])

@@ -1,0 +1,119 @@
+"""A cheap analytic evaluator for the tuning engine's tests, and a script that runs a search with it.
+
+The metrics are ZDT1 of the decision variables (each scaled to [0, 1] in its search coordinates): the
+tracking metric grows with the first variable, the effort metric is ZDT1's second objective, so the true
+front is known.  Options make it sleep, raise, diverge or kill its own process above a parameter value.
+
+    python tests/tuning_fakes.py BOUNDS OUT [--sleep S] [--jobs N] [--resume]
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+Threshold = tuple[str, float] | None
+HOVER = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "hover_to_60.yaml"
+
+#: A small search on hover_to_60: three variables (log, linear, integer), two objectives, one constraint.
+BOUNDS = f"""
+name: small
+scenarios: [{HOVER}]
+variables:
+  w_u: {{lower: 1.0, upper: 100.0, scale: log}}
+  kx: {{lower: 0.02, upper: 0.5}}
+  hp: {{lower: 20, upper: 80, integer: true}}
+fixed: {{hc: 10, solver: daqp}}
+objectives:
+  - {{name: tracking, metric: max_path_deviation_ft, scenario: hover_to_60, reference: 50.0}}
+  - {{name: effort, metric: control_effort_rms, scenario: hover_to_60, reference: 1.0}}
+constraints:
+  - {{name: attitude, metric: attitude_violation_time_s, max: 0.0}}
+population: 8
+generations: 4
+seed: 7
+"""
+
+
+def write_bounds(folder: Path, text: str = BOUNDS, name: str = "small.yaml") -> Path:
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+class AnalyticEvaluator:
+    """ZDT1-shaped fake metrics per scenario; picklable (plain attributes only)."""
+
+    def __init__(self, variables: Sequence[tuple[str, float, float, str]], sleep_s: float = 0.0,
+                 raise_above: Threshold = None, diverge_above: Threshold = None, crash_above: Threshold = None,
+                 aero: str = "analytic") -> None:
+        self.variables = [tuple(v) for v in variables]
+        self.sleep_s = sleep_s
+        self.raise_above, self.diverge_above, self.crash_above = raise_above, diverge_above, crash_above
+        self.aero = aero
+
+    @classmethod
+    def for_bounds(cls, bounds, **kw) -> "AnalyticEvaluator":
+        return cls([(v.name, v.lower, v.upper, v.scale) for v in bounds.variables], **kw)
+
+    def _unit(self, params: Mapping[str, Any]) -> list[float]:
+        out = []
+        for name, lo, hi, scale in self.variables:
+            f = math.log10 if scale == "log" else float
+            out.append((f(params[name]) - f(lo)) / (f(hi) - f(lo)))
+        return out
+
+    @staticmethod
+    def _above(params: Mapping[str, Any], threshold: Threshold) -> bool:
+        return threshold is not None and params[threshold[0]] > threshold[1]
+
+    def __call__(self, params: Mapping[str, Any], scenario_names: Sequence[str]) -> dict[str, Any]:
+        if self.sleep_s:
+            time.sleep(self.sleep_s)
+        if self._above(params, self.crash_above):
+            os._exit(3)
+        if self._above(params, self.raise_above):
+            raise ValueError(f"analytic evaluator refuses {self.raise_above[0]} = {params[self.raise_above[0]]}")
+        u = self._unit(params)
+        f1 = u[0]
+        g = 1.0 + 9.0 * (sum(u[1:]) / max(len(u) - 1, 1))
+        f2 = g * (1.0 - math.sqrt(f1 / g))
+        metrics = {}
+        for k, name in enumerate(scenario_names):
+            metrics[name] = {
+                "max_path_deviation_ft": 10.0 + 40.0 * f1 + 2.0 * k,
+                "control_effort_rms": f2,
+                "rms_jerk_g_s": 0.1 * (1.0 + f1 * f2),
+                "attitude_violation_time_s": max(0.0, u[-1] - 0.95) * 10.0,
+                "diverged": False,
+            }
+        if self._above(params, self.diverge_above):
+            return {"metrics": metrics, "status": "diverged", "error": "left the envelope at t = 3.2 s"}
+        return {"metrics": metrics, "status": "ok", "error": "", "aero": self.aero}
+
+
+def main(argv: Sequence[str]) -> None:
+    import argparse
+
+    from guamtune.tuning import RunOptions, load_bounds, optimize
+    from tuning_fakes import AnalyticEvaluator as Importable  # pickled by module name, not as __main__'s
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("bounds")
+    ap.add_argument("out")
+    ap.add_argument("--sleep", type=float, default=0.0)
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--searches", type=int, default=1)
+    ap.add_argument("--resume", action="store_true")
+    a = ap.parse_args(argv)
+    bounds = load_bounds(a.bounds)
+    optimize(bounds, Importable.for_bounds(bounds, sleep_s=a.sleep),
+             RunOptions(Path(a.out), searches=a.searches, jobs=a.jobs, resume=a.resume, figures=False))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
