@@ -7,9 +7,11 @@ import pandas as pd
 import pytest
 
 from guamtune.vehicle.numbering import engine_to_paper
+from guamtune.vehicle.polynomial.tables import FORCE_RESPONSES
 
 FM_COLS = ["X", "Y", "Z", "L", "M", "N"]
-STATIC_COLS = ["static_Faxial", "static_Fside", "static_Fnormal", "static_Mroll", "static_Mpitch", "static_Myaw"]
+# the oracle's static columns: "static_" + the response names of the hover and transition models
+STATIC_COLS = ["static_" + name for name in FORCE_RESPONSES]
 
 
 def golden_inputs(df: pd.DataFrame):
