@@ -306,6 +306,7 @@ class MPCController:
         self.d = np.zeros(N_X)
         self.position_integral = np.zeros(3)
         self.last_command: np.ndarray | None = None
+        self._nominal_bounds = {on: effector_bounds(on) for on in (False, True)}
 
     def reset(self, measurement) -> None:
         self.u_prev = np.asarray(measurement_commands_guess(measurement), dtype=float)
@@ -338,7 +339,7 @@ class MPCController:
         self.stats.build_time_s.append(time.perf_counter() - t0)
 
     def _bounds(self, rotors_on: bool, t_s: float, u_trim: np.ndarray):
-        lo, hi = effector_bounds(rotors_on)
+        lo, hi = self._nominal_bounds[rotors_on]
         lo, hi, u_trim = lo.copy(), hi.copy(), u_trim.copy()
         for f in self._active_faults(t_s):
             if f.stuck:
@@ -405,8 +406,9 @@ class MPCController:
             self._update_model(vx, vz, t_s)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
-        x_trim = self._interp(self.lpv.x_trim, vx, vz)
-        u_trim = self._interp(self.lpv.u_trim, vx, vz)
+        at_cmd = _weights(self.lpv.grid, vx, vz, 0.0)
+        x_trim = interpolate(self.lpv.x_trim, at_cmd)
+        u_trim = interpolate(self.lpv.u_trim, at_cmd)
         lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, t_s, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance
