@@ -356,15 +356,33 @@ def test_climb_and_descent_trims(vehicle, plant, w_fps):
 
 
 def test_trims_compare_with_the_polynomial_model(level_sweep, polynomial_vehicle):
-    """Hover rotor speeds within 10% of the polynomial model's on average, pitch within 3 deg at 100, 160, 200 ft/s."""
+    """Hover rotor speeds each within 10% of the polynomial model's, pitch within 3 deg at 100, 160, 200 ft/s."""
     poly_plant = Plant(polynomial_vehicle)
     poly = {u: trim(polynomial_vehicle, u, 0.0, plant=poly_plant) for u in (0.0, 100.0, 160.0, 200.0)}
     ours, theirs = level_sweep[0.0].effectors[:8], poly[0.0].effectors[:8]
     assert ours.mean() == pytest.approx(theirs.mean(), rel=0.10)
-    # the CG lies 1.9 ft behind the rotors' centroid: physics puts more of the weight on the rear row
-    assert np.all(np.abs(ours / theirs - 1.0) < 0.20)
+    # the CG lies 1.9 ft behind the rotors' centroid, but the wake-interference moment moves each row's effective
+    # thrust line toward the CG: nearly equal rows, as in the polynomial model, rotor by rotor
+    assert np.all(np.abs(ours / theirs - 1.0) < 0.10), ours / theirs
     for u in (100.0, 160.0, 200.0):
         assert abs(level_sweep[u].theta_rad - poly[u].theta_rad) < 3 * DEG, u
+
+
+def test_hover_pitch_arms_compare_with_the_polynomial_model(level_sweep, vehicle, polynomial_vehicle):
+    """Each rotor's hover pitching-moment arm dM/dT (wake interference included) within 0.5 ft of the polynomial's."""
+    poly_hover = trim(polynomial_vehicle, 0.0, 0.0, plant=Plant(polynomial_vehicle))
+    arms = []
+    for v, r in ((vehicle, level_sweep[0.0]), (polynomial_vehicle, poly_hover)):
+        rotors, surf = r.effectors[:9], gang_surfaces(r.effectors[9:13])
+        f0 = v.forces_moments(np.zeros(6), rotors, surf, RHO, A)
+        arm = []
+        for k in range(8):
+            rp = rotors.copy()
+            rp[k] += 5 * RPM
+            df = v.forces_moments(np.zeros(6), rp, surf, RHO, A) - f0
+            arm.append(df[M_] / -df[Z_])
+        arms.append(np.array(arm))
+    np.testing.assert_allclose(arms[0], arms[1], atol=0.5)
 
 
 def test_linearisation_about_a_transition_trim(level_sweep, plant):

@@ -30,16 +30,30 @@ rotor's inflow and each surface's angle of attack, which is the model's damping.
   positive rudder trailing edge right (fin pushed left, nose right).
 * **Fuselage**: cross-flow drag areas along the body axes at the cabin's centroid, and the slender-body (Munk)
   moment ``rho V_munk (0, u w, -u v)``, which makes the airframe alone unstable in pitch and yaw.
+* **Rotor-wake interference** (hover and low speed): the lift rotors' wakes wash the wing, fuselage and booms
+  between the rows; its net effect is taken as a pitching moment ``-l_row T W^4`` per lift rotor, one calibrated
+  arm ``l_row`` per row (front: nose down, rear: nose up, so each row's effective thrust line moves toward the CG),
+  faded out as the wake skews back and clears the airframe, ``W^4 = U^4 / (U^4 + (V_e/mu_w)^4)`` (half at
+  ``mu = mu_w = wake_advance_ratio``, 0.15).  It is what makes the hover trim's rows nearly equal, as in NASA's
+  polynomial (CFD-based) model, whose pitching-moment arm of a rotor's thrust in hover is about 3.8 ft for both
+  rows against the geometric 9.0 (front) and 5.1 ft (rear).  Any net download is not modelled separately (the
+  lift-rotor collective, fitted to the hover speed, absorbs it).
 
-Not modelled: interference of the rotor wakes with the wing, tail and other rotors; ground effect; compressibility
+Not modelled otherwise: the wakes' forces on the wing, tail and other rotors; ground effect; compressibility
 (``a`` is part of the interface and unused).
 
-Calibration (``calibrated`` in the YAML): four scalars fitted against NASA's polynomial model through
+Calibration (``calibrated`` in the YAML): six scalars fitted against NASA's polynomial model through
 ``guamtune.trim.trim`` at sea level, each by Brent's method on its own target, repeated in turn until they no
 longer changed (three passes): the lift rotors' collective (mean rotor speed of the hover trim), the wing's
 zero-lift incidence (the level trims' pitch at 160 and 200 ft/s, equal and opposite errors), the fuselage's axial
 drag area (the axial force of the polynomial model at its own 200 ft/s trim state with the pusher off, so the
-drag), the pusher's collective (the pusher speed of the 200 ft/s trim).  No coefficient of NASA's models enters.
+drag), the pusher's collective (the pusher speed of the 200 ft/s trim).  Then the two wake-interference arms
+(front 5.01 ft, rear -1.61 ft), each set so that this model's hover pitching-moment arm of a rotor's thrust
+(``dM/dT``, one rotor perturbed at a time at the model's own hover trim), averaged over the row, equals the
+polynomial model's at its hover trim (the arm is linear in ``l_row``: one correction step after the first); and the lift-rotor collective again (15.055 -> 15.279 deg).  The hover trim's rotor speeds are
+then each within 5% of the polynomial model's (before, the front row was 15% slow and the rear 14% fast); the other
+three scalars' targets are not moved (the lift rotors are stopped at 160 and 200 ft/s, and the wake term is
+nearly gone by mu ~ 0.3).  No coefficient of NASA's models enters.
 """
 
 from __future__ import annotations

@@ -16,8 +16,9 @@ from guamtune._jit import njit, njit_inline
 PX, PY, PZ = 0, 1, 2  # hub relative to the CG, ft
 NX, NY, NZ = 3, 4, 5  # thrust axis, unit
 (RADIUS, AREA, SOLIDITY, LIFT_SLOPE, THETA0, TWIST, CD0, KAPPA, LOADING_MAX, MU_LOADING, MU_FADE, SENSE,
- HUB_DRAG) = range(6, 19)  # SENSE: the rotation vector is SENSE * Omega * axis
-N_PROP = 19
+ HUB_DRAG, WAKE_ARM, WAKE_MU) = range(6, 21)  # SENSE: the rotation vector is SENSE * Omega * axis
+# WAKE_ARM: the wake-interference pitching moment is -WAKE_ARM * T, faded out beyond the advance ratio WAKE_MU
+N_PROP = 21
 # lifting-surface row
 SX, SY, SZ = 0, 1, 2  # aerodynamic centre relative to the CG, ft
 CX, CY, CZ = 3, 4, 5  # chord axis (forward), unit
@@ -160,11 +161,17 @@ def forces_moments(x, rotors, surfaces, rho, a, P, out):
         ay = thrust * c[NY] + hy + drag * vy
         az = thrust * c[NZ] + hz + drag * vz
         react = -torque * c[SENSE]  # the airframe takes -Q about the rotation vector
+        # rotor-wake interference: a pitching moment -WAKE_ARM * T while the wake washes the airframe, faded out
+        # as it skews back (W^4 = (Omega R)^4 / ((Omega R)^4 + (V_e / WAKE_MU)^4): 1/2 at mu = WAKE_MU)
+        tip2 = (rotors[k] * c[RADIUS]) ** 2
+        v_in = vx * c[NX] + vy * c[NY] + vz * c[NZ]
+        ve2 = (vx * vx + vy * vy + vz * vz - v_in * v_in) / (c[WAKE_MU] * c[WAKE_MU] + _EPS2)
+        wake = -c[WAKE_ARM] * thrust * tip2 * tip2 / (tip2 * tip2 + ve2 * ve2 + _TINY4)
         fx += ax
         fy += ay
         fz += az
         mx += ry * az - rz * ay + hmx + react * c[NX]
-        my += rz * ax - rx * az + hmy + react * c[NY]
+        my += rz * ax - rx * az + hmy + react * c[NY] + wake
         mz += rx * ay - ry * ax + hmz + react * c[NZ]
     eps = 0.0
     for k in range(surf.shape[0]):

@@ -6,7 +6,7 @@
 #                 as GUAM states them. Units in the key names; body axes x forward, y right, z down, GUAM's
 #                 reference frame (the CG is not at its origin).
 #   assumptions:  physical coefficients the configuration does not give, each with the reason for its value.
-#   calibrated:   four scalars fitted once against trims of NASA's polynomial model (see that section).
+#   calibrated:   six scalars fitted against trims of NASA's polynomial model (see that section).
 # Nothing here comes from NASA's response-surface coefficients or trim tables.
 format: guamtune-buildup/1
 
@@ -60,6 +60,9 @@ assumptions:
                                    # the inner rotors then adds to their torque), opposite to GUAM's note and to the
                                    # rotor angular momentum GUAM's 6-DOF uses
     hub_drag_area_ft2: 0.35        # nacelle, hub, blades and a share of the booms, per rotor
+    wake_advance_ratio: 0.15       # the wake-interference moment (calibrated below) halves at mu = 0.15: by then the
+                                   # wake skews back (skew angle atan(mu / lambda), hover lambda ~ 0.09) and clears
+                                   # the airframe, as in the usual interference models; it is gone by mu ~ 0.3
   pusher:
     solidity: 0.12                 # 5 narrow blades on a 4.5 ft radius
     blade_lift_slope_per_rad: 5.73
@@ -127,11 +130,22 @@ assumptions:
 
 calibrated:
   # Fitted against NASA's polynomial model through guamtune.trim.trim (sea level, default schedule): each scalar by
-  # Brent's method on its own target with the others held, in turn, until none changed (three passes). The values
+  # Brent's method on its own target with the others held, in turn, until none changed (three passes; the two
+  # wake-interference arms at the end were fitted afterwards, then the lift-rotor collective again). The values
   # are NASA-independent scalars of this model; no coefficient of NASA's enters it.
-  lift_rotor_collective_75_deg: 15.055  # mean lift-rotor speed of the hover trim = the polynomial model's (905 RPM)
+  lift_rotor_collective_75_deg: 15.279  # mean lift-rotor speed of the hover trim = the polynomial model's (905 RPM);
+                                        # re-fitted (was 15.055) after the wake-interference arms below
   wing_zero_lift_incidence_deg: 2.283   # pitch of the level trims at 160 and 200 ft/s: equal and opposite errors
                                         # (9.03 and 4.92 deg against 9.17 and 4.77)
   fuselage_axial_drag_area_ft2: 2.785   # body-axis force X at the polynomial model's 200 ft/s trim state, pusher off
                                         # (the polynomial's glider branch there): the vehicle's drag
   pusher_collective_75_deg: 36.437      # pusher speed of the 200 ft/s trim = the polynomial model's (1200 RPM)
+  # Rotor-wake interference in hover and at low speed (faded out beyond assumptions.lift_rotor.wake_advance_ratio):
+  # the wakes wash the wing, fuselage and booms between the rows, a pitching moment -arm * T per lift rotor that
+  # moves each row's effective thrust line toward the CG. Fitted to the polynomial model's hover pitching-moment arm
+  # of each rotor's thrust (dM/dT of one rotor at a time, 5 RPM, at each model's own hover trim): each arm set so
+  # that ours, averaged over the row, equals theirs (one correction step after the first). Theirs: 3.74 to 4.06 ft (front), -3.23 to -3.74 ft (rear), against the
+  # geometric 8.77/9.13 and -5.36/-4.83; ours after the fit 3.76/4.07 and -3.75/-3.21. With them the hover trim's
+  # rotor speeds are within 4.3% of the polynomial model's each (before: front row -15%, rear row +14%).
+  wake_pitch_arm_front_ft: 5.009        # front row: nose down, the thrust line effectively 5.0 ft further aft
+  wake_pitch_arm_rear_ft: -1.607        # rear row: nose up, the thrust line effectively 1.6 ft further forward

@@ -137,6 +137,10 @@ class BuildupModel:
     fuselage: Fuselage
     downwash_per_cl: float  # d(epsilon)/d(CL_wing), lifting-line 2/(pi AR)
     source: str
+    #: rotor-wake interference (see the package docstring): the pitching moment ``-arm * T`` of a lift rotor of the
+    #: front row (ahead of the CG) and of the rear row, faded out beyond the advance ratio ``wake_advance_ratio``
+    wake_pitch_arm_ft: tuple[float, float] = (0.0, 0.0)
+    wake_advance_ratio: float = 0.15
 
     def as_params(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The kernels' ``P = (prop, surf, body)`` (layout in ``kernels.py``)."""
@@ -161,6 +165,9 @@ class BuildupModel:
             row[K.MU_FADE] = blades.fade_advance_ratio
             row[K.SENSE] = blades.rotation_sense * cfg.rotor_spin[k]
             row[K.HUB_DRAG] = blades.hub_drag_area_ft2
+            if k < 8:  # lift rotors: front row ahead of the CG, rear row behind it
+                row[K.WAKE_ARM] = self.wake_pitch_arm_ft[0 if row[K.PX] > 0.0 else 1]
+            row[K.WAKE_MU] = self.wake_advance_ratio
         surf = np.zeros((len(self.surfaces), K.N_SURF))
         for i, s in enumerate(self.surfaces):
             row = surf[i]
@@ -350,6 +357,8 @@ def parse_buildup_model(data: Mapping[str, Any], source: str) -> BuildupModel:
         ),
         downwash_per_cl=2.0 / (math.pi * vehicle.span_ft**2 / vehicle.wing_area_ft2),
         source=source,
+        wake_pitch_arm_ft=(_num(cal, "wake_pitch_arm_front_ft", wc), _num(cal, "wake_pitch_arm_rear_ft", wc)),
+        wake_advance_ratio=_num(_get(a, "lift_rotor", wa), "wake_advance_ratio", f"{wa}.lift_rotor"),
     )
 
 
