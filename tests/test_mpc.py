@@ -61,8 +61,7 @@ def _solver(cfg, warm=True, max_iter=4000, eps=1e-8, kind="osqp"):
 
 
 def _constraints(qp, m, cfg, u_prev, lo, hi, att_base, lim):
-    att = m["M"].reshape(cfg.hp, N_X, -1)[:, [3, 7], :].transpose(1, 0, 2).reshape(2 * cfg.hp, -1)
-    A = np.vstack([qp.lower_tri, att])
+    A = np.vstack([qp.lower_tri, qp.attitude_rows(m)])
     l = np.r_[np.tile(lo - u_prev, cfg.hc), -lim - att_base]
     u = np.r_[np.tile(hi - u_prev, cfg.hc), lim - att_base]
     return A, l, u
@@ -96,11 +95,10 @@ def test_active_constraints_are_never_violated(kind):
     u_prev = np.zeros(N_U)
     m = qp.model(Ad, Bd)
     free = qp.free_response(m, x0, u_prev, np.zeros(N_X))
-    base = free.reshape(cfg.hp, N_X)[:, [3, 7]].T.ravel()
+    base = qp.attitudes(free)
     q = qp.linear_term(m, free, u_prev)
     best = -np.linalg.solve(m["H"], q)
-    att_rows = m["M"].reshape(cfg.hp, N_X, -1)[:, [3, 7], :].transpose(1, 0, 2).reshape(2 * cfg.hp, -1)
-    att_best = base + att_rows @ best
+    att_best = base + qp.attitude_rows(m) @ best
     lim = max(0.7 * np.abs(att_best).max(), 1.05 * np.abs(base).reshape(2, cfg.hp)[:, :2].max())
     umax = 0.7 * np.abs(qp.lower_tri @ best).reshape(cfg.hc, N_U).max(axis=0)
     A, l, u = _constraints(qp, m, cfg, u_prev, -umax, umax, base, lim)
@@ -128,7 +126,7 @@ def _drifting_sequence(warm: bool) -> float:
     for k in range(40):
         x0 = 0.05 * np.asarray(cfg.output_scale) * np.sin(0.05 * k + np.arange(N_X))
         free = qp.free_response(m, x0, u_prev, np.zeros(N_X))
-        A, l, u = _constraints(qp, m, cfg, u_prev, lo, hi, free.reshape(cfg.hp, N_X)[:, [3, 7]].T.ravel(), 0.5)
+        A, l, u = _constraints(qp, m, cfg, u_prev, lo, hi, qp.attitudes(free), 0.5)
         if k == 0:
             s.update_matrices(m["H"], A)
         x, ok, it, _ = s.solve(qp.linear_term(m, free, u_prev), l, u, np.r_[plan[N_U:], np.zeros(N_U)])

@@ -185,6 +185,15 @@ class CondensedQP:
         """Predicted state deviations ``x(1..hp)`` with the inputs held at ``du_prev`` (stacked)."""
         return m["Phi"] @ dx0 + m["Psi"] @ du_prev + m["Lam"] @ d
 
+    def attitude_rows(self, m: dict[str, np.ndarray]) -> np.ndarray:
+        """(2 hp, hc 13) rows of ``M`` predicting theta (first hp) and phi (next hp) over the horizon."""
+        hp = self.cfg.hp
+        return m["M"].reshape(hp, N_X, -1)[:, [THETA, PHI], :].transpose(1, 0, 2).reshape(2 * hp, -1)
+
+    def attitudes(self, stacked: np.ndarray) -> np.ndarray:
+        """theta (first hp) then phi (next hp) of stacked predicted states, in the order of ``attitude_rows``."""
+        return stacked.reshape(self.cfg.hp, N_X)[:, [THETA, PHI]].T.ravel()
+
     def linear_term(self, m: dict[str, np.ndarray], output_error: np.ndarray, du_prev: np.ndarray) -> np.ndarray:
         """``q`` of ``0.5 du' H du + q' du``: ``output_error`` is the free response minus the reference (stacked)."""
         return m["M"].T @ (self.qy * output_error) + self.tq @ du_prev
@@ -330,8 +339,7 @@ class MPCController:
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
         self._m = self.qp.model(Ad, Bd)
         self._Ad, self._Bd = Ad, Bd
-        att = self._m["M"].reshape(self.cfg.hp, N_X, self.n)[:, [THETA, PHI], :].transpose(1, 0, 2).reshape(2 * self.cfg.hp, self.n)
-        A_con = np.vstack([self.qp.lower_tri, att])
+        A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
         self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w)
         self._model_age = 0
@@ -423,7 +431,7 @@ class MPCController:
         q = self.qp.linear_term(m, free_dev + (x_trim[None, :] - r).ravel(), du_prev)
         # input rows: lo - u_prev <= cumsum(du) <= hi - u_prev ; attitude rows: |x_trim + free + M du| <= limit
         lim = math.radians(cfg.attitude_limit_deg)
-        free_att = free_dev.reshape(cfg.hp, N_X)[:, [THETA, PHI]].T.ravel()
+        free_att = self.qp.attitudes(free_dev)
         base_att = np.repeat(x_trim[[THETA, PHI]], cfg.hp) + free_att
         l_in = np.tile(lo - self.u_prev, cfg.hc)
         u_in = np.tile(hi - self.u_prev, cfg.hc)
