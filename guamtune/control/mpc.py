@@ -39,7 +39,7 @@ import scipy.sparse as sp
 
 from guamtune.control.limits import effector_bounds
 from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
-from guamtune.control.tracking import lpv_state
+from guamtune.control.tracking import lpv_state, turn_reference_states
 from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.trim.linearize import discretize
@@ -362,8 +362,9 @@ class MPCController:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
 
         The position and heading corrections of the outer loop are held; the reference's own velocity, heading
-        and heading rate are previewed (when the reference can: ``preview``), else held.  Velocities go to body
-        axes at the trim pitch, rotated by the heading change the reference makes over the horizon.
+        and heading rate are previewed (when the reference can: ``preview``), else held.  Velocities are taken in
+        the heading frame the reference turns to over the horizon, then to body axes at the trim pitch and the
+        coordinated-turn bank (``turn_reference_states``).
         """
         hp = self.cfg.hp
         gains = self.cfg.outer_loop
@@ -385,17 +386,7 @@ class MPCController:
         psi_dot = np.clip(psi_dot_ref + (cmd.psi_dot_rad_s - ref.psi_dot_rad_s), -gains.max_heading_rate_rad_s,
                           gains.max_heading_rate_rad_s)
         phi = np.clip(np.arctan(vx * psi_dot / 32.17404855643044), -gains.max_bank_rad, gains.max_bank_rad)
-        th = x_trim[THETA]
-        cth, sth = math.cos(th), math.sin(th)
-        r = np.tile(x_trim, (hp, 1))
-        r[:, 0] = cth * vx - sth * vz
-        r[:, 1] = sth * vx + cth * vz
-        r[:, 4] = vy
-        r[:, 2] = psi_dot * np.sin(phi) * cth  # q
-        r[:, 5] = -psi_dot * sth  # p
-        r[:, 6] = psi_dot * np.cos(phi) * cth  # r
-        r[:, 7] = phi
-        return r
+        return turn_reference_states(x_trim, np.column_stack((vx, vy, vz)), psi_dot, phi)
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         cfg = self.cfg

@@ -26,7 +26,7 @@ from scipy.linalg import solve_discrete_are
 
 from guamtune.control.limits import effector_bounds
 from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
-from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_state_offset
+from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
 from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.trim.linearize import discretize
@@ -159,8 +159,7 @@ class RSLQRController:
         at_cmd = _weights(self.lpv.grid, vx, vz, 0.0)
         x_trim = interpolate(self.lpv.x_trim, at_cmd)
         u_trim = interpolate(self.lpv.u_trim, at_cmd)
-        x_ref = x_trim + turn_state_offset(cmd.psi_dot_rad_s, cmd.phi_rad, x_trim[3])
-        x_ref[4] += vy  # sideways velocity command (hover and low speed)
+        x_ref = turn_reference_states(x_trim, cmd.velocity_heading_ft_s, cmd.psi_dot_rad_s, cmd.phi_rad)[0]
         dx = x8 - x_ref
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi

@@ -42,14 +42,32 @@ def tracked_jacobian(x8: np.ndarray) -> np.ndarray:
     return jac
 
 
-def turn_state_offset(psi_dot: float, phi_ref: float, theta: float) -> np.ndarray:
-    """What a coordinated turn adds to a level trim state: bank ``phi_ref`` and the body rates of ``psi_dot``."""
-    off = np.zeros(8)
-    off[2] = psi_dot * math.sin(phi_ref) * math.cos(theta)  # q
-    off[5] = -psi_dot * math.sin(theta)  # p
-    off[6] = psi_dot * math.cos(phi_ref) * math.cos(theta)  # r
-    off[7] = phi_ref
-    return off
+def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray, psi_dot_rad_s: np.ndarray,
+                          phi_rad: np.ndarray) -> np.ndarray:
+    """(n, 8) LPV states that fly the heading-frame velocities ``(n, 3)`` banked at ``phi`` turning at ``psi_dot``.
+
+    The pitch is the trim's; the body velocity is the exact inverse of ``heading_velocity``, so a banked
+    state keeps the commanded heading-frame velocity (at angle of attack, a bank without body ``v`` would
+    slip the track off the heading by ``-w sin(phi)``); the body rates are those of the heading rate at that
+    attitude.
+    """
+    vh = np.atleast_2d(velocity_heading_ft_s)
+    n = vh.shape[0]
+    out = np.tile(np.asarray(x_trim, dtype=float), (n, 1))
+    th = out[:, 3]
+    psi_dot = np.broadcast_to(psi_dot_rad_s, (n,))
+    phi = np.broadcast_to(phi_rad, (n,))
+    cth, sth, cph, sph = np.cos(th), np.sin(th), np.cos(phi), np.sin(phi)
+    vx, vy, vz = vh[:, 0], vh[:, 1], vh[:, 2]
+    z_rolled = sth * vx + cth * vz  # the body z velocity before the roll
+    out[:, 0] = cth * vx - sth * vz  # u
+    out[:, 4] = cph * vy + sph * z_rolled  # v
+    out[:, 1] = -sph * vy + cph * z_rolled  # w
+    out[:, 2] = psi_dot * sph * cth  # q
+    out[:, 5] = -psi_dot * sth  # p
+    out[:, 6] = psi_dot * cph * cth  # r
+    out[:, 7] = phi
+    return out
 
 
 def lpv_state(state: np.ndarray, euler_rad: np.ndarray) -> np.ndarray:
