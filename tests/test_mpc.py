@@ -113,13 +113,13 @@ def test_active_constraints_are_never_violated(kind):
     assert np.sum(np.isclose(ax, l, rtol=1e-4) | np.isclose(ax, u, rtol=1e-4)) >= 3  # some bounds are active
 
 
-def _drifting_sequence(warm: bool) -> float:
+def _drifting_sequence(warm: bool, kind: str = "osqp") -> float:
     cfg = MPCConfig()
     qp = CondensedQP(cfg)
     Ad, Bd = small_lti()
     m = qp.model(Ad, Bd)
     lo, hi = np.full(N_U, -0.3), np.full(N_U, 0.3)
-    s = _solver(cfg, warm=warm, eps=1e-3)
+    s = _solver(cfg, kind=kind, warm=warm, eps=1e-3)
     iters = []
     plan = np.zeros(cfg.hc * N_U)
     u_prev = np.zeros(N_U)
@@ -135,9 +135,41 @@ def _drifting_sequence(warm: bool) -> float:
     return float(np.mean(iters[1:]))
 
 
-def test_warm_start_lowers_osqp_iterations():
-    cold, warm = _drifting_sequence(False), _drifting_sequence(True)
+@pytest.mark.parametrize("kind", sorted(SOLVERS))
+def test_warm_start_lowers_iterations(kind):
+    cold, warm = _drifting_sequence(False, kind), _drifting_sequence(True, kind)
     assert warm < cold, (warm, cold)
+
+
+@pytest.mark.parametrize("kind", sorted(SOLVERS))
+def test_matrices_updated_in_place_give_the_new_problems_solution(kind):
+    """A solver set up on one model and updated to another solves the other, as a fresh solver does."""
+    cfg = MPCConfig(hp=20, hc=5)
+    qp = CondensedQP(cfg)
+    Ad, Bd = small_lti()
+    u_prev = np.zeros(N_U)
+    x0 = 0.05 * np.asarray(cfg.output_scale)
+    lo, hi = np.full(N_U, -0.2), np.full(N_U, 0.2)
+    problems = []
+    for scale in (1.0, 0.6):
+        m = qp.model(Ad, scale * Bd)
+        free = qp.free_response(m, x0, u_prev, np.zeros(N_X))
+        A, l, u = _constraints(qp, m, cfg, u_prev, lo, hi, qp.attitudes(free), 0.5)
+        problems.append((m["H"], A, qp.linear_term(m, free, u_prev), l, u))
+    reused = _solver(cfg, kind=kind, eps=1e-7)
+    reused.update_matrices(*problems[0][:2])
+    reused.solve(*problems[0][2:], None)
+    reused.update_matrices(*problems[1][:2])
+    x_reused, ok, _, _ = reused.solve(*problems[1][2:], None)
+    fresh = _solver(cfg, kind=kind, eps=1e-7)
+    fresh.update_matrices(*problems[1][:2])
+    x_fresh, ok2, _, _ = fresh.solve(*problems[1][2:], None)
+    first = _solver(cfg, kind=kind, eps=1e-7)
+    first.update_matrices(*problems[0][:2])
+    x_first, _, _, _ = first.solve(*problems[0][2:], None)
+    assert ok and ok2
+    np.testing.assert_allclose(x_reused, x_fresh, atol=1e-4 * np.abs(x_fresh).max())
+    assert np.abs(x_first - x_fresh).max() > 1e-2 * np.abs(x_fresh).max()  # the two problems differ
 
 
 class _FailingSolver:

@@ -118,6 +118,16 @@ BAD_BOUNDS = [
      "key 'constraints[0].name': 'no_divergence' is the built-in constraint"),
     ("bad variable name", lambda t: _replace(t, "  kx: {", "  k-x: {"), "key 'variables.k-x': must be a name"),
     ("YAML syntax", lambda t: t + "objectives: [\n", "YAML syntax error"),
+    ("initial outside bounds", lambda t: t + "initial:\n  - {w_u: 500.0, kx: 0.1, hp: 50}\n",
+     "key 'initial[0].w_u': must be between 1 and 100, got 500"),
+    ("initial missing a variable", lambda t: t + "initial:\n  - {w_u: 5.0, hp: 50}\n",
+     "key 'initial[0].kx' is missing"),
+    ("initial unknown key", lambda t: t + "initial:\n  - {w_u: 5.0, kx: 0.1, hp: 50, w_x: 1.0}\n",
+     "key 'initial[0].w_x': unknown key (an initial candidate names the variables only)"),
+    ("initial integer not whole", lambda t: t + "initial:\n  - {w_u: 5.0, kx: 0.1, hp: 50.5}\n",
+     "key 'initial[0].hp': must be a whole number"),
+    ("initial too many", lambda t: t + "initial:\n" + "  - {w_u: 5.0, kx: 0.1, hp: 50}\n" * 9,
+     "key 'initial': gives 9 candidates, more than the population (8)"),
 ]
 
 
@@ -185,6 +195,20 @@ def test_same_seed_same_front_whatever_the_job_count(tmp_path):
     pd.testing.assert_frame_equal(a.front[FRONT_COLUMNS], c.front[FRONT_COLUMNS])
     _, d = run(tmp_path, "d", bounds_text=_replace(BOUNDS, "seed: 7", "seed: 8"))
     assert not a.front[FRONT_COLUMNS].equals(d.front[FRONT_COLUMNS])
+
+
+def test_initial_candidates_are_flown_first_and_the_rest_is_unchanged(tmp_path):
+    given = "initial:\n  - {w_u: 10.0, kx: 0.1, hp: 50}\n  - {w_u: 3.0, kx: 0.45, hp: 21}\n"
+    bounds, _ = run(tmp_path, "seeded", bounds_text=BOUNDS + given)
+    plain, _ = run(tmp_path, "plain")
+    spec = RunSpec.from_bounds(bounds)
+    h, p = history_frame(tmp_path / "seeded", spec), history_frame(tmp_path / "plain", spec)
+    g0, p0 = h[h["generation"] == 0].set_index("index"), p[p["generation"] == 0].set_index("index")
+    assert g0.loc[0, ["param.w_u", "param.kx", "param.hp"]].tolist() == pytest.approx([10.0, 0.1, 50])
+    assert g0.loc[1, ["param.w_u", "param.kx", "param.hp"]].tolist() == pytest.approx([3.0, 0.45, 21])
+    cols = ["param.w_u", "param.kx", "param.hp"]
+    pd.testing.assert_frame_equal(g0.loc[2:, cols], p0.loc[2:, cols])  # the random candidates are the same
+    assert not np.allclose(g0.loc[0, cols].to_numpy(float), p0.loc[0, cols].to_numpy(float))
 
 
 def test_searches_are_independent_and_fronts_merge(tmp_path):

@@ -17,12 +17,12 @@ offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_t
 position error, is this project's extension, 0 by default).  While the lift rotors turn they are
 held at or above the polynomial models' 550 RPM floor, as in trim.
 
-The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers: DAQP (dense active set,
-warm-started from the previous active set; the default, being the faster in ``bench/``) and OSQP, set up once and
-updated in place:
-its vectors (and the trim it deviates from) every step, its matrices only when the scheduling parameter has moved by more than
-``model_update_fps`` (or after ``model_update_max_steps`` steps), which spares OSQP's refactorisation on most
-steps.  Every solve is warm-started from the previous plan, shifted.  A failed or inaccurate solve falls back
+The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers, both set up once and
+updated in place: DAQP (dense active set, in a persistent workspace; the default, being the faster in
+``bench/``) and OSQP.  Their vectors (and the trim the model deviates from) change every step, their matrices
+only when the scheduling parameter has moved by more than ``model_update_fps`` (or after
+``model_update_max_steps`` steps), which spares the factorisations on most steps.  Every solve is warm-started:
+DAQP from the previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back
 to that shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales
 its effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed.
 """
@@ -235,30 +235,37 @@ class OSQPSolver:
 
 
 class DAQPSolver:
-    """DAQP (dense active-set), warm-started from the previous active set; the faster alternative to OSQP."""
+    """DAQP (dense active set) in a persistent workspace: matrices set when the model changes, vectors every
+    step; each solve starts from the previous solve's active set.  The faster alternative to OSQP here."""
 
     def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
-        import daqp  # noqa: F401  (fail at construction, not at the first solve)
-
-        self.n, self.max_iter, self.warm = n, max_iter, warm_start
-        self.H = np.eye(n)
-        self.A = np.zeros(pattern_A.shape)
-        self.sense = np.zeros(pattern_A.shape[0], dtype=np.int32)
-
-    def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
-        self.H = np.ascontiguousarray(H)
-        self.A = np.ascontiguousarray(A)
-
-    def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
         import daqp
 
-        sense = self.sense if self.warm else np.zeros_like(self.sense)
-        x, _fval, flag, info = daqp.solve(self.H, np.ascontiguousarray(q), self.A, np.ascontiguousarray(hi),
-                                          np.ascontiguousarray(lo), sense.copy(), iter_limit=self.max_iter)
+        self.model = daqp.Model()
+        self.n, self.max_iter, self.warm = n, max_iter, warm_start
+        self.m = pattern_A.shape[0]
+        self._matrices: tuple[np.ndarray, np.ndarray] | None = None
+        self._set_up = False
+
+    def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
+        self._matrices = (np.ascontiguousarray(H), np.ascontiguousarray(A))
+        if self._set_up:
+            self.model.update(H=self._matrices[0], A=self._matrices[1])
+
+    def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
+        q, lo, hi = np.ascontiguousarray(q), np.ascontiguousarray(lo), np.ascontiguousarray(hi)
+        cold = np.zeros(self.m, dtype=np.int32)
+        if not self._set_up:
+            H, A = self._matrices
+            flag = self.model.setup(H, q, A, hi, lo, cold)[0]
+            if flag < 0:
+                raise RuntimeError(f"DAQP setup failed with exit flag {flag}")
+            self.model.settings = {"iter_limit": self.max_iter}
+            self._set_up = True
+        else:
+            self.model.update(f=q, bupper=hi, blower=lo, sense=None if self.warm else cold)
+        x, _fval, flag, info = self.model.solve()
         ok = flag == 1
-        lam = np.asarray(info.get("lam", np.zeros(self.A.shape[0])))
-        if ok and self.warm:
-            self.sense = np.where(np.abs(lam) > 0, 1, 0).astype(np.int32)
         return np.asarray(x), ok, int(info.get("iterations", 0)), "solved" if ok else f"daqp exit flag {flag}"
 
 

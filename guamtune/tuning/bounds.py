@@ -8,6 +8,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     fixed:       {param: value}   (numbers, text or lists of numbers; passed to the evaluator as they are)
     objectives:  [{name, metric, scenario, reference (> 0), sense: minimise|maximise (default minimise)}]
     constraints: [{name, metric, scenario (a name or "all", default all), max | min, scale (> 0, default 1)}]
+    initial:     [{param: value, ...}]   candidates of the first generation (each names every variable; the rest
+                 of the first generation is random), e.g. the paper's defaults or a controller tuned before
     population, generations, seed, hypervolume_reference (default 2.0)
 
 An objective is ``metric / reference`` (negated when maximised): objectives of different units become
@@ -37,8 +39,8 @@ ALL_SCENARIOS = "all"
 #: The constraint every search has: a run that diverged or failed is infeasible.
 NO_DIVERGENCE = "no_divergence"
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-TOP_KEYS = ("name", "description", "scenarios", "variables", "fixed", "objectives", "constraints", "population",
-            "generations", "seed", "hypervolume_reference")
+TOP_KEYS = ("name", "description", "scenarios", "variables", "fixed", "objectives", "constraints", "initial",
+            "population", "generations", "seed", "hypervolume_reference")
 
 #: The numeric metrics of ``guamtune.metrics.compute_metrics`` a search may use (booleans count 0/1);
 #: ``solver_*`` statistics are accepted too (their keys depend on the controller).
@@ -164,6 +166,7 @@ class TuningBounds:
     generations: int
     seed: int
     hypervolume_reference: float = 2.0
+    initial: tuple[tuple[float, ...], ...] = ()  # first-generation candidates, in the variables' order
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
@@ -212,9 +215,14 @@ class TuningBounds:
             "objectives": [vars(o) for o in self.objectives],
             "constraints": [vars(c) for c in self.constraints],
             "scenarios": {s.name: s.sha256 for s in self.scenarios},
+            "initial": [list(c) for c in self.initial],
             "population": self.population,
             "seed": self.seed,
         }
+
+    def initial_search_points(self) -> list[list[float]]:
+        """The ``initial`` candidates as search coordinates (log10 on a log scale)."""
+        return [[v.encode(x) for v, x in zip(self.variables, c)] for c in self.initial]
 
 
 def load_bounds(
@@ -238,12 +246,13 @@ def load_bounds(
     objectives = _objectives(root, known, replaced)
     constraints = _constraints(root, known, replaced)
     population = root.integer("population", lo=2, hi=100000)
+    initial = _initial(root, variables, population)
     generations = root.integer("generations", lo=1, hi=100000)
     seed = root.integer("seed", 1, lo=0, hi=2**32 - 1)
     hv_ref = root.number("hypervolume_reference", 2.0, lo=0.0, lo_open=True)
     root.done(TOP_KEYS)
     return TuningBounds(Path(path), name, description, variables, fixed, objectives, constraints, files, population,
-                        generations, seed, hv_ref)
+                        generations, seed, hv_ref, initial)
 
 
 def _identifier(sec: Section, key: str, value: Any) -> str:
@@ -316,6 +325,23 @@ def _variables(root: Section) -> tuple[Variable, ...]:
             v.fail("lower", f"must be above 0 on a log scale, got {lower:g}")
         v.done(("lower", "upper", "scale", "integer"))
         out.append(Variable(str(name), lower, upper, scale, integer))
+    return tuple(out)
+
+
+def _initial(root: Section, variables: Sequence[Variable], population: int) -> tuple[tuple[float, ...], ...]:
+    items = root.sections("initial")
+    if len(items) > population:
+        root.fail("initial", f"gives {len(items)} candidates, more than the population ({population})")
+    out = []
+    for sec in items:
+        row = []
+        for v in variables:
+            value = sec.number(v.name, lo=v.lower, hi=v.upper)
+            if v.integer and value != int(value):
+                sec.fail(v.name, f"must be a whole number for an integer variable, got {value:g}")
+            row.append(value)
+        sec.done([v.name for v in variables], " (an initial candidate names the variables only)")
+        out.append(tuple(row))
     return tuple(out)
 
 

@@ -33,7 +33,7 @@ from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.evaluation import Evaluator, make_backend
 from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, param_hash, read_history_rows, record_from_row
-from guamtune.tuning.problem import IntegerRepair, Score, TuningProblem, score, score_outcome
+from guamtune.tuning.problem import IntegerRepair, Score, StartingSampling, TuningProblem, score, score_outcome
 from guamtune.tuning.results import choose, history_frame, hypervolume, nondominated, pareto_front, write_controller, \
     write_pareto
 from guamtune.tuning.rundir import HISTORY_FILE, PARETO_FILE, SUMMARY_FILE, RunSpec, open_run_dir, write_json_atomic
@@ -220,7 +220,8 @@ class _Run:
         problem = TuningProblem(b, self.evaluate_batch)
         algorithms = []
         for k in range(K):
-            algorithm = NSGA2(pop_size=b.population, repair=IntegerRepair(b))
+            algorithm = NSGA2(pop_size=b.population, repair=IntegerRepair(b),
+                              sampling=StartingSampling(b.initial_search_points()))
             algorithm.setup(problem, termination=("n_gen", b.generations), seed=b.seed + k)
             algorithms.append(algorithm)
         done = 0

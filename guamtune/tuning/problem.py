@@ -16,6 +16,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 from pymoo.core.problem import Problem
 from pymoo.core.repair import Repair
+from pymoo.operators.sampling.rnd import FloatRandomSampling
 
 from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.evaluation import Outcome
@@ -92,6 +93,21 @@ class IntegerRepair(Repair):
         X = np.array(X, dtype=float)
         for j, v in self.integers:
             X[:, j] = [v.encode(v.decode(x)) for x in X[:, j]]
+        return X
+
+
+class StartingSampling(FloatRandomSampling):
+    """The first generation: uniform random search points, the first of them replaced by given candidates."""
+
+    def __init__(self, points: Sequence[Sequence[float]] = ()) -> None:
+        super().__init__()
+        self.points = np.asarray(points, dtype=float)
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        X = super()._do(problem, n_samples, *args, random_state=random_state, **kwargs)
+        k = min(len(self.points), n_samples)
+        if k:
+            X[:k] = self.points[:k]
         return X
 
 
