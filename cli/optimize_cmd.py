@@ -47,6 +47,9 @@ def optimize_command(
                                                                              "(a resumed search may be extended).")] = None,
     population: Annotated[Optional[int], typer.Option("--population", help="Override the bounds' population.")] = None,
     seed: Annotated[Optional[int], typer.Option("--seed", help="Override the bounds' seed.")] = None,
+    initial: Annotated[Optional[list[Path]], typer.Option(
+        "--initial", help="Controller YAML (e.g. a search's controllers/knee.yaml) to put in the first generation "
+                          "(repeat for several; a resumed search needs the same).")] = None,
 ) -> None:
     """Tune the MPC by NSGA-II: every candidate flies the scenarios; write the Pareto front and chosen controllers.
 
@@ -55,17 +58,21 @@ def optimize_command(
     """
     from guamtune.errors import GuamtuneInputError
     from guamtune.tuning import RunOptions, TuningCallback, TuningError, load_bounds, optimize
+    from guamtune.tuning.bounds import with_initial_controllers
 
     if scheduler and jobs != 1:
         raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
     bounds = load_bounds(bounds_file, scenarios=scenario or None, add_scenarios=add_scenario or ())
     bounds = bounds.with_search(population=population, generations=generations, seed=seed)
+    if initial:
+        bounds = with_initial_controllers(bounds, initial)
     evaluator = _make_evaluator(bounds)
     names = [o.name for o in bounds.objectives]
     err = console(stderr=True)
     err.print(f"search '{bounds.name}': {len(bounds.variables)} variables, objectives {', '.join(names)}; "
               f"scenarios {', '.join(bounds.scenario_names)}; {searches} x population {bounds.population} x "
-              f"{bounds.generations} generations (seed {bounds.seed})")
+              f"{bounds.generations} generations (seed {bounds.seed})"
+              + (f"; {len(bounds.initial)} initial candidates" if bounds.initial else ""))
 
     class Progress(TuningCallback):
         def __init__(self, bar, task) -> None:

@@ -211,6 +211,32 @@ def test_initial_candidates_are_flown_first_and_the_rest_is_unchanged(tmp_path):
     assert not np.allclose(g0.loc[0, cols].to_numpy(float), p0.loc[0, cols].to_numpy(float))
 
 
+def test_initial_controller_files_join_the_first_generation(tmp_path):
+    from guamtune.tuning.bounds import with_initial_controllers
+
+    bounds = load_bounds(write_bounds(tmp_path))
+    good = tmp_path / "knee.yaml"
+    good.write_text("name: knee\nmpc: {w_u: 20.0, kx: 0.3, hp: 40, hc: 10, w_r: 5.0}\n")
+    seeded = with_initial_controllers(bounds, [good])
+    assert seeded.initial == ((20.0, 0.3, 40.0),) and seeded.initial_files == (good,)
+    assert seeded.fingerprint() != bounds.fingerprint()  # a resumed search must be given the same
+    for text, key in (("mpc: {w_u: 200.0, kx: 0.3, hp: 40}", "key 'mpc.w_u': must be between 1 and 100"),
+                      ("mpc: {w_u: 20.0, hp: 40}", "key 'mpc.kx' is missing"),
+                      ("rslqr: {}", "key 'mpc' is missing")):
+        bad = tmp_path / "bad_controller.yaml"
+        bad.write_text(text + "\n")
+        with pytest.raises(GuamtuneInputError, match=str(bad)) as err:
+            with_initial_controllers(bounds, [bad])
+        assert key in str(err.value)
+    with pytest.raises(GuamtuneInputError, match="more than the population"):
+        with_initial_controllers(bounds, [good] * 9)
+    result = optimize(seeded, AnalyticEvaluator.for_bounds(seeded), RunOptions(tmp_path / "run", figures=False))
+    h = history_frame(tmp_path / "run", RunSpec.from_bounds(seeded))
+    first = h[(h["generation"] == 0) & (h["index"] == 0)].iloc[0]
+    assert [first["param.w_u"], first["param.kx"], first["param.hp"]] == pytest.approx([20.0, 0.3, 40])
+    assert (tmp_path / "run" / "inputs" / "initial" / "00_knee.yaml").is_file() and len(result.front)
+
+
 def test_searches_are_independent_and_fronts_merge(tmp_path):
     bounds, one = run(tmp_path, "one")
     _, two = run(tmp_path, "two", searches=2)

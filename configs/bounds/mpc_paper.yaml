@@ -70,6 +70,10 @@ constraints:                    # scenario: all (the default) imposes it on ever
     metric: command_limit_violation_time_s
     max: 0.0
 
+initial:                        # flown in the first generation (the rest is random): the paper's defaults
+  - {w_u: 10.0, w_w: 5.0, w_q: 0.1, w_theta: 5.0, w_v: 1.0, w_p: 10.0, w_r: 50.0, w_phi: 0.001,
+     k_a: 0.5, k_ra: 10.0, k_r: 0.5, k_rr: 1.0, kx: 0.1, kp: 0.1}
+
 population: 40
 generations: 25
 seed: 1

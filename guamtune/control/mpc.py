@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from guamtune.control.limits import effector_bounds
-from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
+from guamtune.control.outer_loop import G_FT_S2, OuterLoopGains, Reference, outer_loop
 from guamtune.control.tracking import lpv_state, turn_reference_states
 from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
@@ -161,6 +161,7 @@ class CondensedQP:
         self.tq = np.kron(np.array([hp - j for j in range(hc)], dtype=float)[:, None], np.diag(qu))  # (hc*13, 13)
         self.lower_tri = np.kron(np.tril(np.ones((hc, hc))), np.eye(N_U))  # cumulative sums of du
         self.step = np.array([[i + 1 - j for j in range(hc)] for i in range(hp)])  # block (i, j) uses Psi_{i+1-j}
+        self.attitude_index = np.r_[np.arange(hp) * N_X + THETA, np.arange(hp) * N_X + PHI]
 
     def model(self, Ad: np.ndarray, Bd: np.ndarray) -> dict[str, np.ndarray]:
         """Prediction matrices of ``x(i+1) = Ad x(i) + Bd u(i) + d``, i = 0..hp-1."""
@@ -192,7 +193,7 @@ class CondensedQP:
 
     def attitudes(self, stacked: np.ndarray) -> np.ndarray:
         """theta (first hp) then phi (next hp) of stacked predicted states, in the order of ``attitude_rows``."""
-        return stacked.reshape(self.cfg.hp, N_X)[:, [THETA, PHI]].T.ravel()
+        return stacked[self.attitude_index]
 
     def linear_term(self, m: dict[str, np.ndarray], output_error: np.ndarray, du_prev: np.ndarray) -> np.ndarray:
         """``q`` of ``0.5 du' H du + q' du``: ``output_error`` is the free response minus the reference (stacked)."""
@@ -355,14 +356,13 @@ class MPCController:
 
     def _bounds(self, rotors_on: bool, t_s: float, u_trim: np.ndarray):
         lo, hi = self._nominal_bounds[rotors_on]
-        lo, hi, u_trim = lo.copy(), hi.copy(), u_trim.copy()
-        for f in self._active_faults(t_s):
-            if f.stuck:
-                continue
-            if f.scale > 0:
-                # the controller commands; the effector delivers scale * command
-                lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
-                u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
+        scaled = [f for f in self._active_faults(t_s) if not f.stuck and f.scale > 0]
+        if not scaled:
+            return lo, hi, u_trim
+        lo, u_trim = lo.copy(), u_trim.copy()
+        for f in scaled:  # the controller commands; the effector delivers scale * command
+            lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
+            u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
         return lo, hi, u_trim
 
     def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
@@ -381,19 +381,19 @@ class MPCController:
             vel = np.tile(ref.velocity_ned_ft_s, (hp, 1))
             psi_ref, psi_dot_ref = np.full(hp, ref.psi_rad), np.full(hp, ref.psi_dot_rad_s)
         c0, s0 = math.cos(psi), math.sin(psi)
-        corr_ned = np.array([c0 * cmd.velocity_heading_ft_s[0] - s0 * cmd.velocity_heading_ft_s[1],
-                             s0 * cmd.velocity_heading_ft_s[0] + c0 * cmd.velocity_heading_ft_s[1],
-                             cmd.velocity_heading_ft_s[2]]) - np.asarray(ref.velocity_ned_ft_s)
-        v_ned = vel + corr_ned
-        heading = psi + (psi_ref - ref.psi_rad)
+        v_cmd = cmd.velocity_heading_ft_s
+        corr_ned = np.array([c0 * v_cmd[0] - s0 * v_cmd[1], s0 * v_cmd[0] + c0 * v_cmd[1], v_cmd[2]])
+        vh = np.empty((hp, 3))
+        v_ned = vel + (corr_ned - ref.velocity_ned_ft_s)
+        heading = psi_ref + (psi - ref.psi_rad)
         ch, sh = np.cos(heading), np.sin(heading)
-        vx = ch * v_ned[:, 0] + sh * v_ned[:, 1]
-        vy = -sh * v_ned[:, 0] + ch * v_ned[:, 1]
-        vz = v_ned[:, 2]
-        psi_dot = np.clip(psi_dot_ref + (cmd.psi_dot_rad_s - ref.psi_dot_rad_s), -gains.max_heading_rate_rad_s,
-                          gains.max_heading_rate_rad_s)
-        phi = np.clip(np.arctan(vx * psi_dot / 32.17404855643044), -gains.max_bank_rad, gains.max_bank_rad)
-        return turn_reference_states(x_trim, np.column_stack((vx, vy, vz)), psi_dot, phi)
+        vh[:, 0] = ch * v_ned[:, 0] + sh * v_ned[:, 1]
+        vh[:, 1] = ch * v_ned[:, 1] - sh * v_ned[:, 0]
+        vh[:, 2] = v_ned[:, 2]
+        rate_max, bank_max = gains.max_heading_rate_rad_s, gains.max_bank_rad
+        psi_dot = np.minimum(np.maximum(psi_dot_ref + (cmd.psi_dot_rad_s - ref.psi_dot_rad_s), -rate_max), rate_max)
+        phi = np.minimum(np.maximum(np.arctan(vh[:, 0] * psi_dot / G_FT_S2), -bank_max), bank_max)
+        return turn_reference_states(x_trim, vh, psi_dot, phi)
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         cfg = self.cfg
@@ -429,16 +429,17 @@ class MPCController:
         q = self.qp.linear_term(m, free_dev + (x_trim[None, :] - r).ravel(), du_prev)
         # input rows: lo - u_prev <= cumsum(du) <= hi - u_prev ; attitude rows: |x_trim + free + M du| <= limit
         lim = math.radians(cfg.attitude_limit_deg)
-        free_att = self.qp.attitudes(free_dev)
-        base_att = np.repeat(x_trim[[THETA, PHI]], cfg.hp) + free_att
-        l_in = np.tile(lo - self.u_prev, cfg.hc)
-        u_in = np.tile(hi - self.u_prev, cfg.hc)
+        base_att = np.repeat(x_trim[[THETA, PHI]], cfg.hp) + self.qp.attitudes(free_dev)
+        n_in = self.n
+        l_all, u_all = np.empty(n_in + 2 * cfg.hp), np.empty(n_in + 2 * cfg.hp)
+        l_all[:n_in].reshape(cfg.hc, N_U)[:] = lo - self.u_prev
+        u_all[:n_in].reshape(cfg.hc, N_U)[:] = hi - self.u_prev
         for f in self._active_faults(t_s):
             if f.stuck:
-                l_in[f.index::N_U] = 0.0
-                u_in[f.index::N_U] = 0.0
-        l_all = np.concatenate((l_in, -lim - base_att))
-        u_all = np.concatenate((u_in, lim - base_att))
+                l_all[f.index:n_in:N_U] = 0.0
+                u_all[f.index:n_in:N_U] = 0.0
+        np.subtract(-lim, base_att, out=l_all[n_in:])
+        np.subtract(lim, base_att, out=u_all[n_in:])
         warm = np.concatenate((self.plan[N_U:], np.zeros(N_U)))
         t0 = time.perf_counter()
         sol, ok, iters, status = self.solver.solve(q, l_all, u_all, warm)

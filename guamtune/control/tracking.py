@@ -42,30 +42,31 @@ def tracked_jacobian(x8: np.ndarray) -> np.ndarray:
     return jac
 
 
-def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray, psi_dot_rad_s: np.ndarray,
-                          phi_rad: np.ndarray) -> np.ndarray:
+def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray, psi_dot_rad_s: np.ndarray | float,
+                          phi_rad: np.ndarray | float) -> np.ndarray:
     """(n, 8) LPV states that fly the heading-frame velocities ``(n, 3)`` banked at ``phi`` turning at ``psi_dot``.
 
-    The pitch is the trim's; the body velocity is the exact inverse of ``heading_velocity``, so a banked
-    state keeps the commanded heading-frame velocity (at angle of attack, a bank without body ``v`` would
-    slip the track off the heading by ``-w sin(phi)``); the body rates are those of the heading rate at that
-    attitude.
+    The pitch is the trim's (``x_trim``, (8,)); the body velocity is the exact inverse of ``heading_velocity``,
+    so a banked state keeps the commanded heading-frame velocity (at angle of attack, a bank without body ``v``
+    would slip the track off the heading by ``-w sin(phi)``); the body rates are those of the heading rate at
+    that attitude.  ``psi_dot`` and ``phi`` are (n,) or scalars.
     """
-    vh = np.atleast_2d(velocity_heading_ft_s)
-    n = vh.shape[0]
-    out = np.tile(np.asarray(x_trim, dtype=float), (n, 1))
-    th = out[:, 3]
-    psi_dot = np.broadcast_to(psi_dot_rad_s, (n,))
-    phi = np.broadcast_to(phi_rad, (n,))
-    cth, sth, cph, sph = np.cos(th), np.sin(th), np.cos(phi), np.sin(phi)
+    vh = np.asarray(velocity_heading_ft_s, dtype=float).reshape(-1, 3)
+    out = np.empty((vh.shape[0], 8))
+    out[:] = x_trim
+    th = float(x_trim[3])
+    cth, sth = math.cos(th), math.sin(th)
+    psi_dot = np.asarray(psi_dot_rad_s, dtype=float)
+    phi = np.asarray(phi_rad, dtype=float)
+    cph, sph = np.cos(phi), np.sin(phi)
     vx, vy, vz = vh[:, 0], vh[:, 1], vh[:, 2]
     z_rolled = sth * vx + cth * vz  # the body z velocity before the roll
     out[:, 0] = cth * vx - sth * vz  # u
     out[:, 4] = cph * vy + sph * z_rolled  # v
-    out[:, 1] = -sph * vy + cph * z_rolled  # w
-    out[:, 2] = psi_dot * sph * cth  # q
-    out[:, 5] = -psi_dot * sth  # p
-    out[:, 6] = psi_dot * cph * cth  # r
+    out[:, 1] = cph * z_rolled - sph * vy  # w
+    out[:, 2] = (cth * psi_dot) * sph  # q
+    out[:, 5] = -sth * psi_dot  # p
+    out[:, 6] = (cth * psi_dot) * cph  # r
     out[:, 7] = phi
     return out
 

@@ -67,8 +67,10 @@ class PathMonitor:
         if measurement.t_s < self.next_check_s:  # the path check is the costly one: a few times a second
             return None
         self.next_check_s = measurement.t_s + self.period
-        dist = float(self.path.distance(np.asarray(pos)[None, :])[0])
-        if dist > self.max_dev:
+        # the nearest vertex is a point of the path: within the limit, so is the path (the exact check is rare)
+        if self.path.tree.query(pos)[0] <= self.max_dev:
+            return None
+        if float(self.path.distance(np.asarray(pos)[None, :])[0]) > self.max_dev:
             return f"path deviation above the abort limit of {self.max_dev:g} ft"
         return None
 

@@ -167,6 +167,7 @@ class TuningBounds:
     seed: int
     hypervolume_reference: float = 2.0
     initial: tuple[tuple[float, ...], ...] = ()  # first-generation candidates, in the variables' order
+    initial_files: tuple[Path, ...] = ()  # controller files some of them came from (``with_initial_controllers``)
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
@@ -203,6 +204,9 @@ class TuningBounds:
         for what, value, lo in (("population", population, 2), ("generations", generations, 1), ("seed", seed, 0)):
             if value is not None and value < lo:
                 raise GuamtuneInputError(f"--{what} must be at least {lo}, got {value}.")
+        if population is not None and population < len(self.initial):
+            raise GuamtuneInputError(f"--population {population} is less than the {len(self.initial)} initial "
+                                     "candidates.")
         return replace(self, population=self.population if population is None else population,
                        generations=self.generations if generations is None else generations,
                        seed=self.seed if seed is None else seed)
@@ -334,15 +338,34 @@ def _initial(root: Section, variables: Sequence[Variable], population: int) -> t
         root.fail("initial", f"gives {len(items)} candidates, more than the population ({population})")
     out = []
     for sec in items:
-        row = []
-        for v in variables:
-            value = sec.number(v.name, lo=v.lower, hi=v.upper)
-            if v.integer and value != int(value):
-                sec.fail(v.name, f"must be a whole number for an integer variable, got {value:g}")
-            row.append(value)
+        out.append(_candidate(sec, variables))
         sec.done([v.name for v in variables], " (an initial candidate names the variables only)")
-        out.append(tuple(row))
     return tuple(out)
+
+
+def _candidate(sec: Section, variables: Sequence[Variable]) -> tuple[float, ...]:
+    """The variables' values given in ``sec``, each within its bounds."""
+    row = []
+    for v in variables:
+        value = sec.number(v.name, lo=v.lower, hi=v.upper)
+        if v.integer and value != int(value):
+            sec.fail(v.name, f"must be a whole number for an integer variable, got {value:g}")
+        row.append(value)
+    return tuple(row)
+
+
+def with_initial_controllers(bounds: TuningBounds, paths: Sequence[str | Path]) -> TuningBounds:
+    """``bounds`` with the controllers of ``paths`` (YAML with an ``mpc:`` mapping, as the search writes them)
+    added to the first generation: each must give every variable, within its bounds."""
+    rows = []
+    for path in paths:
+        sec = Document(path, "controller").root().section("mpc", required=True)
+        rows.append(_candidate(sec, bounds.variables))
+    initial = bounds.initial + tuple(rows)
+    if len(initial) > bounds.population:
+        raise GuamtuneInputError(f"--initial: {len(initial)} initial candidates (with the bounds file's) are more "
+                                 f"than the population ({bounds.population}).")
+    return replace(bounds, initial=initial, initial_files=bounds.initial_files + tuple(Path(p) for p in paths))
 
 
 def _fixed(root: Section, variables: set[str]) -> dict[str, Any]:

@@ -3,7 +3,7 @@
 ``run.json`` is written first: it records the search's fingerprint (variables, fixed parameters, objectives,
 constraints, scenario hashes, population, seed), the input paths and what the results and figures need
 (``RunSpec``).  A resumed search must have the same fingerprint; its length (generations) and the number
-of searches may change.  Copies of the bounds and scenario files go to ``inputs/``.
+of searches may change.  Copies of the bounds, scenario and initial controller files go to ``inputs/``.
 """
 
 from __future__ import annotations
@@ -143,4 +143,7 @@ def open_run_dir(out_dir: Path, bounds: TuningBounds, *, resume: bool, overwrite
     shutil.copyfile(bounds.path, inputs / bounds.path.name)
     for s in bounds.scenarios:
         shutil.copyfile(s.path, inputs / "scenarios" / f"{s.name}{s.path.suffix}")
+    for i, path in enumerate(bounds.initial_files):
+        (inputs / "initial").mkdir(exist_ok=True)
+        shutil.copyfile(path, inputs / "initial" / f"{i:02d}_{path.name}")
     return lock
