@@ -42,3 +42,11 @@ def polynomial_vehicle(guam_db: GuamDatabase):
     from guamtune.vehicle.polynomial import PolynomialVehicle
 
     return PolynomialVehicle(guam_db)
+
+
+@pytest.fixture(scope="session")
+def lpv(polynomial_vehicle):
+    """The LPV model of the polynomial vehicle (built and cached on disk the first time)."""
+    from guamtune.trim.lpv import load_or_build_lpv
+
+    return load_or_build_lpv(polynomial_vehicle)[0]

@@ -15,15 +15,9 @@ import pytest
 from guamtune.control.specs import load_controller
 from guamtune.scenario.scenario import load_scenario
 from guamtune.simulation.closed_loop import fly
-from guamtune.trim.lpv import load_or_build_lpv
 
 REPO = Path(__file__).resolve().parents[1]
 SHORT = REPO / "configs" / "scenarios" / "hover_to_60.yaml"
-
-
-@pytest.fixture(scope="module")
-def lpv(polynomial_vehicle):
-    return load_or_build_lpv(polynomial_vehicle)[0]
 
 
 @pytest.fixture(scope="module")

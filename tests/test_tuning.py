@@ -237,6 +237,17 @@ def test_initial_controller_files_join_the_first_generation(tmp_path):
     assert (tmp_path / "run" / "inputs" / "initial" / "00_knee.yaml").is_file() and len(result.front)
 
 
+def test_knee_is_nearest_the_ideal_point_in_the_objectives_units(tmp_path):
+    from guamtune.tuning.results import choose
+
+    spec = RunSpec.from_bounds(load_bounds(write_bounds(tmp_path)))
+    # effort hardly varies along this front: spread-scaled, C (45 units of tracking for 0.0009 of effort) would
+    # be the knee; in the objectives' own units it is A
+    front = pd.DataFrame({"obj.tracking": [0.1, 90.0, 45.0], "obj.effort": [0.4245, 0.4233, 0.4236]})
+    chosen = choose(front, spec)
+    assert chosen == {"knee": 0, "best_tracking": 0, "best_effort": 1}
+
+
 def test_searches_are_independent_and_fronts_merge(tmp_path):
     bounds, one = run(tmp_path, "one")
     _, two = run(tmp_path, "two", searches=2)

@@ -22,11 +22,11 @@ objectives:
   - name: tracking
     metric: max_path_deviation_ft
     scenario: hover_to_60
-    reference: 17.0
+    reference: 10.9
   - name: comfort
     metric: rms_jerk_g_s
     scenario: hover_to_60
-    reference: 0.0087
+    reference: 0.0103
 
 constraints:
   - name: attitude_limits

@@ -9,7 +9,7 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     objectives:  [{name, metric, scenario, reference (> 0), sense: minimise|maximise (default minimise)}]
     constraints: [{name, metric, scenario (a name or "all", default all), max | min, scale (> 0, default 1)}]
     initial:     [{param: value, ...}]   candidates of the first generation (each names every variable; the rest
-                 of the first generation is random), e.g. the paper's defaults or a controller tuned before
+                 of the first generation is random; duplicates are flown once), e.g. the paper's defaults
     population, generations, seed, hypervolume_reference (default 2.0)
 
 An objective is ``metric / reference`` (negated when maximised): objectives of different units become

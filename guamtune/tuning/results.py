@@ -71,17 +71,18 @@ def pareto_front(history: pd.DataFrame, spec: RunSpec) -> pd.DataFrame:
     return front.sort_values([obj_columns(spec)[0], "eval_id"], kind="stable").reset_index(drop=True)
 
 
-def _scaled(F: np.ndarray) -> np.ndarray:
-    span = F.max(axis=0) - F.min(axis=0)
-    return (F - F.min(axis=0)) / np.where(span > 0, span, 1.0)
-
-
 def choose(front: pd.DataFrame, spec: RunSpec) -> dict[str, int]:
-    """Row positions in ``front`` of the knee and of each objective's best (empty for an empty front)."""
+    """Row positions in ``front`` of the knee and of each objective's best (empty for an empty front).
+
+    The knee is the point nearest the front's ideal point in the objectives' own units (metric / reference):
+    the references say what is comparable.  (Scaling each objective by its spread on the front instead lets a
+    controller that gives up tens of feet of tracking for a thousandth of effort be the knee, when an
+    objective hardly varies along the front.)  Ties of an objective's best go to the least sum of the others.
+    """
     if front.empty:
         return {}
     F = front[obj_columns(spec)].to_numpy(dtype=float)
-    S = _scaled(F)
+    S = F - F.min(axis=0)
     chosen = {KNEE: int(np.argmin(np.linalg.norm(S, axis=1)))}
     for j, o in enumerate(spec.objectives):
         others = S.sum(axis=1) - S[:, j]

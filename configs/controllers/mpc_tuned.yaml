@@ -1,0 +1,30 @@
+# The adaptive MPC tuned by NSGA-II: the best-tracking controller of a 40 x 25 search of
+# configs/bounds/mpc_extended.yaml (the paper's variables plus the outer loop's integral gain ki) with the
+# polynomial model, its first generation seeded with the paper's defaults and the front of earlier, smaller
+# searches (guamtune optimize --initial); 999 evaluations in 61 min on two cores.
+#
+# Flown with the polynomial model, max path deviation: all_regime 0.221 ft, all_regime_n7_50 0.284 ft
+# (the RSLQR: 1.07 ft and 1.18 ft; the paper-default MPC: 28.9 ft and 26.5 ft), no constraint violation.
+# tests/test_tuned_controller.py flies it against the RSLQR.
+name: mpc_tuned
+description: Adaptive LPV MPC tuned by NSGA-II (best tracking of a 40 x 25 search of mpc_extended.yaml).
+mpc:
+  sample_time_s: 0.05
+  hp: 50
+  hc: 10
+  w_u: 90.0707
+  w_w: 5.33224
+  w_q: 0.0314148
+  w_theta: 8.78546
+  w_v: 3.57094
+  w_p: 1.14059
+  w_r: 141.777
+  w_phi: 0.00067891
+  k_a: 2.0552
+  k_ra: 11.4243
+  k_r: 0.0842294
+  k_rr: 0.369821
+  kx: 0.995057
+  kp: 0.252498
+  ki: 0.137883
+  solver: daqp
