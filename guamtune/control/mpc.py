@@ -20,11 +20,12 @@ held at or above the polynomial models' 550 RPM floor, as in trim.
 The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers, both set up once and
 updated in place: DAQP (dense active set, in a persistent workspace; the default, being the faster in
 ``bench/``) and OSQP.  Their vectors (and the trim the model deviates from) change every step, their matrices
-only when the scheduling parameter has moved by more than ``model_update_fps`` (or after
-``model_update_max_steps`` steps), which spares the factorisations on most steps.  Every solve is warm-started:
-DAQP from the previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back
-to that shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales
-its effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed.
+only when the scheduling parameter has moved by more than ``model_update_fps`` (or by a tenth of that over
+``model_update_max_steps`` steps) and when a declared fault begins, which spares the factorisations on most
+steps.  Every solve is warm-started: DAQP from the previous active set, OSQP from the previous plan, shifted.
+A failed or inaccurate solve falls back to that shifted plan and is counted.  A declared fault reconfigures the
+controller: a loss of authority scales its effector's column of ``B`` and maps its bounds and trim to command
+space; a stuck effector is removed.
 """
 
 from __future__ import annotations
@@ -315,6 +316,7 @@ class MPCController:
         self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps)
         self.stats = MPCStatistics()
         self._model_p = None
+        self._model_faults: list[EffectorFaultModel] = []
         self._model_age = 0
         self._m: dict[str, np.ndarray] | None = None
         self.plan = np.zeros(self.n)
@@ -350,6 +352,7 @@ class MPCController:
         A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
         self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w)
+        self._model_faults = self._active_faults(t_s)
         self._model_age = 0
         self.stats.model_updates += 1
         self.stats.build_time_s.append(time.perf_counter() - t0)
@@ -406,9 +409,10 @@ class MPCController:
         if self.u_prev is None:
             self.reset(measurement)
         # the model: at the commanded flight condition, refreshed when it has moved enough
-        p = (vx, vz)
-        if (self._m is None or self._model_age >= cfg.model_update_max_steps
-                or math.hypot(p[0] - self._model_p[0], p[1] - self._model_p[1]) > cfg.model_update_fps):
+        faults = self._active_faults(t_s)
+        moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
+        if (moved > cfg.model_update_fps or faults != self._model_faults
+                or (self._model_age >= cfg.model_update_max_steps and moved > 0.1 * cfg.model_update_fps)):
             self._update_model(vx, vz, t_s)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
