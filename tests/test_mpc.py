@@ -185,11 +185,11 @@ class _FailingSolver:
         return None, False, 0, "forced failure"
 
 
-def test_forced_solver_failure_falls_back_to_the_shifted_plan(polynomial_vehicle):
-    from guamtune.control.mpc import MPCController
+@pytest.fixture(scope="module")
+def hover(polynomial_vehicle):
+    """A two-point LPV model near hover, the plant trimmed in hover at 50 ft, and a hover reference (a class)."""
     from guamtune.control.outer_loop import ReferencePoint
     from guamtune.simulation.plant import Plant
-    from guamtune.simulation.simulate import simulate
     from guamtune.trim import trim
     from guamtune.trim.lpv import LPVGrid, build_lpv
 
@@ -202,6 +202,14 @@ def test_forced_solver_failure_falls_back_to_the_shifted_plan(polynomial_vehicle
     plant = Plant(polynomial_vehicle)
     r = trim(polynomial_vehicle, 0.0, plant=plant)
     x0 = plant.initial_state(position_ned_ft=(0, 0, -50), euler_rad=(r.phi_rad, r.theta_rad, 0.0), effectors13=r.effectors)
+    return lpv, plant, x0, Hover
+
+
+def test_forced_solver_failure_falls_back_to_the_shifted_plan(hover):
+    from guamtune.control.mpc import MPCController
+    from guamtune.simulation.simulate import simulate
+
+    lpv, plant, x0, Hover = hover
     ctrl = MPCController(lpv, MPCConfig(), Hover())
     ctrl.solver = _FailingSolver(ctrl.solver)
     res = simulate(plant, ctrl, x0, 1.0)
@@ -211,35 +219,27 @@ def test_forced_solver_failure_falls_back_to_the_shifted_plan(polynomial_vehicle
     np.testing.assert_allclose(res.commands[-1], res.commands[0], atol=1e-12)
 
 
-def test_declared_fault_refreshes_the_model_when_it_begins(polynomial_vehicle):
+def test_declared_fault_refreshes_the_model_when_it_begins(hover):
     from guamtune.control.mpc import EffectorFaultModel, MPCController
-    from guamtune.control.outer_loop import ReferencePoint
-    from guamtune.simulation.plant import Plant
     from guamtune.simulation.simulate import simulate
-    from guamtune.trim import trim
-    from guamtune.trim.lpv import LPVGrid, build_lpv
 
-    lpv = build_lpv(polynomial_vehicle, LPVGrid(u_fps=(0.0, 5.0), w_fps=(0.0,)))
-
-    class Hover:
-        def sample(self, t):
-            return ReferencePoint(np.array([0.0, 0.0, -50.0]), np.zeros(3), 0.0, 0.0)
-
-    plant = Plant(polynomial_vehicle)
-    r = trim(polynomial_vehicle, 0.0, plant=plant)
-    x0 = plant.initial_state(position_ned_ft=(0, 0, -50), euler_rad=(r.phi_rad, r.theta_rad, 0.0), effectors13=r.effectors)
+    lpv, plant, x0, Hover = hover
     n7 = 6  # N7 in the 13-command order
     ctrl = MPCController(lpv, MPCConfig(), Hover(), faults=(EffectorFaultModel(index=n7, scale=0.5, start_time_s=0.52),))
-    refreshed_at = []
-    update_model = ctrl._update_model
+    step_times, refreshed_at = [], []
+    update, update_model = ctrl.update, ctrl._update_model
 
-    def spy(u, w, t_s):
-        refreshed_at.append(t_s)
-        update_model(u, w, t_s)
+    def timed_update(t_s, measurement):
+        step_times.append(t_s)
+        return update(t_s, measurement)
 
-    ctrl._update_model = spy
+    def spy(u, w, faults):
+        refreshed_at.append((step_times[-1], len(faults)))
+        update_model(u, w, faults)
+
+    ctrl.update, ctrl._update_model = timed_update, spy
     simulate(plant, ctrl, x0, 0.5)
     nominal_column = ctrl._Bd[:, n7].copy()
     simulate(plant, ctrl, x0, 0.6)  # a fresh flight with the same controller: steps at 0.0 .. 0.55 s
-    assert any(abs(t - 0.55) < 1e-9 for t in refreshed_at)  # the first step after the fault began
+    assert any(abs(t - 0.55) < 1e-9 and n == 1 for t, n in refreshed_at)  # the first step after the fault began
     np.testing.assert_allclose(ctrl._Bd[:, n7], 0.5 * nominal_column, rtol=1e-9, atol=1e-12)

@@ -248,6 +248,7 @@ class DAQPSolver:
         self.m = pattern_A.shape[0]
         self._matrices: tuple[np.ndarray, np.ndarray] | None = None
         self._set_up = False
+        self._cold = np.zeros(self.m, dtype=np.int32)  # no constraint active
 
     def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
         self._matrices = (np.ascontiguousarray(H), np.ascontiguousarray(A))
@@ -256,16 +257,15 @@ class DAQPSolver:
 
     def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
         q, lo, hi = np.ascontiguousarray(q), np.ascontiguousarray(lo), np.ascontiguousarray(hi)
-        cold = np.zeros(self.m, dtype=np.int32)
         if not self._set_up:
             H, A = self._matrices
-            flag = self.model.setup(H, q, A, hi, lo, cold)[0]
+            flag = self.model.setup(H, q, A, hi, lo, self._cold.copy())[0]
             if flag < 0:
                 raise RuntimeError(f"DAQP setup failed with exit flag {flag}")
             self.model.settings = {"iter_limit": self.max_iter}
             self._set_up = True
         else:
-            self.model.update(f=q, bupper=hi, blower=lo, sense=None if self.warm else cold)
+            self.model.update(f=q, bupper=hi, blower=lo, sense=None if self.warm else self._cold.copy())
         x, _fval, flag, info = self.model.solve()
         ok = flag == 1
         return np.asarray(x), ok, int(info.get("iterations", 0)), "solved" if ok else f"daqp exit flag {flag}"
@@ -340,11 +340,11 @@ class MPCController:
     def _active_faults(self, t_s: float):
         return [f for f in self.faults if t_s + 1e-9 >= f.start_time_s]
 
-    def _update_model(self, u: float, w: float, t_s: float) -> None:
+    def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel]) -> None:
         t0 = time.perf_counter()
         A = self._interp(self.lpv.A, u, w)
         B = self._interp(self.lpv.B, u, w).copy()
-        for f in self._active_faults(t_s):
+        for f in faults:
             B[:, f.index] *= 0.0 if f.stuck else f.scale
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
         self._m = self.qp.model(Ad, Bd)
@@ -352,14 +352,14 @@ class MPCController:
         A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
         self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w)
-        self._model_faults = self._active_faults(t_s)
+        self._model_faults = faults
         self._model_age = 0
         self.stats.model_updates += 1
         self.stats.build_time_s.append(time.perf_counter() - t0)
 
-    def _bounds(self, rotors_on: bool, t_s: float, u_trim: np.ndarray):
+    def _bounds(self, rotors_on: bool, faults: list[EffectorFaultModel], u_trim: np.ndarray):
         lo, hi = self._nominal_bounds[rotors_on]
-        scaled = [f for f in self._active_faults(t_s) if not f.stuck and f.scale > 0]
+        scaled = [f for f in faults if not f.stuck and f.scale > 0]
         if not scaled:
             return lo, hi, u_trim
         lo, u_trim = lo.copy(), u_trim.copy()
@@ -413,13 +413,13 @@ class MPCController:
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
         if (moved > cfg.model_update_fps or faults != self._model_faults
                 or (self._model_age >= cfg.model_update_max_steps and moved > 0.1 * cfg.model_update_fps)):
-            self._update_model(vx, vz, t_s)
+            self._update_model(vx, vz, faults)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
         at_cmd = _weights(self.lpv.grid, vx, vz, 0.0)
         x_trim = interpolate(self.lpv.x_trim, at_cmd)
         u_trim = interpolate(self.lpv.u_trim, at_cmd)
-        lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, t_s, u_trim)
+        lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, faults, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance
         dx0 = x8 - x_trim
@@ -438,7 +438,7 @@ class MPCController:
         l_all, u_all = np.empty(n_in + 2 * cfg.hp), np.empty(n_in + 2 * cfg.hp)
         l_all[:n_in].reshape(cfg.hc, N_U)[:] = lo - self.u_prev
         u_all[:n_in].reshape(cfg.hc, N_U)[:] = hi - self.u_prev
-        for f in self._active_faults(t_s):
+        for f in faults:
             if f.stuck:
                 l_all[f.index:n_in:N_U] = 0.0
                 u_all[f.index:n_in:N_U] = 0.0
