@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from cli.common import console, progress_bar
+from guamtune.cli.common import console, progress_bar
 
 TABLE_METRICS = [
     ("max_path_deviation_ft", "max path deviation [ft]", "{:.2f}"),

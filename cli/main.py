@@ -13,10 +13,10 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from cli.guam import guam_app
-from cli.evaluate_cmd import evaluate_command
-from cli.optimize_cmd import optimize_command, plot_pareto_command
-from cli.trim_cmd import lpv_app, trim_command
+from guamtune.cli.guam import guam_app
+from guamtune.cli.evaluate_cmd import evaluate_command
+from guamtune.cli.optimize_cmd import optimize_command, plot_pareto_command
+from guamtune.cli.trim_cmd import lpv_app, trim_command
 from guamtune.errors import GuamtuneInputError
 
 app = typer.Typer(

@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from cli.common import console, progress_bar
+from guamtune.cli.common import console, progress_bar
 
 def _make_evaluator(bounds):
     """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``, ``scenarios``

@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from cli.common import AeroOption, GuamDataOption, console, load_vehicle_announced, progress_bar
+from guamtune.cli.common import AeroOption, GuamDataOption, console, load_vehicle_announced, progress_bar
 
 lpv_app = typer.Typer(name="lpv", help="The LPV model: trims and linear models on a grid, cached.", no_args_is_help=True,
                       add_completion=False, pretty_exceptions_enable=False)

@@ -72,7 +72,7 @@ def test_abort_limit_stops_the_flight_with_its_reason(polynomial_vehicle, lpv, t
 
 def test_evaluate_cli_writes_metrics_histories_and_figures(tmp_path, guam_data_dir):
     out = tmp_path / "ev"
-    cmd = [sys.executable, "-m", "cli.main", "evaluate", "mpc", "--scenario", str(SHORT), "--baseline", "rslqr",
+    cmd = [sys.executable, "-m", "guamtune.cli.main", "evaluate", "mpc", "--scenario", str(SHORT), "--baseline", "rslqr",
            "--out", str(out), "--aero", "polynomial", "--guam-data", str(guam_data_dir)]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]

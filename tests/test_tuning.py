@@ -445,7 +445,7 @@ module = types.ModuleType("guamtune.tuning.evaluate")
 module.make_evaluator = make_evaluator
 sys.modules[module.__name__] = module
 sys.argv = ["guamtune"] + sys.argv[1:]
-from cli.main import main
+from guamtune.cli.main import main
 main()
 """
 

@@ -10,7 +10,15 @@ from guamtune.control.mpc import MPCConfig, mpc_config_from_mapping
 from guamtune.control.rslqr import RSLQRDesign
 from guamtune.errors import GuamtuneInputError
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "controllers"
+CONTROLLER_ALIASES = {"mpc": "mpc_paper"}  # ``mpc``: the paper's default weights
+
+
+def shipped_controllers() -> dict[str, Path]:
+    """The controllers installed with the package (``guamtune.configs/controllers/*.yaml``) by name."""
+    from importlib.resources import files
+
+    folder = Path(str(files("guamtune.configs") / "controllers"))
+    return {p.stem: p for p in sorted(folder.glob("*.yaml"))}
 
 
 @dataclass(frozen=True)
@@ -54,11 +62,14 @@ def controller_from_mapping(data: Mapping[str, Any], source: str, name: str) -> 
 
 
 def load_controller(name_or_path: str | Path) -> ControllerSpec:
-    """``rslqr`` and ``mpc`` name the shipped files ``configs/controllers/rslqr.yaml`` and ``mpc_paper.yaml``."""
+    """A controller file, or a shipped controller by name (``rslqr``, ``mpc_tuned``; ``mpc`` is ``mpc_paper``)."""
     text = str(name_or_path)
-    shipped = {"rslqr": "rslqr.yaml", "mpc": "mpc_paper.yaml"}
-    if text in shipped:
-        path = CONFIG_DIR / shipped[text]
-        return controller_from_mapping(_read_yaml(path), str(path), text)
+    shipped = shipped_controllers()
+    name = CONTROLLER_ALIASES.get(text, text)
+    if name in shipped and not Path(text).exists():
+        return controller_from_mapping(_read_yaml(shipped[name]), str(shipped[name]), text)
     path = Path(text)
+    if not path.exists() and path.suffix == "" and "/" not in text:
+        raise GuamtuneInputError(f"{text}: neither a controller file nor a shipped controller "
+                                 f"(shipped: {', '.join(sorted([*shipped, *CONTROLLER_ALIASES]))}).")
     return controller_from_mapping(_read_yaml(path), str(path), path.stem)
