@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import re
+import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -10,9 +13,9 @@ import numpy as np
 import pytest
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.scenario import load_scenario
+from guamtune.scenario import InitialCondition, load_scenario
 from guamtune.simulation.effectors import Fault
-from guamtune.trim.trim import TrimResult
+from guamtune.trim.trim import TrimResult, trim
 from guamtune.vehicle.config import RPM_TO_RAD_S
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"
@@ -280,6 +283,107 @@ def test_csv_scenario_reads_its_file_relative_to_the_scenario(tmp_path):
     assert "line 2, column 'z': not finite: 'nan'" in bad("t,x,y,z\n0,0,0,nan\n1,20,0,-100\n")
     (data / "ref.csv").unlink()
     assert "ref.csv: no such file" in error_of(write(tmp_path, text))
+
+
+def csv_scenario(tmp_path: Path, rows: str, header: str = "t,x,y,z", extra: str = "") -> Path:
+    """A CSV reference ``ref.csv`` and a scenario ``s.yaml`` flying it (``extra``: more trajectory keys)."""
+    (tmp_path / "ref.csv").write_text(f"{header}\n{rows}\n")
+    return write(tmp_path, f"initial: {{heading_deg: 0.0}}\ntrajectory:\n  type: csv\n  file: ref.csv\n{extra}")
+
+
+#: An L: north at 20 ft/s sampled every second for 10 s, then a straight leg east (north = 200 ft) sampled
+#: every 10 s.
+L_ROWS = "\n".join([f"{t},{20.0 * t},0,-200" for t in range(11)] + [f"{t},200,{20.0 * (t - 10)},-200" for t in (20, 30, 40)])
+
+
+def test_sparse_csv_waypoints_on_a_straight_leg_do_not_swerve(tmp_path):
+    t = np.linspace(10.0, 40.0, 3001)  # the straight leg east, at north = 200 ft
+
+    def deviation_ft(extra: str) -> float:
+        s = load_scenario(csv_scenario(tmp_path, L_ROWS, extra=extra))
+        return float(np.max(np.abs(s.trajectory.position_ned_ft(t)[:, 0] - 200.0)))
+
+    s = load_scenario(csv_scenario(tmp_path, L_ROWS))
+    assert s.trajectory.parameters["interpolation"] == "pchip"  # the default
+    assert deviation_ft("") < 0.5
+    assert deviation_ft("  interpolation: cubic\n") > 20.0  # the not-a-knot spline swings past the corner
+    linear = load_scenario(csv_scenario(tmp_path, L_ROWS, extra="  interpolation: linear\n")).trajectory
+    data = np.loadtxt(tmp_path / "ref.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(linear.position_ned_ft(data[:, 0]), data[:, 1:], atol=1e-9)  # every waypoint
+    ref = linear.evaluate(np.array([4.5, 15.0, 25.0]))  # between them: straight, at the segment's speed
+    np.testing.assert_allclose(ref.position_ned_ft, [[90.0, 0.0, -200.0], [200.0, 100.0, -200.0],
+                                                     [200.0, 300.0, -200.0]], atol=1e-9)
+    np.testing.assert_allclose(ref.velocity_ned_ft_s, [[20.0, 0.0, 0.0], [0.0, 20.0, 0.0], [0.0, 20.0, 0.0]])
+    assert np.all(ref.acceleration_ned_ft_s2 == 0.0) and np.all(ref.heading_rate_rad_s == 0.0)
+    assert deviation_ft("  interpolation: linear\n") == 0.0
+
+
+def test_an_unknown_interpolation_names_file_key_and_line(tmp_path):
+    path = csv_scenario(tmp_path, L_ROWS, extra="  interpolation: spline\n")
+    assert error_of(path) == (f"{path}: key 'trajectory.interpolation': must be one of linear, pchip, cubic, "
+                              "got 'spline' (text) (line 5).")
+    proc = subprocess.run([sys.executable, "-m", "guamtune.cli.main", "evaluate", "rslqr", "--scenario", str(path),
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "key 'trajectory.interpolation': must be one of linear, pchip, cubic" in proc.stderr
+    assert str(path) in proc.stderr and "(line 5)" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "rows, extra, expected",
+    [
+        # level for 12.5 s, then climbing 187.5 ft in 7.5 s
+        ("0,0,0,-200\n10,0,0,-200\n12.5,0,0,-200\n20,0,0,-387.5", "  interpolation: linear\n",
+         "the reference's climb rate reaches 25.00 ft/s at t = 12.50 s, beyond the envelope (7.50 ft/s)"),
+        ("0,0,0,-300\n10,0,0,-300\n20,0,0,-150", "  interpolation: linear\n",
+         "the reference's descent rate reaches 15.00 ft/s at t = 10.00 s, beyond the envelope (11.67 ft/s)"),
+        ("0,0,0,-200\n10,0,0,-200\n20,3000,0,-200", "  interpolation: linear\n",
+         "the reference reaches 300.0 ft/s at t = 10.00 s, beyond the envelope (223.8 ft/s)"),
+    ],
+)
+def test_a_csv_reference_outside_the_envelope_is_rejected_naming_the_file_and_the_time(tmp_path, rows, extra, expected):
+    message = error_of(csv_scenario(tmp_path, rows, extra=extra))
+    assert f"key 'trajectory.file': {tmp_path / 'ref.csv'}: {expected}" in message
+
+
+@pytest.mark.parametrize("interpolation", ["pchip", "cubic"])
+def test_a_csv_turn_too_tight_for_the_bank_limit_is_rejected(tmp_path, interpolation):
+    # a circle of 300 ft radius at 80 ft/s needs a 33.6 deg bank; pchip's peaks higher, where it flattens a coordinate
+    rows = "\n".join(f"{t},{300 * math.sin(t / 3.75):.6f},{300 * (1 - math.cos(t / 3.75)):.6f},-200" for t in range(31))
+    message = error_of(csv_scenario(tmp_path, rows, extra=f"  interpolation: {interpolation}\n"))
+    found = re.search(r"key 'trajectory.file': .*ref\.csv: the reference needs a ([0-9.]+) deg bank at t = [0-9.]+ s "
+                      r"\(at most 30\)", message)
+    assert found and float(found.group(1)) > 33.0, message
+    # twice the radius, an 18.3 deg bank: the spline follows it; pchip, as documented, triples its peak bank
+    rows = "\n".join(f"{t},{600 * math.sin(t / 7.5):.6f},{600 * (1 - math.cos(t / 7.5)):.6f},-200" for t in range(31))
+    path = csv_scenario(tmp_path, rows, extra=f"  interpolation: {interpolation}\n")
+    if interpolation == "cubic":
+        assert load_scenario(path).trajectory.parameters["interpolation"] == "cubic"
+    else:
+        assert "the reference needs a 45.8 deg bank" in error_of(path)
+
+
+def starting_at(tmp_path: Path, u_fps: float) -> Path:
+    """A CSV reference flying north at ``u_fps`` on heading 0 (its own column): backwards when negative."""
+    rows = "\n".join(f"{t},{u_fps * t!r},0,-200,0" for t in range(21))
+    return csv_scenario(tmp_path, rows, header="t,x,y,z,psi")
+
+
+def test_a_reference_starting_within_the_rest_tolerance_of_rest_starts_from_rest(tmp_path, polynomial_vehicle):
+    for u_fps in (-1e-60, -0.008):
+        s = load_scenario(starting_at(tmp_path, u_fps))
+        assert s.trajectory.velocity_ned_ft_s(0.0)[0] == pytest.approx(u_fps, rel=1e-9)
+        assert s.initial == InitialCondition(0.0, 0.0, 0.0, 200.0, 0.0, (0.0, 0.0))
+    start = trim(polynomial_vehicle, s.initial.u_fps, s.initial.w_fps, s.initial.turn_rate_rps,
+                 altitude_ft=s.initial.altitude_ft)
+    assert start.success and start.residual < 1e-6
+
+
+@pytest.mark.parametrize("u_fps, shown", [(-3.0, "-3.0000"), (-0.1, "-0.1000")])
+def test_a_reference_starting_backwards_is_rejected_showing_the_digits(tmp_path, u_fps, shown):
+    message = error_of(starting_at(tmp_path, u_fps))
+    assert (f"key 'trajectory.file': {tmp_path / 'ref.csv'}: the reference starts outside the trim envelope: "
+            f"u = {shown} ft/s is below 0 (flying backwards; within 0.05 ft/s of 0 is rest)") in message
 
 
 def test_guam_data_is_resolved_against_the_scenario_file(tmp_path):

@@ -36,11 +36,11 @@ def bezier():
     return bezier_trajectory(t, p, v, heading0_rad=0.4)
 
 
-def series(with_heading):
+def series(with_heading, interpolation="pchip"):
     t = np.linspace(0.0, 40.0, 81)
     p = np.stack([30.0 * t + 0.2 * t**2, 200.0 * np.sin(t / 15.0), -150.0 - 0.5 * t], axis=1)
     psi = np.radians(10.0 * t) if with_heading else None
-    return series_trajectory(t, p, psi, heading0_rad=0.0)
+    return series_trajectory(t, p, psi, heading0_rad=0.0, interpolation=interpolation)
 
 
 TRAJECTORIES = {
@@ -50,7 +50,10 @@ TRAJECTORIES = {
     "bezier": bezier,
     "csv": lambda: series(False),
     "csv_with_heading": lambda: series(True),
+    "csv_cubic": lambda: series(False, "cubic"),
 }
+#: Piecewise cubics that are C1 at their waypoints (their acceleration steps there); the others are C2.
+C1_ONLY = ("bezier", "csv", "csv_with_heading")
 
 
 # ------------------------------------------------------------------------------------------------ Ramps
@@ -87,14 +90,14 @@ def test_velocity_acceleration_and_heading_rate_are_the_derivatives(name):
     v_fd = (plus.position_ned_ft - minus.position_ned_ft) / (2 * H)
     a_fd = (plus.velocity_ned_ft_s - minus.velocity_ned_ft_s) / (2 * H)
     assert np.max(np.abs(v_fd - ref.velocity_ned_ft_s)) < 1e-4 * (1.0 + np.max(np.abs(ref.velocity_ned_ft_s)))
-    # a Bezier is C1 at its waypoints (its acceleration steps there); the others are C2
-    smooth = np.min(np.abs(t[:, None] - traj.table.x), axis=1) > 2 * H if name == "bezier" else slice(None)
+    smooth = np.min(np.abs(t[:, None] - traj.table.x), axis=1) > 2 * H if name in C1_ONLY else np.full(len(t), True)
     a_ref = ref.acceleration_ned_ft_s2
     assert np.max(np.abs(a_fd - a_ref)[smooth]) < 1e-3 * (1.0 + np.max(np.abs(a_ref)))
     rate_fd = (plus.heading_rad - minus.heading_rad) / (2 * H)
-    # headings that follow the velocity step where the speed crosses the threshold: skip those instants
+    # headings that follow the velocity step where the speed crosses the threshold: skip those instants (and the
+    # track's rate, from the acceleration, steps where the acceleration does)
     steady = np.abs(plus.heading_rad - minus.heading_rad) < 0.01
-    assert np.max(np.abs(rate_fd - ref.heading_rate_rad_s)[steady]) < 1e-4
+    assert np.max(np.abs(rate_fd - ref.heading_rate_rad_s)[steady & smooth]) < 1e-4
     assert steady.mean() > 0.99
 
 
@@ -277,6 +280,20 @@ def test_a_time_series_with_a_heading_column_uses_it():
     traj = series(True)
     np.testing.assert_allclose(traj.heading_rad(np.array([0.0, 20.0, 40.0])), np.radians([0.0, 200.0, 400.0]), atol=1e-9)
     assert traj.heading_rate_rad_s(13.0) == pytest.approx(math.radians(10.0))
+
+
+def test_a_linear_time_series_has_each_segments_velocity_and_no_acceleration():
+    t = np.array([0.0, 2.0, 5.0])
+    p = np.array([[0.0, 0.0, -100.0], [20.0, 0.0, -100.0], [20.0, 30.0, -106.0]])
+    ref = series_trajectory(t, p, interpolation="linear").evaluate(np.array([0.0, 1.0, 2.0, 4.0, 5.0]))
+    np.testing.assert_allclose(ref.position_ned_ft[[0, 2, 4]], p, atol=1e-12)
+    np.testing.assert_allclose(ref.position_ned_ft[[1, 3]], [[10.0, 0.0, -100.0], [20.0, 20.0, -104.0]], atol=1e-12)
+    # at a sample, the segment that starts there; at the end, the last segment's
+    np.testing.assert_allclose(ref.velocity_ned_ft_s, [[10, 0, 0], [10, 0, 0], [0, 10, -2], [0, 10, -2], [0, 10, -2]])
+    assert np.all(ref.acceleration_ned_ft_s2 == 0.0)
+    np.testing.assert_allclose(ref.heading_rad, [0.0, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])  # steps
+    with pytest.raises(ValueError, match="interpolation must be one of linear, pchip, cubic"):
+        series_trajectory(t, p, interpolation="spline")
 
 
 # ------------------------------------------------------------------------------------------------ path sampling

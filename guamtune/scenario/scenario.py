@@ -6,6 +6,7 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
+                (csv: file, interpolation (pchip|linear|cubic, default pchip; see ``series_trajectory``))
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
     wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
     duration_s (default: the trajectory's), dt_s (default 0.005)
@@ -15,9 +16,11 @@ The initial condition is a trim request (heading-frame velocity ``(u, 0, w)``, w
 at a position and heading.  The designed trajectories start there; Bezier and CSV references carry their own
 start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default to the
 reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off its
-reference is almost always a mistake.  The reference must stay within the envelope: speed up to the trim's
-223.8 ft/s, vertical speed up to 30 ft/s, a coordinated-turn bank up to 30 deg (the attitude constraint),
-and above ``abort.min_altitude_ft``.
+reference is almost always a mistake.  A reference starting within ``REST_TOLERANCE_FPS`` of rest starts
+from rest.  The reference must stay within the envelope: speed up to the trim's 223.8 ft/s, climb up to
+7.5 ft/s and descent up to 11.67 ft/s (GUAM's trim tables, as for the designed trajectories), a
+coordinated-turn bank up to 30 deg (the attitude constraint), and above ``abort.min_altitude_ft``.  For a
+CSV reference the velocity and acceleration checked are those of its interpolation.
 """
 
 from __future__ import annotations
@@ -26,14 +29,14 @@ import csv
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.scenario._yaml import REQUIRED, Document, FieldError, Section
-from guamtune.scenario.designs import DESIGNS
-from guamtune.scenario.trajectory import Trajectory, bezier_trajectory, series_trajectory
+from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
+from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
 from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
@@ -55,6 +58,10 @@ SPEED_TOLERANCE_FPS = 1.0
 TURN_RATE_TOLERANCE_DEG_S = 0.5
 POSITION_TOLERANCE_FT = 1.0
 HEADING_TOLERANCE_DEG = 1.0
+#: A reference whose speed along its heading at t = 0 is negative by at most this (a spline's round-off, a
+#: CSV's noise) starts from rest: the initial trim is asked for u = 0, which is well within
+#: ``SPEED_TOLERANCE_FPS`` of the reference.  Anything more negative is flying backwards, outside the trim.
+REST_TOLERANCE_FPS = 0.05
 #: Largest coordinated-turn bank a reference may need: the attitude constraint of the paper.
 MAX_REFERENCE_BANK_DEG = 30.0
 
@@ -281,6 +288,7 @@ def _bezier(sec: Section, heading0_rad: float) -> Trajectory:
 
 def _csv(sec: Section, heading0_rad: float) -> Trajectory:
     name = sec.text("file")
+    interpolation = sec.choice("interpolation", INTERPOLATIONS, "pchip")
     sec.done(context=" for trajectory type 'csv'")
     path = sec.doc.resolve(name)
 
@@ -317,7 +325,8 @@ def _csv(sec: Section, heading0_rad: float) -> Trajectory:
     if np.any(steps <= 0.0):
         bad(f"line {int(np.argmax(steps <= 0.0)) + 3}: times must increase")
     psi = np.radians(data[:, 4]) if len(header) == 5 else None
-    return series_trajectory(data[:, 0], data[:, 1:4], psi, heading0_rad, {"file": str(path)})
+    parameters = {"file": str(path), "interpolation": interpolation}
+    return series_trajectory(data[:, 0], data[:, 1:4], psi, heading0_rad, parameters, interpolation)
 
 
 # ------------------------------------------------------------------------------------------------ initial
@@ -332,7 +341,8 @@ def _initial(init: Section, traj: Section, trajectory: Trajectory, given: dict[s
     v_h = -vn * math.sin(psi) + ve * math.cos(psi)
     turn = float(ref.heading_rate_rad_s)
     if abs(v_h) > SPEED_TOLERANCE_FPS:
-        traj.fail("type", f"the reference starts moving sideways ({v_h:.2f} ft/s): a trim has no sideslip")
+        _reference_fail(traj, trajectory, f"the reference starts moving sideways ({v_h:.2f} ft/s): a trim has no "
+                                          "sideslip")
     for key, ref_value, tol in (("u_fps", u_h, SPEED_TOLERANCE_FPS), ("w_fps", vd, SPEED_TOLERANCE_FPS),
                                 ("turn_rate_deg_s", math.degrees(turn), TURN_RATE_TOLERANCE_DEG_S)):
         value = given[key]
@@ -351,11 +361,20 @@ def _initial(init: Section, traj: Section, trajectory: Trajectory, given: dict[s
             init.fail("heading_deg", f"the reference starts moving on heading {math.degrees(psi) % 360.0:.1f} deg; "
                                      "leave it out to start on it")
     u = given["u_fps"] if given["u_fps"] is not None else u_h
+    if -REST_TOLERANCE_FPS <= u < 0.0:
+        u = 0.0
     w = given["w_fps"] if given["w_fps"] is not None else vd
     turn_rps = math.radians(given["turn_rate_deg_s"]) if given["turn_rate_deg_s"] is not None else turn
-    if not (0.0 <= u <= MAX_AIRSPEED_FPS and abs(w) <= MAX_TRIM_W_FPS and abs(turn_rps) <= MAX_TRIM_TURN_RATE_RPS):
-        traj.fail("type", f"the reference starts at u = {u:.2f} ft/s, w = {w:.2f} ft/s, turn rate "
-                          f"{math.degrees(turn_rps):.2f} deg/s, outside the trim envelope")
+    turn_deg_s, max_turn_deg_s = math.degrees(turn_rps), math.degrees(MAX_TRIM_TURN_RATE_RPS)
+    for inside, what in (
+        (u >= 0.0, f"u = {u:.4f} ft/s is below 0 (flying backwards; within {REST_TOLERANCE_FPS:g} ft/s of 0 is rest)"),
+        (u <= MAX_AIRSPEED_FPS, f"u = {u:.4f} ft/s is above {MAX_AIRSPEED_FPS:.1f} ft/s"),
+        (abs(w) <= MAX_TRIM_W_FPS, f"w = {w:.4f} ft/s is beyond +-{MAX_TRIM_W_FPS:g} ft/s"),
+        (abs(turn_rps) <= MAX_TRIM_TURN_RATE_RPS,
+         f"the turn rate {turn_deg_s:.4f} deg/s is beyond +-{max_turn_deg_s:.2f} deg/s"),
+    ):
+        if not inside:
+            _reference_fail(traj, trajectory, f"the reference starts outside the trim envelope: {what}")
     p = ref.position_ned_ft
     return InitialCondition(float(u), float(w), float(turn_rps), float(-p[2]), psi, (float(p[0]), float(p[1])))
 
@@ -366,32 +385,44 @@ def _given_position(given: dict[str, Any], ref_position: np.ndarray) -> np.ndarr
     return np.array([ne[0], ne[1], -alt])
 
 
+def _reference_fail(sec: Section, trajectory: Trajectory, detail: str) -> NoReturn:
+    """Reject the reference: a CSV's under its ``file`` key, naming the file; the others' under ``type``."""
+    if trajectory.kind == "csv":
+        sec.fail("file", f"{trajectory.parameters['file']}: {detail}")
+    sec.fail("type", detail)
+
+
 def _check_reference(sec: Section, trajectory: Trajectory, abort: AbortLimits) -> None:
-    """The reference must stay in the envelope the vehicle and the constraints allow."""
-    t = np.linspace(0.0, trajectory.duration_s, max(2, int(trajectory.duration_s / 0.02) + 1))
+    """The reference must stay in the envelope the vehicle and the constraints allow.
+
+    Checked every 0.02 s and at the breakpoints (where a linear interpolation's velocity steps).
+    """
+    grid = np.linspace(0.0, trajectory.duration_s, max(2, int(trajectory.duration_s / 0.02) + 1))
+    t = np.union1d(grid, trajectory.table.x)
     ref = trajectory.evaluate(t)
     v, a = ref.velocity_ned_ft_s, ref.acceleration_ned_ft_s2
     vh = np.hypot(v[:, 0], v[:, 1])
     speed = np.linalg.norm(v, axis=1)
     k = int(np.argmax(speed))
     if speed[k] > MAX_AIRSPEED_FPS:
-        sec.fail("type", f"the reference reaches {speed[k]:.1f} ft/s at t = {t[k]:.2f} s, beyond the envelope "
-                         f"({MAX_AIRSPEED_FPS:.1f} ft/s)")
-    k = int(np.argmax(np.abs(v[:, 2])))
-    if abs(v[k, 2]) > MAX_TRIM_W_FPS:
-        sec.fail("type", f"the reference's vertical speed reaches {abs(v[k, 2]):.1f} ft/s at t = {t[k]:.2f} s "
-                         f"(at most {MAX_TRIM_W_FPS:g})")
+        _reference_fail(sec, trajectory, f"the reference reaches {speed[k]:.1f} ft/s at t = {t[k]:.2f} s, beyond "
+                                         f"the envelope ({MAX_AIRSPEED_FPS:.1f} ft/s)")
+    for what, rate, limit in (("climb", -v[:, 2], MAX_CLIMB_FT_S), ("descent", v[:, 2], MAX_DESCENT_FT_S)):
+        k = int(np.argmax(rate))
+        if rate[k] > limit:
+            _reference_fail(sec, trajectory, f"the reference's {what} rate reaches {rate[k]:.2f} ft/s at t = "
+                                             f"{t[k]:.2f} s, beyond the envelope ({limit:.2f} ft/s)")
     lateral = np.where(vh > 1.0, (v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / np.maximum(vh, 1.0), 0.0)
     bank = np.degrees(np.arctan(np.abs(lateral) / G_FT_S2))
     k = int(np.argmax(bank))
     if bank[k] > MAX_REFERENCE_BANK_DEG:
-        sec.fail("type", f"the reference needs a {bank[k]:.1f} deg bank at t = {t[k]:.2f} s (at most "
-                         f"{MAX_REFERENCE_BANK_DEG:g}): widen the turn or slow down")
+        _reference_fail(sec, trajectory, f"the reference needs a {bank[k]:.1f} deg bank at t = {t[k]:.2f} s (at "
+                                         f"most {MAX_REFERENCE_BANK_DEG:g}): widen the turn or slow down")
     alt = -ref.position_ned_ft[:, 2]
     k = int(np.argmin(alt))
     if alt[k] <= abort.min_altitude_ft:
-        sec.fail("type", f"the reference descends to {alt[k]:.1f} ft at t = {t[k]:.2f} s, not above "
-                         f"abort.min_altitude_ft ({abort.min_altitude_ft:g})")
+        _reference_fail(sec, trajectory, f"the reference descends to {alt[k]:.1f} ft at t = {t[k]:.2f} s, not "
+                                         f"above abort.min_altitude_ft ({abort.min_altitude_ft:g})")
 
 
 # ------------------------------------------------------------------------------------------------ faults, wind

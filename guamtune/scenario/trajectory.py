@@ -21,13 +21,15 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
-from scipy.interpolate import BPoly, CubicSpline, PPoly
+from scipy.interpolate import BPoly, CubicSpline, PchipInterpolator, PPoly
 from scipy.optimize import brentq
 
 #: Below this horizontal speed a trajectory without its own heading holds its heading.
 HEADING_MIN_SPEED_FT_S = 3.0
 #: Grid on which the held headings and the unwrapping branch are found.
 _HEADING_GRID_S = 0.01
+#: How a time series may be interpolated (``series_trajectory``; a CSV reference's ``interpolation`` key).
+INTERPOLATIONS = ("linear", "pchip", "cubic")
 
 
 @dataclass(frozen=True, eq=False)
@@ -242,23 +244,50 @@ def bezier_trajectory(
     return curve_trajectory("bezier", parameters or {}, position, None, heading0_rad)
 
 
+def _interpolant(t: np.ndarray, y: np.ndarray, interpolation: str) -> PPoly:
+    """The piecewise polynomial through samples ``y`` (rows) at times ``t`` (see ``series_trajectory``)."""
+    if interpolation == "linear":
+        slopes = np.diff(y, axis=0) / np.diff(t)[:, None]
+        c = np.stack([slopes, y[:-1]])
+    elif interpolation == "pchip":
+        c = PchipInterpolator(t, y, axis=0).c
+    elif interpolation == "cubic":
+        c = CubicSpline(t, y, axis=0).c
+    else:
+        raise ValueError(f"interpolation must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}")
+    return PPoly(c, t, extrapolate=False)
+
+
 def series_trajectory(
     t_s: np.ndarray,
     position_ned_ft: np.ndarray,
     heading_rad: np.ndarray | None = None,
     heading0_rad: float = 0.0,
     parameters: Mapping[str, Any] | None = None,
+    interpolation: str = "pchip",
 ) -> Trajectory:
-    """A time series (from t = 0, increasing) through an interpolating cubic spline (not-a-knot ends).
+    """A time series (from t = 0, increasing) through its samples, each axis interpolated by ``interpolation``:
 
-    ``heading_rad``, when given, is unwrapped and splined too; otherwise the heading follows the velocity.
+    - ``pchip`` (the default): scipy's shape-preserving piecewise cubic Hermite interpolant. Between two
+      samples a coordinate stays between their values, so sparse samples on a straight leg keep it straight;
+      velocity and acceleration are its derivatives (C1: the acceleration steps at the samples).  The price:
+      at a coordinate's extreme (the northernmost point of a turn) it is flattened to the sample, and on a
+      sampled circle the acceleration, so the bank, peaks at up to three times the true value at any sample
+      rate.  A densely sampled smooth turn is better ``cubic``.
+    - ``cubic``: the interpolating cubic spline, not-a-knot ends (C2), which rings between sparse samples: a
+      10 s gap after a turn swerves off a straight leg by tens of feet.
+    - ``linear``: straight segments. The velocity is each segment's slope (at a sample, that of the segment
+      starting there; at the end, the last one's) and the acceleration is zero: the steps of the velocity at the
+      samples are not represented, so a corner is a turn in no time, with no turn rate and no bank.
+
+    ``heading_rad``, when given, is unwrapped and interpolated the same way; otherwise the heading follows the
+    velocity.
     """
     t = np.asarray(t_s, dtype=float)
     if len(t) < 2 or t[0] != 0.0 or np.any(np.diff(t) <= 0.0):
         raise ValueError("a time series needs at least two times, from 0 and increasing")
-    position = PPoly(CubicSpline(t, np.asarray(position_ned_ft, dtype=float), axis=0).c, t, extrapolate=False)
+    position = _interpolant(t, np.asarray(position_ned_ft, dtype=float), interpolation)
     heading = None
     if heading_rad is not None:
-        psi = np.unwrap(np.asarray(heading_rad, dtype=float))
-        heading = PPoly(CubicSpline(t, psi[:, None], axis=0).c, t, extrapolate=False)
+        heading = _interpolant(t, np.unwrap(np.asarray(heading_rad, dtype=float))[:, None], interpolation)
     return curve_trajectory("csv", parameters or {}, position, heading, heading0_rad)
