@@ -14,6 +14,7 @@ import pytest
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.scenario import InitialCondition, load_scenario
+from guamtune.scenario.trajectory import series_trajectory
 from guamtune.simulation.effectors import Fault
 from guamtune.trim.trim import TrimResult, trim
 from guamtune.vehicle.config import RPM_TO_RAD_S
@@ -298,15 +299,16 @@ L_ROWS = "\n".join([f"{t},{20.0 * t},0,-200" for t in range(11)] + [f"{t},200,{2
 
 def test_sparse_csv_waypoints_on_a_straight_leg_do_not_swerve(tmp_path):
     t = np.linspace(10.0, 40.0, 3001)  # the straight leg east, at north = 200 ft
+    rows = np.array([[float(v) for v in line.split(",")] for line in L_ROWS.splitlines()])
 
-    def deviation_ft(extra: str) -> float:
-        s = load_scenario(csv_scenario(tmp_path, L_ROWS, extra=extra))
-        return float(np.max(np.abs(s.trajectory.position_ned_ft(t)[:, 0] - 200.0)))
+    def deviation_ft(interpolation: str) -> float:  # the corner itself is too tight to fly: no envelope check here
+        curve = series_trajectory(rows[:, 0], rows[:, 1:], interpolation=interpolation)
+        return float(np.max(np.abs(curve.position_ned_ft(t)[:, 0] - 200.0)))
 
-    s = load_scenario(csv_scenario(tmp_path, L_ROWS))
+    assert deviation_ft("pchip") < 0.5
+    assert deviation_ft("cubic") > 20.0 and deviation_ft("akima") > 5.0  # both swing past the corner
+    s = load_scenario(csv_scenario(tmp_path, L_ROWS))  # pchip slows into the corner: flyable
     assert s.trajectory.parameters["interpolation"] == "pchip"  # the default
-    assert deviation_ft("") < 0.5
-    assert deviation_ft("  interpolation: cubic\n") > 20.0  # the not-a-knot spline swings past the corner
     linear = load_scenario(csv_scenario(tmp_path, L_ROWS, extra="  interpolation: linear\n")).trajectory
     data = np.loadtxt(tmp_path / "ref.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(linear.position_ned_ft(data[:, 0]), data[:, 1:], atol=1e-9)  # every waypoint
@@ -315,17 +317,17 @@ def test_sparse_csv_waypoints_on_a_straight_leg_do_not_swerve(tmp_path):
                                                      [200.0, 300.0, -200.0]], atol=1e-9)
     np.testing.assert_allclose(ref.velocity_ned_ft_s, [[20.0, 0.0, 0.0], [0.0, 20.0, 0.0], [0.0, 20.0, 0.0]])
     assert np.all(ref.acceleration_ned_ft_s2 == 0.0) and np.all(ref.heading_rate_rad_s == 0.0)
-    assert deviation_ft("  interpolation: linear\n") == 0.0
+    assert deviation_ft("linear") == 0.0
 
 
 def test_an_unknown_interpolation_names_file_key_and_line(tmp_path):
     path = csv_scenario(tmp_path, L_ROWS, extra="  interpolation: spline\n")
-    assert error_of(path) == (f"{path}: key 'trajectory.interpolation': must be one of linear, pchip, cubic, "
+    assert error_of(path) == (f"{path}: key 'trajectory.interpolation': must be one of pchip, akima, linear, cubic, "
                               "got 'spline' (text) (line 5).")
     proc = subprocess.run([sys.executable, "-m", "guamtune.cli.main", "evaluate", "rslqr", "--scenario", str(path),
                            "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert "key 'trajectory.interpolation': must be one of linear, pchip, cubic" in proc.stderr
+    assert "key 'trajectory.interpolation': must be one of pchip, akima, linear, cubic" in proc.stderr
     assert str(path) in proc.stderr and "(line 5)" in proc.stderr
 
 
@@ -346,7 +348,7 @@ def test_a_csv_reference_outside_the_envelope_is_rejected_naming_the_file_and_th
     assert f"key 'trajectory.file': {tmp_path / 'ref.csv'}: {expected}" in message
 
 
-@pytest.mark.parametrize("interpolation", ["pchip", "cubic"])
+@pytest.mark.parametrize("interpolation", ["akima", "pchip", "cubic"])
 def test_a_csv_turn_too_tight_for_the_bank_limit_is_rejected(tmp_path, interpolation):
     # a circle of 300 ft radius at 80 ft/s needs a 33.6 deg bank; pchip's peaks higher, where it flattens a coordinate
     rows = "\n".join(f"{t},{300 * math.sin(t / 3.75):.6f},{300 * (1 - math.cos(t / 3.75)):.6f},-200" for t in range(31))
@@ -357,8 +359,8 @@ def test_a_csv_turn_too_tight_for_the_bank_limit_is_rejected(tmp_path, interpola
     # twice the radius, an 18.3 deg bank: the spline follows it; pchip, as documented, triples its peak bank
     rows = "\n".join(f"{t},{600 * math.sin(t / 7.5):.6f},{600 * (1 - math.cos(t / 7.5)):.6f},-200" for t in range(31))
     path = csv_scenario(tmp_path, rows, extra=f"  interpolation: {interpolation}\n")
-    if interpolation == "cubic":
-        assert load_scenario(path).trajectory.parameters["interpolation"] == "cubic"
+    if interpolation != "pchip":
+        assert load_scenario(path).trajectory.parameters["interpolation"] == interpolation
     else:
         assert "the reference needs a 45.8 deg bank" in error_of(path)
 

@@ -292,7 +292,7 @@ def test_a_linear_time_series_has_each_segments_velocity_and_no_acceleration():
     np.testing.assert_allclose(ref.velocity_ned_ft_s, [[10, 0, 0], [10, 0, 0], [0, 10, -2], [0, 10, -2], [0, 10, -2]])
     assert np.all(ref.acceleration_ned_ft_s2 == 0.0)
     np.testing.assert_allclose(ref.heading_rad, [0.0, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])  # steps
-    with pytest.raises(ValueError, match="interpolation must be one of linear, pchip, cubic"):
+    with pytest.raises(ValueError, match="interpolation must be one of pchip, akima, linear, cubic"):
         series_trajectory(t, p, interpolation="spline")
 
 

@@ -6,7 +6,7 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
-                (csv: file, interpolation (pchip|linear|cubic, default pchip; see ``series_trajectory``))
+                (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``))
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
     wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
     duration_s (default: the trajectory's), dt_s (default 0.005)

@@ -21,7 +21,7 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
-from scipy.interpolate import BPoly, CubicSpline, PchipInterpolator, PPoly
+from scipy.interpolate import Akima1DInterpolator, BPoly, CubicSpline, PchipInterpolator, PPoly
 from scipy.optimize import brentq
 
 #: Below this horizontal speed a trajectory without its own heading holds its heading.
@@ -29,7 +29,7 @@ HEADING_MIN_SPEED_FT_S = 3.0
 #: Grid on which the held headings and the unwrapping branch are found.
 _HEADING_GRID_S = 0.01
 #: How a time series may be interpolated (``series_trajectory``; a CSV reference's ``interpolation`` key).
-INTERPOLATIONS = ("linear", "pchip", "cubic")
+INTERPOLATIONS = ("pchip", "akima", "linear", "cubic")
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,6 +249,8 @@ def _interpolant(t: np.ndarray, y: np.ndarray, interpolation: str) -> PPoly:
     if interpolation == "linear":
         slopes = np.diff(y, axis=0) / np.diff(t)[:, None]
         c = np.stack([slopes, y[:-1]])
+    elif interpolation == "akima":
+        c = Akima1DInterpolator(t, y, axis=0).c
     elif interpolation == "pchip":
         c = PchipInterpolator(t, y, axis=0).c
     elif interpolation == "cubic":
@@ -268,12 +270,16 @@ def series_trajectory(
 ) -> Trajectory:
     """A time series (from t = 0, increasing) through its samples, each axis interpolated by ``interpolation``:
 
-    - ``pchip`` (the default): scipy's shape-preserving piecewise cubic Hermite interpolant. Between two
-      samples a coordinate stays between their values, so sparse samples on a straight leg keep it straight;
-      velocity and acceleration are its derivatives (C1: the acceleration steps at the samples).  The price:
-      at a coordinate's extreme (the northernmost point of a turn) it is flattened to the sample, and on a
-      sampled circle the acceleration, so the bank, peaks at up to three times the true value at any sample
-      rate.  A densely sampled smooth turn is better ``cubic``.
+    - ``pchip`` (the default): scipy's shape-preserving (monotone) piecewise cubic Hermite interpolant.
+      Between two samples a coordinate stays between their values, so sparse samples keep a straight leg
+      straight even after a corner; velocity and acceleration are its derivatives (C1: the acceleration steps
+      at the samples).  The price: at a coordinate's extreme (the northernmost point of a turn) the slope is
+      flattened to zero, so on a sampled circle the acceleration, and the bank, peak at up to three times the
+      true value at any sample rate.
+    - ``akima``: Akima's local cubic (scipy's ``Akima1DInterpolator``), for sampled smooth turns (flight logs):
+      a 600 ft circle at 80 ft/s sampled every second peaks at 18.8 deg of bank for the true 18.3; straight
+      legs between collinear samples stay straight, but past a sharp corner followed by a sparse gap it
+      overshoots (15 ft on the 10 s gap of the tests' L).
     - ``cubic``: the interpolating cubic spline, not-a-knot ends (C2), which rings between sparse samples: a
       10 s gap after a turn swerves off a straight leg by tens of feet.
     - ``linear``: straight segments. The velocity is each segment's slope (at a sample, that of the segment
