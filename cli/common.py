@@ -12,11 +12,21 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 AeroOption = Annotated[
-    str, typer.Option("--aero", help="Aero model: auto (polynomial when NASA data is found, else buildup), polynomial, buildup.")
+    str, typer.Option("--aero", help="Aero model: auto (polynomial when a GUAM data directory is given, which must be "
+                                     "valid; else buildup), polynomial, buildup.")
 ]
 GuamDataOption = Annotated[
     Optional[Path],
     typer.Option("--guam-data", help="GUAM database directory (default: $GUAMTUNE_GUAM_DATA).", show_default=False),
+]
+ScenarioAeroOption = Annotated[
+    Optional[str], typer.Option("--aero", help="Override the scenarios' vehicle.aero (auto, polynomial, buildup).",
+                                show_default=False)
+]
+ScenarioGuamDataOption = Annotated[
+    Optional[Path],
+    typer.Option("--guam-data", help="GUAM database directory (default: the scenario's vehicle.guam_data, then "
+                                     "$GUAMTUNE_GUAM_DATA).", show_default=False),
 ]
 
 

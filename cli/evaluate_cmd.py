@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from guamtune.cli.common import console, progress_bar
+from guamtune.cli.common import ScenarioAeroOption, ScenarioGuamDataOption, console, progress_bar
 
 TABLE_METRICS = [
     ("max_path_deviation_ft", "max path deviation [ft]", "{:.2f}"),
@@ -41,8 +41,8 @@ def evaluate_command(
     scenario: Annotated[list[Path], typer.Option("--scenario", help="Scenario YAML (repeat for several).")],
     out: Annotated[Path, typer.Option("--out", help="Results directory.")],
     baseline: Annotated[Optional[str], typer.Option("--baseline", help="A second controller on the same flights, e.g. rslqr.")] = None,
-    aero: Annotated[Optional[str], typer.Option("--aero", help="Override the scenarios' vehicle.aero (auto, polynomial, buildup).")] = None,
-    guam_data: Annotated[Optional[Path], typer.Option("--guam-data", help="GUAM database directory (default: scenario, then $GUAMTUNE_GUAM_DATA).")] = None,
+    aero: ScenarioAeroOption = None,
+    guam_data: ScenarioGuamDataOption = None,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write the paper's figures.")] = True,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace the results of an existing directory.")] = False,
 ) -> None:
@@ -62,7 +62,6 @@ def evaluate_command(
     err = console(stderr=True)
     vehicles, lpvs = {}, {}
     results: dict[str, dict[str, dict]] = {}
-    out.mkdir(parents=True, exist_ok=True)
     for sc in scenarios:
         key = (aero or sc.vehicle.aero, str(guam_data or sc.vehicle.guam_data or ""))
         if key not in vehicles:

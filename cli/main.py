@@ -60,7 +60,7 @@ def info(
         con.print(Text(f"NASA GUAM data: not found (pass --guam-data DIR or set {ENV_VAR}; "
                        "`guamtune guam import GUAM_CHECKOUT` builds the directory)"))
     else:
-        con.print(Text(f"NASA GUAM data: not found or not usable at {status.path} (from {where}):"))
+        con.print(Text(f"NASA GUAM data: the directory given is invalid: {status.path} (from {where}):"))
         con.print(Text(f"  {status.message}"))
 
     models = Table(title="aero models")
@@ -68,13 +68,13 @@ def info(
     models.add_column("status")
     for name in AERO_MODELS:
         if name == "polynomial":
-            state = "usable (NASA data found)" if status.ok else "unavailable: needs NASA GUAM data"
+            state = ("usable (NASA data found)" if status.ok else "unavailable: needs NASA GUAM data"
+                     if status.path is None else "unavailable: the GUAM data directory given is invalid")
         else:
             state = "usable (ships with guamtune)"
         models.add_row(name, state)
-    usable = [n for n in AERO_MODELS if n != "polynomial" or status.ok]
-    auto = "polynomial" if status.ok else next((n for n in usable if n != "polynomial"), None)
-    models.add_row("auto", f"-> {auto}" if auto else "-> no model usable")
+    models.add_row("auto", "-> polynomial" if status.ok else "-> buildup (no GUAM data given)" if status.path is None
+                   else "-> error (the GUAM data directory given is invalid)")
     con.print(models)
 
     libs = Table(title="libraries")

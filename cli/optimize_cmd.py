@@ -8,21 +8,23 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from guamtune.cli.common import console, progress_bar
+from guamtune.cli.common import ScenarioAeroOption, ScenarioGuamDataOption, console, progress_bar
 
-def _make_evaluator(bounds):
-    """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``, ``scenarios``
-    the loaded scenarios of ``bounds.scenarios``), prepared here (vehicle, LPV cache) before workers start."""
+def _make_evaluator(bounds, aero, guam_data):
+    """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios, aero, guam_data)``,
+    ``scenarios`` the loaded scenarios of ``bounds.scenarios``), prepared here (vehicle, LPV cache) before workers
+    start."""
     from guamtune.scenario import load_scenario
     from guamtune.tuning.evaluate import make_evaluator
 
-    evaluator = make_evaluator(bounds, tuple(load_scenario(s.path) for s in bounds.scenarios))
+    scenarios = tuple(load_scenario(s.path) for s in bounds.scenarios)
+    evaluator = make_evaluator(bounds, scenarios, aero=aero, guam_data=guam_data)
     prepare = getattr(evaluator, "prepare", None)
     if callable(prepare):
         with progress_bar("vehicle and LPV model") as bar:
             bar.add_task("loading (the LPV model is built and cached the first time)", total=None, note="")
-            aero = prepare()
-        console(stderr=True).print("vehicle: " + ", ".join(f"aero model '{a}' on {n}" for n, a in aero.items()))
+            vehicles = prepare()
+        console(stderr=True).print("vehicle: " + ", ".join(f"aero model {v} on {n}" for n, v in vehicles.items()))
     return evaluator
 
 
@@ -50,6 +52,8 @@ def optimize_command(
     initial: Annotated[Optional[list[Path]], typer.Option(
         "--initial", help="Controller YAML (e.g. a search's controllers/knee.yaml) to put in the first generation "
                           "(repeat for several; a resumed search needs the same).")] = None,
+    aero: ScenarioAeroOption = None,
+    guam_data: ScenarioGuamDataOption = None,
 ) -> None:
     """Tune the MPC by NSGA-II: every candidate flies the scenarios; write the Pareto front and chosen controllers.
 
@@ -66,7 +70,7 @@ def optimize_command(
     bounds = bounds.with_search(population=population, generations=generations, seed=seed)
     if initial:
         bounds = with_initial_controllers(bounds, initial)
-    evaluator = _make_evaluator(bounds)
+    evaluator = _make_evaluator(bounds, aero, guam_data)
     names = [o.name for o in bounds.objectives]
     err = console(stderr=True)
     err.print(f"search '{bounds.name}': {len(bounds.variables)} variables, objectives {', '.join(names)}; "

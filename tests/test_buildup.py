@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from importlib import resources
 
 import numpy as np
 import pytest
 import yaml
 
-from guamtune.errors import GuamtuneInputError
+from guamtune.errors import GuamDataError, GuamtuneInputError
+from guamtune.io.guam_data import POLYNOMIAL_FILE
 from guamtune.simulation.plant import Plant
 from guamtune.trim import trim
 from guamtune.trim.linearize import STATE_NAMES, linearize
@@ -106,8 +108,11 @@ def test_configuration_facts_are_guams(vehicle, guam_data_dir):
 def test_auto_is_buildup_without_nasa_data(tmp_path, monkeypatch):
     monkeypatch.delenv("GUAMTUNE_GUAM_DATA", raising=False)
     assert resolve_aero("auto", None) == "buildup"
-    assert resolve_aero("auto", tmp_path) == "buildup"  # a directory without a valid database
-    assert load_vehicle("auto", tmp_path).aero == "buildup"
+    assert load_vehicle("auto", None).aero == "buildup"
+    assert resolve_aero("auto", tmp_path) == "polynomial"  # a directory given: auto never falls back from it
+    with pytest.raises(GuamDataError, match=re.escape(f"{tmp_path / POLYNOMIAL_FILE}: file not found") + ".*"
+                       "Aero model 'auto' flies the buildup model only when no GUAM data directory is given"):
+        load_vehicle("auto", tmp_path)
     assert resolve_aero("buildup", None) == "buildup" and resolve_aero("polynomial", None) == "polynomial"
     with pytest.raises(GuamtuneInputError, match="unknown aero model"):
         resolve_aero("vortex-lattice")

@@ -38,16 +38,23 @@ def test_info_without_data_says_so():
     assert f"guamtune {__version__}" in res.stdout
     assert "NASA GUAM data: not found" in res.stdout
     assert "polynomial" in res.stdout and "needs NASA GUAM data" in res.stdout
+    assert "-> buildup (no GUAM data given)" in res.stdout
     for pkg in ("numpy", "numba", "scipy", "osqp", "pymoo"):
         assert pkg in res.stdout
 
 
-def test_info_with_bad_guam_data_exits_0_and_says_not_found(tmp_path):
+def test_info_with_bad_guam_data_exits_0_and_says_it_is_invalid(tmp_path):
     res = run_cli("info", "--guam-data", str(tmp_path / "BAD"))
     assert res.returncode == 0, res.stderr
-    assert "not found" in res.stdout
-    assert str(tmp_path / "BAD") in res.stdout
+    assert f"the directory given is invalid: {tmp_path / 'BAD'} (from --guam-data)" in res.stdout
+    assert f"{tmp_path / 'BAD'}: GUAM database directory not found" in res.stdout
+    assert "-> error (the GUAM data directory given is invalid)" in res.stdout  # not "-> buildup"
     assert "Traceback" not in res.stderr
+    (tmp_path / "empty").mkdir()
+    res = run_cli("info", env_data=str(tmp_path / "empty"))
+    assert res.returncode == 0, res.stderr
+    assert f"the directory given is invalid: {tmp_path / 'empty'} (from ${ENV_VAR})" in res.stdout
+    assert f"{tmp_path / 'empty' / 'polynomial_v2p1.json'}: file not found" in res.stdout
 
 
 def test_info_finds_the_real_data(guam_data_dir):

@@ -314,3 +314,15 @@ def test_status_never_raises(tmp_path, db_dir, monkeypatch):
     monkeypatch.setenv(ENV_VAR, str(db_dir))
     good = guam_data_status()
     assert (good.ok, good.origin, good.path, good.message) == (True, "env", db_dir, "")
+
+
+def test_a_bad_directory_from_the_environment_says_so(tmp_path, monkeypatch):
+    """The user did not type $GUAMTUNE_GUAM_DATA on the command line: the error names the variable too."""
+    (tmp_path / "a_file").write_text("not a directory")
+    monkeypatch.setenv(ENV_VAR, str(tmp_path / "a_file"))
+    with pytest.raises(GuamDataError, match=re.escape(f"{tmp_path / 'a_file'}: GUAM database is not a directory")
+                       + r".*\(The directory comes from \$GUAMTUNE_GUAM_DATA\.\)"):
+        load_guam_database()
+    with pytest.raises(GuamDataError) as given:  # the same directory given explicitly: no such note
+        load_guam_database(tmp_path / "a_file")
+    assert ENV_VAR not in str(given.value)

@@ -437,7 +437,7 @@ import sys, types
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 from tuning_fakes import AnalyticEvaluator
 
-def make_evaluator(bounds, scenarios):
+def make_evaluator(bounds, scenarios, aero=None, guam_data=None):
     assert [s.name for s in scenarios] == list(bounds.scenario_names)
     return AnalyticEvaluator.for_bounds(bounds)
 

@@ -34,7 +34,7 @@ class GuamDatabase:
 
 @dataclass(frozen=True)
 class GuamDataStatus:
-    """Where the database was looked for and whether a valid one is there (for ``guamtune info`` and ``aero: auto``).
+    """Where the database was looked for and whether a valid one is there (for ``guamtune info``).
 
     ``origin`` says where the path came from: ``"option"`` (an explicit path), ``"env"`` (``$GUAMTUNE_GUAM_DATA``)
     or ``"none"``; ``message`` is empty when ``ok``, else the one-paragraph reason.
@@ -91,9 +91,11 @@ def _read_json(path: Path) -> Mapping[str, Any]:
 
 
 def load_guam_database(path: str | os.PathLike[str] | None = None) -> GuamDatabase:
-    """Read and validate the database in ``path`` (or the one ``find_guam_data`` finds)."""
-    from guamtune.io.guam_schema import validate_polynomial, validate_vehicle
+    """Read and validate the database in ``path`` (or the one ``find_guam_data`` finds).
 
+    Every failure is a :class:`GuamDataError` naming the directory (and the file and key); one in a directory
+    taken from ``$GUAMTUNE_GUAM_DATA`` says so, since that one was not typed on the command line.
+    """
     where = find_guam_data(path)
     if where is None:
         raise GuamDataError(
@@ -101,6 +103,17 @@ def load_guam_database(path: str | os.PathLike[str] | None = None) -> GuamDataba
             f"or set {ENV_VAR}=DIR (a directory with {POLYNOMIAL_FILE} and {VEHICLE_FILE}; "
             f"`guamtune guam import GUAM_CHECKOUT` builds one)."
         )
+    try:
+        return _load_directory(where)
+    except GuamDataError as exc:
+        if path is not None and str(path) != "":
+            raise
+        raise GuamDataError(f"{exc} (The directory comes from ${ENV_VAR}.)") from None
+
+
+def _load_directory(where: Path) -> GuamDatabase:
+    from guamtune.io.guam_schema import validate_polynomial, validate_vehicle
+
     if not where.is_dir():
         what = "is not a directory" if where.exists() else "directory not found"
         raise GuamDataError(f"{where}: GUAM database {what} (expected a directory with {POLYNOMIAL_FILE} and {VEHICLE_FILE}).")

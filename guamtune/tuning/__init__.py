@@ -3,8 +3,9 @@
 ``load_bounds`` reads what is tuned and how it is scored; ``optimize`` runs (or resumes) the searches with
 an evaluator, a picklable ``evaluator(params, scenario_names) -> {"metrics", "status", "error"}`` (see
 ``guamtune.tuning.evaluation``), and writes history, front, controllers, summary and figures to a directory.
-The command line builds its evaluator with ``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``
-(``bounds``: the ``TuningBounds``; ``scenarios``: the loaded ``Scenario`` objects, in the bounds' order).
+The command line builds its evaluator with ``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios, aero,
+guam_data)`` (``bounds``: the ``TuningBounds``; ``scenarios``: the loaded ``Scenario`` objects, in the bounds'
+order; ``aero``, ``guam_data``: the ``--aero`` and ``--guam-data`` options or ``None``).
 """
 
 from guamtune.tuning.bounds import METRIC_NAMES, Constraint, Objective, TuningBounds, Variable, load_bounds

@@ -31,7 +31,7 @@ from pymoo.core.population import Population
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import TuningBounds
-from guamtune.tuning.evaluation import Evaluator, make_backend
+from guamtune.tuning.evaluation import Evaluator, evaluator_fingerprint, make_backend
 from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, param_hash, read_history_rows, record_from_row
 from guamtune.tuning.problem import IntegerRepair, Score, StartingSampling, TuningProblem, score, score_outcome
 from guamtune.tuning.results import choose, history_frame, hypervolume, nondominated, pareto_front, write_controller, \
@@ -133,6 +133,7 @@ class _Run:
         self.objective_names = [o.name for o in bounds.objectives]
         self.variable_names = [v.name for v in bounds.variables]
         self.backend = make_backend(evaluator, options.jobs, options.scheduler)
+        self.evaluator_fingerprint = evaluator_fingerprint(evaluator)
         self.started, self.clock = _now(), time.perf_counter()
         self.evaluated = self.replayed = 0
         self.feasible_F: list[list[np.ndarray]] = [[] for _ in range(options.searches)]
@@ -200,7 +201,8 @@ class _Run:
     def run(self) -> TuningResult:
         b, o = self.bounds, self.options
         try:
-            lock = open_run_dir(self.out, b, resume=o.resume, overwrite=o.overwrite)
+            lock = open_run_dir(self.out, b, resume=o.resume, overwrite=o.overwrite,
+                                evaluator_fingerprint=self.evaluator_fingerprint)
             try:
                 self.previous = self._load_previous() if o.resume else {}
                 self.writer = HistoryWriter(self.out / HISTORY_FILE, self.variable_names, self.objective_names,
@@ -284,6 +286,7 @@ class _Run:
             "state": state,
             "versions": _versions(),
             "aero": sorted(self.aero),
+            **self.evaluator_fingerprint,
             "backend": self.backend.description,
             "searches": o.searches,
             "seeds": [b.seed + k for k in range(o.searches)],

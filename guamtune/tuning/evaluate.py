@@ -1,8 +1,10 @@
 """The closed-loop evaluator of a search: a candidate's MPC parameters fly every scenario, and are scored.
 
-``FlightEvaluator`` is picklable and light: it carries scenario files, not flights.  In each worker process it
-loads the scenarios, the vehicle and the LPV model once (the LPV model from the disk cache, which
-``prepare`` fills in the main process before any worker starts) and keeps them for the next candidates.
+``FlightEvaluator`` is picklable and light: it carries scenario files and the vehicle each flies, not flights.
+The vehicle (aero model and GUAM data directory) is decided once, in the main process (:func:`make_evaluator`),
+so that every worker, joblib process or Dask worker, flies the same one whatever its environment.  In each
+worker process it loads the scenarios, the vehicle and the LPV model once (the LPV model from the disk cache,
+which ``prepare`` fills in the main process before any worker starts) and keeps them for the next candidates.
 Parameters are the paper's names (``w_u``..``w_phi``, ``k_a``, ``k_ra``, ``k_r``, ``k_rr``, ``kx``, ``kp``,
 ``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.mpc_config_from_mapping``); any the MPC
 does not know is an error of that candidate.
@@ -23,11 +25,13 @@ _WORKER: dict[Any, Any] = {}
 
 @dataclass(frozen=True)
 class FlightEvaluator:
-    """Fly candidates' MPC parameters on scenarios: ``scenarios`` holds ``(name, path)`` pairs."""
+    """Fly candidates' MPC parameters on scenarios: ``scenarios`` holds ``(name, path, aero, guam_data)``.
 
-    scenarios: tuple[tuple[str, str], ...]
-    aero: str | None = None
-    guam_data: str | None = None
+    ``aero`` is "polynomial" or "buildup" (never "auto"), ``guam_data`` the absolute database directory of the
+    polynomial model (``None`` for buildup).
+    """
+
+    scenarios: tuple[tuple[str, str, str, str | None], ...]
 
     def _state(self) -> dict[str, Any]:
         """Scenarios, vehicles and LPV models of this process, loaded on first use."""
@@ -37,25 +41,26 @@ class FlightEvaluator:
             from guamtune.trim.lpv import load_or_build_lpv
             from guamtune.vehicle import load_vehicle
 
-            loaded = {name: load_scenario(path) for name, path in self.scenarios}
             vehicles, lpvs, flights = {}, {}, {}
-            for name, sc in loaded.items():
-                aero = self.aero or sc.vehicle.aero
-                data = self.guam_data or (str(sc.vehicle.guam_data) if sc.vehicle.guam_data else None)
-                key = (aero, data)
-                if key not in vehicles:
-                    vehicles[key] = load_vehicle(aero=aero, guam_data=data)
-                veh = vehicles[key]
+            for name, path, aero, data in self.scenarios:
+                if (aero, data) not in vehicles:
+                    vehicles[aero, data] = load_vehicle(aero=aero, guam_data=data)
+                veh = vehicles[aero, data]
                 if veh.fingerprint not in lpvs:
                     lpvs[veh.fingerprint] = load_or_build_lpv(veh)[0]
-                flights[name] = (sc, veh, lpvs[veh.fingerprint])
+                flights[name] = (load_scenario(path), veh, lpvs[veh.fingerprint])
             state = _WORKER[self] = {"flights": flights}
         return state
 
+    def fingerprint(self) -> dict[str, Any]:
+        """The vehicle each scenario flies: recorded with the search, and a resumed search must fly the same."""
+        return {"vehicles": {name: {"aero": aero, "guam_data": data} for name, _, aero, data in self.scenarios}}
+
     def prepare(self) -> dict[str, str]:
-        """Load everything here (building and caching the LPV models), so that workers only read caches."""
+        """Load everything here (building and caching the LPV models), so that workers only read caches; returns
+        the vehicle of each scenario: its aero model, and the database directory of the polynomial one."""
         flights = self._state()["flights"]
-        return {name: veh.aero for name, (_, veh, _) in flights.items()}
+        return {name: flights[name][1].aero + (f" ({data})" if data else "") for name, _, _, data in self.scenarios}
 
     def __call__(self, params: Mapping[str, Any], scenario_names: Sequence[str]) -> dict[str, Any]:
         from guamtune.errors import GuamtuneInputError
@@ -83,8 +88,20 @@ class FlightEvaluator:
         return {"metrics": metrics, "status": status, "error": "; ".join(errors), "aero": aero}
 
 
-def make_evaluator(bounds, scenarios: Sequence[Any] = ()) -> FlightEvaluator:
-    """The evaluator of a bounds file (its scenarios, by name and path); aero and data from the environment."""
-    pairs = tuple((s.name, str(s.path)) for s in bounds.scenarios)
-    return FlightEvaluator(scenarios=pairs, aero=os.environ.get("GUAMTUNE_AERO") or None,
-                           guam_data=os.environ.get("GUAMTUNE_GUAM_DATA") or None)
+def make_evaluator(bounds, scenarios: Sequence[Any], aero: str | None = None,
+                   guam_data: str | os.PathLike[str] | None = None) -> FlightEvaluator:
+    """The evaluator of a bounds file (its scenarios, by name and path, and ``scenarios`` loaded).
+
+    ``aero`` and ``guam_data`` override the scenarios' ``vehicle.aero`` and ``vehicle.guam_data`` (the
+    ``--aero`` and ``--guam-data`` options); ``$GUAMTUNE_GUAM_DATA`` is read here, in the main process, last.
+    """
+    from guamtune.vehicle import choose_model
+
+    entries, chosen = [], {}
+    for s, sc in zip(bounds.scenarios, scenarios, strict=True):
+        request = (aero or sc.vehicle.aero, guam_data or sc.vehicle.guam_data)
+        if request not in chosen:
+            name, database = choose_model(*request)
+            chosen[request] = (name, str(database.path.absolute()) if database is not None else None)
+        entries.append((s.name, str(s.path), *chosen[request]))
+    return FlightEvaluator(scenarios=tuple(entries))

@@ -9,6 +9,10 @@ to fly; ``result`` is a mapping::
      "error": "text, when not ok",
      "aero": "the aero model flown (optional)"}
 
+An evaluator may have a ``fingerprint()`` method: a JSON-able mapping of what else decides its results (the
+closed-loop evaluator's: the vehicle each scenario flies), recorded in ``run.json`` and ``summary.json``; a
+resumed search must give the same.
+
 An evaluator that raises, returns something else, or whose worker dies gives an ``error`` outcome: the
 candidate is infeasible and the search goes on.  Backends yield outcomes as they finish, tagged with their
 task's index, so that the caller records each at once and orders them by index, not by completion.
@@ -40,6 +44,12 @@ class Outcome:
     wall_time_s: float = 0.0
     aero: str = ""
     worker: str = ""
+
+
+def evaluator_fingerprint(evaluator: Evaluator) -> dict[str, Any]:
+    """The evaluator's ``fingerprint()``, or ``{}`` when it has none."""
+    fingerprint = getattr(evaluator, "fingerprint", None)
+    return dict(fingerprint()) if callable(fingerprint) else {}
 
 
 def _plain(value: Any) -> Any:

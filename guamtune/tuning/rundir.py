@@ -1,9 +1,9 @@
 """The run directory of a search: created, refused, replaced or resumed; locked while a search writes to it.
 
 ``run.json`` is written first: it records the search's fingerprint (variables, fixed parameters, objectives,
-constraints, scenario hashes, population, seed), the input paths and what the results and figures need
-(``RunSpec``).  A resumed search must have the same fingerprint; its length (generations) and the number
-of searches may change.  Copies of the bounds, scenario and initial controller files go to ``inputs/``.
+constraints, scenario hashes, population, seed, the vehicles), the input paths and what the results and
+figures need (``RunSpec``).  A resumed search must have the same fingerprint; its length (generations) and
+the number of searches may change.  Copies of the bounds, scenario and initial controller files go to ``inputs/``.
 """
 
 from __future__ import annotations
@@ -104,11 +104,14 @@ def _differences(stored: Mapping[str, Any], current: Mapping[str, Any]) -> list[
     return out
 
 
-def open_run_dir(out_dir: Path, bounds: TuningBounds, *, resume: bool, overwrite: bool) -> TextIO:
-    """Create (or replace, or check for resuming) the run directory; returns its lock, held until closed."""
+def open_run_dir(out_dir: Path, bounds: TuningBounds, *, resume: bool, overwrite: bool,
+                 evaluator_fingerprint: Mapping[str, Any] | None = None) -> TextIO:
+    """Create (or replace, or check for resuming) the run directory; returns its lock, held until closed.
+
+    ``evaluator_fingerprint`` (see ``guamtune.tuning.evaluation``) joins the bounds' fingerprint."""
     if resume and overwrite:
         raise GuamtuneInputError("--resume and --overwrite exclude each other: continue the search or replace it.")
-    fingerprint = _jsonable(bounds.fingerprint())
+    fingerprint = _jsonable({**bounds.fingerprint(), **(evaluator_fingerprint or {})})
     if resume:
         stored = read_run_file(out_dir)
         diff = _differences(stored["fingerprint"], fingerprint)
