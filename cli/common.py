@@ -37,6 +37,37 @@ def load_vehicle_announced(aero: str, guam_data: Optional[Path]):
     return vehicle
 
 
+def check_writable(path: Path, option: str, directory: bool) -> None:
+    """Bad input (exit 2) unless ``path`` can be written as a ``directory`` (or a file), created if need be.
+
+    A real write probe: a temporary file is created and removed where the output will go (in the nearest
+    existing folder), so that a path under a regular file, a read-only folder or mount, and permissions are all
+    found before any long work starts.  Nothing is created.
+    """
+    import os
+    import tempfile
+
+    from guamtune.errors import GuamtuneInputError
+
+    where = f"{option} {path}"
+    if directory and path.exists() and not path.is_dir():
+        raise GuamtuneInputError(f"{where}: exists and is not a directory.")
+    if not directory and path.is_dir():
+        raise GuamtuneInputError(f"{where}: is a directory; give a file name.")
+    folder = path if directory else path.parent
+    existing = next(p for p in (folder, *folder.parents) if p.exists())
+    if not existing.is_dir():
+        raise GuamtuneInputError(f"{where}: cannot be written: {existing} is not a directory.")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".guamtune-write-probe-", dir=existing)
+        os.close(fd)
+        os.remove(probe)
+        if not directory and path.exists():
+            open(path, "ab").close()
+    except OSError as exc:
+        raise GuamtuneInputError(f"{where}: cannot be written ({exc.strerror or exc}).") from None
+
+
 @contextmanager
 def progress_bar(description: str) -> Iterator[Progress]:
     """A rich progress bar on stderr (so that stdout stays clean for tables and paths)."""

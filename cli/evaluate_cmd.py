@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from guamtune.cli.common import console, progress_bar
+from guamtune.cli.common import check_writable, console, progress_bar
 
 TABLE_METRICS = [
     ("max_path_deviation_ft", "max path deviation [ft]", "{:.2f}"),
@@ -55,6 +55,7 @@ def evaluate_command(
     from guamtune.trim.lpv import load_or_build_lpv
     from guamtune.vehicle import load_vehicle
 
+    check_writable(out, "--out", directory=True)
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise GuamtuneInputError(f"{out}: the results directory exists and is not empty (use --overwrite to replace it).")
     specs = [load_controller(controller)] + ([load_controller(baseline)] if baseline else [])

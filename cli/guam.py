@@ -10,6 +10,8 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from guamtune.cli.common import check_writable
+
 guam_app = typer.Typer(
     name="guam",
     help="NASA GUAM data: import a GUAM checkout into guamtune's database format, or check a database directory.",
@@ -55,6 +57,7 @@ def import_command(
     """Parse NASA's generated polynomial .m files and model parameters of a GUAM checkout into PATH --out DIR."""
     from guamtune.io.guam_import import MODELS_DIR, import_guam_checkout
 
+    check_writable(out, "--out", directory=True)
     report = import_guam_checkout(path, out, overwrite=overwrite, vehicle_facts=vehicle_facts)
     con = _console()
     con.print(Text(f"Imported NASA GUAM data from {report.checkout}"))

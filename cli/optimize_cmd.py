@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from guamtune.cli.common import console, progress_bar
+from guamtune.cli.common import check_writable, console, progress_bar
 
 def _make_evaluator(bounds):
     """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``, ``scenarios``
@@ -62,6 +62,7 @@ def optimize_command(
 
     if scheduler and jobs != 1:
         raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
+    check_writable(out, "--out", directory=True)
     bounds = load_bounds(bounds_file, scenarios=scenario or None, add_scenarios=add_scenario or ())
     bounds = bounds.with_search(population=population, generations=generations, seed=seed)
     if initial:
@@ -141,5 +142,9 @@ def plot_pareto_command(
     if out is not None and not names:
         raise GuamtuneInputError("--out names the figure of --objectives: give both (without them every figure "
                                  "goes to DIR/figures).")
+    if out is not None:
+        check_writable(out, "--out", directory=False)
+    elif directory.is_dir():
+        check_writable(directory / "figures", "the figures folder", directory=True)
     for path in plot_pareto(directory, names, out):
         console().print(str(path))

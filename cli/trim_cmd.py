@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
-from guamtune.cli.common import AeroOption, GuamDataOption, console, load_vehicle_announced, progress_bar
+from guamtune.cli.common import AeroOption, GuamDataOption, check_writable, console, load_vehicle_announced, progress_bar
 
 lpv_app = typer.Typer(name="lpv", help="The LPV model: trims and linear models on a grid, cached.", no_args_is_help=True,
                       add_completion=False, pretty_exceptions_enable=False)
@@ -65,6 +65,10 @@ def lpv_build(
 
     from guamtune.trim.lpv import LPVGrid, build_lpv, load_or_build_lpv
 
+    if out is not None:
+        check_writable(out, "--out", directory=False)
+    if figures is not None:
+        check_writable(figures, "--figures", directory=True)
     vehicle = load_vehicle_announced(aero, guam_data)
     grid = LPVGrid()
     n = grid.shape[0] * grid.shape[1] * grid.shape[2]

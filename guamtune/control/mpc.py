@@ -39,10 +39,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from guamtune.control.limits import effector_bounds
-from guamtune.control.outer_loop import G_FT_S2, OuterLoopGains, Reference, outer_loop
+from guamtune.control.outer_loop import G_FT_S2, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, outer_loop, \
+    outer_loop_values
 from guamtune.control.tracking import lpv_state, turn_reference_states
-from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
+from guamtune.scenario._yaml import Document, KeySpec, Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel, _weights, interpolate
 
@@ -81,57 +82,58 @@ class MPCConfig:
         return np.r_[np.full(9, self.k_rr), np.full(4, self.k_ra)]
 
 
-def mpc_config_from_mapping(data: Mapping[str, Any], source: str = "<mpc>") -> MPCConfig:
-    """Build an ``MPCConfig`` from a YAML mapping (keys of the paper: w_u..w_phi, k_*, kx, kp, hp, hc, ...)."""
-    from guamtune.control.rslqr import outer_loop_from_mapping
+WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  # the order of output_weights
+OUTER_GAIN_NAMES = ("kx", "kp", "ki")
 
-    names = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")
-    scalar = {"sample_time_s": (0.005, 1.0), "k_a": (0.0, 1e6), "k_ra": (0.0, 1e6), "k_r": (0.0, 1e6),
-              "k_rr": (0.0, 1e6), "attitude_limit_deg": (1.0, 90.0), "model_update_fps": (0.0, 1e3),
-              "disturbance_filter": (0.0, 0.999), "solver_eps": (1e-9, 1e-1)}
-    integer = {"hp": (1, 400), "hc": (1, 100), "model_update_max_steps": (1, 100000), "solver_max_iter": (1, 100000)}
+#: Every key of a controller file's ``mpc:`` mapping but ``outer_loop`` (and so every parameter a search may
+#: vary or fix): its type and valid range.
+MPC_PARAMETERS: dict[str, KeySpec] = {
+    "sample_time_s": KeySpec("number", 0.005, 1.0),
+    "hp": KeySpec("integer", 1, 400),
+    "hc": KeySpec("integer", 1, 100),
+    **{name: KeySpec("number", 0.0) for name in WEIGHT_NAMES},
+    **{name: KeySpec("number", 0.0, 1e6) for name in ("k_a", "k_ra", "k_r", "k_rr")},
+    **{name: OUTER_LOOP_PARAMETERS[name] for name in OUTER_GAIN_NAMES},
+    "output_scale": KeySpec("vector", 0.0, lo_open=True, length=N_X),
+    "input_scale": KeySpec("vector", 0.0, lo_open=True, length=N_U),
+    "attitude_limit_deg": KeySpec("number", 1.0, 90.0),
+    "model_update_fps": KeySpec("number", 0.0, 1e3),
+    "model_update_max_steps": KeySpec("integer", 1, 100000),
+    "disturbance_filter": KeySpec("number", 0.0, 0.999),
+    "solver": KeySpec("choice", choices=("daqp", "osqp")),
+    "solver_max_iter": KeySpec("integer", 1, 100000),
+    "solver_eps": KeySpec("number", 1e-9, 1e-1),
+}
+
+
+def mpc_config_from_section(sec: Section) -> MPCConfig:
+    """The MPC of a controller file's ``mpc:`` mapping (keys of the paper: w_u..w_phi, k_*, kx, kp, hp, hc, ...):
+    every key known, every value finite, of its type and within its range (``MPC_PARAMETERS``)."""
     kw: dict[str, Any] = {}
     weights = list(PAPER_OUTPUT_WEIGHTS)
-    outer = {}
-    for key, val in data.items():
-        where = f"{source}: key '{key}'"
-        if key in names:
-            if not isinstance(val, (int, float)) or isinstance(val, bool) or val < 0:
-                raise GuamtuneInputError(f"{where} must be a non-negative number, got {val!r}.")
-            weights[names.index(key)] = float(val)
-        elif key in scalar:
-            lo, hi = scalar[key]
-            if not isinstance(val, (int, float)) or isinstance(val, bool) or not lo <= val <= hi:
-                raise GuamtuneInputError(f"{where} must be a number in [{lo:g}, {hi:g}], got {val!r}.")
-            kw[key] = float(val)
-        elif key in integer:
-            lo, hi = integer[key]
-            if not isinstance(val, int) or isinstance(val, bool) or not lo <= val <= hi:
-                raise GuamtuneInputError(f"{where} must be an integer in [{lo}, {hi}], got {val!r}.")
-            kw[key] = int(val)
-        elif key in ("kx", "kp", "ki"):
-            if not isinstance(val, (int, float)) or isinstance(val, bool) or val < 0:
-                raise GuamtuneInputError(f"{where} must be a non-negative number, got {val!r}.")
-            outer[key] = float(val)
-        elif key == "outer_loop":
-            outer.update({k: v for k, v in outer_loop_from_mapping(val, where).__dict__.items()})
-        elif key in ("output_scale", "input_scale"):
-            n = N_X if key == "output_scale" else N_U
-            if not isinstance(val, (list, tuple)) or len(val) != n or not all(isinstance(v, (int, float)) and v > 0 for v in val):
-                raise GuamtuneInputError(f"{where} must be a list of {n} positive numbers, got {val!r}.")
-            kw[key] = tuple(float(v) for v in val)
-        elif key == "solver":
-            if val not in ("osqp", "daqp"):
-                raise GuamtuneInputError(f"{where} must be 'osqp' or 'daqp', got {val!r}.")
-            kw[key] = val
+    outer = outer_loop_values(sec.section("outer_loop"))
+    for name in sec.mapping:
+        if name not in MPC_PARAMETERS:
+            continue
+        value = MPC_PARAMETERS[name].read(sec, name)
+        if name in WEIGHT_NAMES:
+            weights[WEIGHT_NAMES.index(name)] = value
+        elif name in OUTER_GAIN_NAMES:
+            if name in outer:
+                sec.fail(name, "is also given under 'outer_loop': give it once")
+            outer[name] = value
         else:
-            raise GuamtuneInputError(f"{source}: unknown key '{key}'.")
-    if kw.get("hc", 10) > kw.get("hp", 50):
-        raise GuamtuneInputError(f"{source}: the control horizon hc must not exceed the prediction horizon hp.")
-    kw["output_weights"] = tuple(weights)
-    if outer:
-        kw["outer_loop"] = OuterLoopGains(**{**OuterLoopGains().__dict__, **outer})
-    return MPCConfig(**kw)
+            kw[name] = value
+    sec.done([*MPC_PARAMETERS, "outer_loop"])
+    hp, hc = kw.get("hp", MPCConfig.hp), kw.get("hc", MPCConfig.hc)
+    if hc > hp:
+        sec.fail("hc", f"the control horizon must not exceed the prediction horizon hp ({hp}), got {hc}")
+    return MPCConfig(**kw, output_weights=tuple(weights), outer_loop=OuterLoopGains(**outer))
+
+
+def mpc_config_from_mapping(data: Mapping[str, Any], source: str) -> MPCConfig:
+    """``mpc_config_from_section`` of a mapping that is no file (a search's candidate); errors name ``source``."""
+    return mpc_config_from_section(Document.in_memory(dict(data), source).root())
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,8 @@ from typing import Protocol
 
 import numpy as np
 
+from guamtune.scenario._yaml import KeySpec, Section
+
 G_FT_S2 = 9.80665 / 0.3048
 
 
@@ -44,6 +46,26 @@ class OuterLoopGains:
     max_vertical_correction_ft_s: float = 5.0
     max_heading_rate_rad_s: float = math.radians(10.0)
     max_bank_rad: float = math.radians(25.0)
+
+
+#: The outer loop's keys in a controller file (``outer_loop:``; the MPC's ``kx``, ``kp``, ``ki`` also at its top).
+OUTER_LOOP_PARAMETERS = {
+    "kx": KeySpec("number", 0.0),
+    "kp": KeySpec("number", 0.0),
+    "ki": KeySpec("number", 0.0),
+    "max_integral_ft": KeySpec("number", 0.0),
+    "max_horizontal_correction_ft_s": KeySpec("number", 0.0),
+    "max_vertical_correction_ft_s": KeySpec("number", 0.0),
+    "max_heading_rate_rad_s": KeySpec("number", 0.0, math.pi),
+    "max_bank_rad": KeySpec("number", 0.0, math.radians(80.0)),
+}
+
+
+def outer_loop_values(sec: Section) -> dict[str, float]:
+    """The outer-loop gains a controller file's ``outer_loop:`` mapping gives, checked (unknown keys rejected)."""
+    out = {name: OUTER_LOOP_PARAMETERS[name].read(sec, name) for name in sec.mapping if name in OUTER_LOOP_PARAMETERS}
+    sec.done(OUTER_LOOP_PARAMETERS)
+    return out
 
 
 @dataclass(frozen=True)

@@ -19,16 +19,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from guamtune.control.limits import effector_bounds
-from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop
+from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop, outer_loop_values
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
-from guamtune.errors import GuamtuneInputError
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
+from guamtune.scenario._yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel, _weights, interpolate
 
@@ -48,44 +48,23 @@ class RSLQRDesign:
     integral_limit: tuple[float, ...] = (200.0, 100.0, 200.0, 2.0)
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], source: str = "<rslqr design>") -> "RSLQRDesign":
-        """Read the design from the mapping of a YAML file; unknown or malformed keys are errors."""
-        known = {"sample_time_s", "integral_weights", "state_weights", "input_weights", "outer_loop", "integral_limit"}
-        for key in data:
-            if key not in known:
-                raise GuamtuneInputError(f"{source}: unknown key '{key}' (known: {', '.join(sorted(known))}).")
+    def from_section(cls, sec: Section) -> "RSLQRDesign":
+        """The design of a controller file's ``rslqr:`` mapping: unknown keys, non-finite or negative values are
+        errors (input weights must be positive: the LQR's R must be invertible)."""
         kw: dict[str, Any] = {}
+        ts = sec.number("sample_time_s", None, lo=0.005, hi=0.2)
+        if ts is not None:
+            kw["sample_time_s"] = ts
         lengths = {"integral_weights": 4, "state_weights": 8, "input_weights": 13, "integral_limit": 4}
         for key, n in lengths.items():
-            if key in data:
-                val = data[key]
-                if isinstance(val, Mapping):
-                    raise GuamtuneInputError(f"{source}: key '{key}' must be a list of {n} numbers.")
-                if not isinstance(val, (list, tuple)) or len(val) != n or not all(isinstance(v, (int, float)) and v >= 0 for v in val):
-                    raise GuamtuneInputError(f"{source}: key '{key}' must be a list of {n} non-negative numbers, got {val!r}.")
-                kw[key] = tuple(float(v) for v in val)
-        if "sample_time_s" in data:
-            ts = data["sample_time_s"]
-            if not isinstance(ts, (int, float)) or not 0.005 <= ts <= 0.2:
-                raise GuamtuneInputError(f"{source}: key 'sample_time_s' must be a number in [0.005, 0.2], got {ts!r}.")
-            kw["sample_time_s"] = float(ts)
-        if "outer_loop" in data:
-            kw["outer_loop"] = outer_loop_from_mapping(data["outer_loop"], f"{source}: key 'outer_loop'")
+            value = sec.vector(key, n, None, lo=0.0, lo_open=key == "input_weights")
+            if value is not None:
+                kw[key] = value
+        outer = outer_loop_values(sec.section("outer_loop"))
+        if outer:
+            kw["outer_loop"] = OuterLoopGains(**outer)
+        sec.done(["sample_time_s", *lengths, "outer_loop"])
         return cls(**kw)
-
-
-def outer_loop_from_mapping(data: Any, where: str) -> OuterLoopGains:
-    if not isinstance(data, Mapping):
-        raise GuamtuneInputError(f"{where} must be a mapping.")
-    fields = OuterLoopGains.__dataclass_fields__
-    kw = {}
-    for key, val in data.items():
-        if key not in fields:
-            raise GuamtuneInputError(f"{where}: unknown key '{key}' (known: {', '.join(fields)}).")
-        if not isinstance(val, (int, float)) or val < 0:
-            raise GuamtuneInputError(f"{where}.{key} must be a non-negative number, got {val!r}.")
-        kw[key] = math.radians(val) if key.endswith("_rad") or key.endswith("_rad_s") else float(val)
-    return OuterLoopGains(**kw)
 
 
 @dataclass(frozen=True)

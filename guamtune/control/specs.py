@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
 
-from guamtune.control.mpc import MPCConfig, mpc_config_from_mapping
+from guamtune.control.mpc import MPCConfig, mpc_config_from_section
 from guamtune.control.rslqr import RSLQRDesign
 from guamtune.errors import GuamtuneInputError
+from guamtune.scenario._yaml import Document
 
 CONTROLLER_ALIASES = {"mpc": "mpc_paper"}  # ``mpc``: the paper's default weights
 
@@ -31,34 +31,27 @@ class ControllerSpec:
     source: str
 
 
-def _read_yaml(path: Path) -> Mapping[str, Any]:
-    import yaml
-
-    if not path.is_file():
-        raise GuamtuneInputError(f"{path}: controller file not found.")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as exc:
-        raise GuamtuneInputError(f"{path}: not valid YAML ({exc}).") from None
-    if not isinstance(data, Mapping):
-        raise GuamtuneInputError(f"{path}: the top level must be a mapping.")
-    return data
+CONTROLLER_KEYS = ("name", "description", "origin", "rslqr", "mpc")
 
 
-def controller_from_mapping(data: Mapping[str, Any], source: str, name: str) -> ControllerSpec:
-    """A controller file: a mapping with exactly one of the keys ``rslqr:`` or ``mpc:``."""
-    kinds = [k for k in ("rslqr", "mpc") if k in data]
-    extra = [k for k in data if k not in ("rslqr", "mpc", "description", "name", "origin")]
-    if len(kinds) != 1 or extra:
-        raise GuamtuneInputError(f"{source}: a controller file has exactly one of the keys 'rslqr' or 'mpc' "
-                                 f"(and optionally 'name', 'description', 'origin'); found {sorted(data)}.")
-    body = data[kinds[0]] or {}
-    if not isinstance(body, Mapping):
-        raise GuamtuneInputError(f"{source}: key '{kinds[0]}' must be a mapping.")
-    label = str(data.get("name", name))
+def controller_from_document(doc: Document, name: str) -> ControllerSpec:
+    """A controller file: exactly one of the keys ``rslqr:`` or ``mpc:``, optionally ``name``, ``description``
+    and ``origin`` (where a search's controller came from), every value checked.  ``guamtune evaluate`` and
+    ``guamtune optimize --initial`` both read controller files here."""
+    root = doc.root()
+    kinds = [k for k in ("rslqr", "mpc") if k in root.mapping]
+    if len(kinds) != 1:
+        raise GuamtuneInputError(f"{doc.file}: a controller file has exactly one of the keys 'rslqr' or 'mpc' "
+                                 f"(and optionally 'name', 'description', 'origin'); found "
+                                 f"{', '.join(map(str, root.mapping)) or 'no key'}.")
+    label = root.text("name", name)
+    root.text("description", "")
+    root.section("origin")
+    body = root.section(kinds[0])
+    root.done(CONTROLLER_KEYS)
     if kinds[0] == "rslqr":
-        return ControllerSpec("rslqr", label, RSLQRDesign.from_mapping(body, f"{source}: key 'rslqr'"), source)
-    return ControllerSpec("mpc", label, mpc_config_from_mapping(body, f"{source}: key 'mpc'"), source)
+        return ControllerSpec("rslqr", label, RSLQRDesign.from_section(body), doc.file)
+    return ControllerSpec("mpc", label, mpc_config_from_section(body), doc.file)
 
 
 def load_controller(name_or_path: str | Path) -> ControllerSpec:
@@ -67,9 +60,9 @@ def load_controller(name_or_path: str | Path) -> ControllerSpec:
     shipped = shipped_controllers()
     name = CONTROLLER_ALIASES.get(text, text)
     if name in shipped and not Path(text).exists():
-        return controller_from_mapping(_read_yaml(shipped[name]), str(shipped[name]), text)
+        return controller_from_document(Document(shipped[name], "controller"), text)
     path = Path(text)
     if not path.exists() and path.suffix == "" and "/" not in text:
         raise GuamtuneInputError(f"{text}: neither a controller file nor a shipped controller "
                                  f"(shipped: {', '.join(sorted([*shipped, *CONTROLLER_ALIASES]))}).")
-    return controller_from_mapping(_read_yaml(path), str(path), path.stem)
+    return controller_from_document(Document(path, "controller"), path.stem)

@@ -9,6 +9,7 @@ relative to its section; the section that called it adds the file, the full path
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, NoReturn, Sequence
 
@@ -92,8 +93,10 @@ class Document:
             raise GuamtuneInputError(f"{self.file}: no such {kind} file.") from None
         except IsADirectoryError:
             raise GuamtuneInputError(f"{self.file}: is a directory, not a {kind} file.") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise GuamtuneInputError(f"{self.file}: cannot read the {kind} file ({exc}).") from None
+        except UnicodeDecodeError as exc:
+            raise GuamtuneInputError(f"{self.file}: not a text {kind} file (not UTF-8 at byte {exc.start}).") from None
+        except OSError as exc:
+            raise GuamtuneInputError(f"{self.file}: cannot read the {kind} file ({exc.strerror or exc}).") from None
         try:
             node = yaml.compose(text, Loader=yaml.SafeLoader)
             data = yaml.safe_load(text)
@@ -110,6 +113,13 @@ class Document:
         if not isinstance(data, dict):
             raise GuamtuneInputError(f"{self.file}: a {kind} file must be a mapping of keys, got {describe(data)}.")
         self.data: dict[str, Any] = data
+
+    @classmethod
+    def in_memory(cls, data: dict[str, Any], source: str) -> "Document":
+        """A mapping that is no file (a search's candidate parameters), read as strictly; messages name ``source``."""
+        doc = cls.__new__(cls)
+        doc.path, doc.file, doc.lines, doc.data = Path(source), source, {}, dict(data)
+        return doc
 
     def fail(self, key: str, detail: str) -> NoReturn:
         """Raise the one-paragraph error about ``key`` (a full key path)."""
@@ -224,9 +234,10 @@ class Section:
         return value
 
     def vector(
-        self, name: str, n: int, default: Any = REQUIRED, *, lo: float | None = None, hi: float | None = None
+        self, name: str, n: int, default: Any = REQUIRED, *, lo: float | None = None, hi: float | None = None,
+        lo_open: bool = False,
     ) -> Any:
-        """A list of ``n`` finite numbers, each within ``[lo, hi]``, as a tuple of floats."""
+        """A list of ``n`` finite numbers, each within ``[lo, hi]`` (above ``lo`` when ``lo_open``), as a tuple."""
         given, value = self._get(name, default)
         if not given:
             return value
@@ -236,8 +247,8 @@ class Section:
         for i, v in enumerate(value):
             if not _is_number(v) or not math.isfinite(float(v)):
                 self.fail(f"{name}[{i}]", f"must be a finite number, got {describe(v)}{_number_hint(v)}")
-            if (lo is not None and v < lo) or (hi is not None and v > hi):
-                self.fail(f"{name}[{i}]", f"{_range_text(lo, hi, False, False)}, got {float(v):g}")
+            if (lo is not None and (v <= lo if lo_open else v < lo)) or (hi is not None and v > hi):
+                self.fail(f"{name}[{i}]", f"{_range_text(lo, hi, lo_open, False)}, got {float(v):g}")
             out.append(float(v))
         return tuple(out)
 
@@ -290,3 +301,30 @@ def _range_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool
     if lo is not None:
         return f"must be {'above' if lo_open else 'at least'} {fmt(lo)}"
     return f"must be {'below' if hi_open else 'at most'} {fmt(hi)}"
+
+
+@dataclass(frozen=True)
+class KeySpec:
+    """A key's declared type and valid range: one declaration checks a controller file, a search's fixed values
+    and its variables' bounds alike."""
+
+    kind: str  # "number" | "integer" | "choice" | "vector"
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    choices: tuple[str, ...] = ()
+    length: int = 0
+
+    @property
+    def numeric(self) -> bool:
+        return self.kind in ("number", "integer")
+
+    def read(self, sec: Section, name: str) -> Any:
+        """The checked value of key ``name`` of ``sec``."""
+        if self.kind == "number":
+            return sec.number(name, lo=self.lo, hi=self.hi, lo_open=self.lo_open)
+        if self.kind == "integer":
+            return sec.integer(name, lo=self.lo, hi=self.hi)
+        if self.kind == "choice":
+            return sec.choice(name, self.choices)
+        return sec.vector(name, self.length, lo=self.lo, hi=self.hi, lo_open=self.lo_open)

@@ -17,8 +17,10 @@ comparable numbers near 1 at the reference.  A constraint ``metric <= max`` is s
 ``(metric - max) / scale <= 0`` (``min`` likewise); ``scenario: all`` makes one constraint per scenario.
 The built-in constraint ``no_divergence`` makes every run that diverged or failed infeasible.
 
-Parameter names are the evaluator's (the paper's MPC names w_u..w_phi, k_a, k_ra, k_r, k_rr, kx, kp, hp, hc,
-or anything else it accepts): the engine does not interpret them.
+Parameter names are the MPC's (``guamtune.control.mpc.MPC_PARAMETERS``: the paper's w_u..w_phi, k_a, k_ra, k_r,
+k_rr, kx, kp, hp, hc, and the others): a name the MPC does not have, a fixed value or a bound outside the
+parameter's valid range is an error of the file, found before anything flies.  The engine does not interpret
+them further.
 """
 
 from __future__ import annotations
@@ -30,8 +32,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from guamtune.control.mpc import MPC_PARAMETERS
+from guamtune.control.specs import controller_from_document
 from guamtune.errors import GuamtuneInputError
-from guamtune.scenario._yaml import REQUIRED, Document, Section, describe
+from guamtune.scenario._yaml import REQUIRED, Document, KeySpec, Section, describe
 
 SCALES = ("linear", "log")
 SENSES = {"minimise": 1.0, "minimize": 1.0, "maximise": -1.0, "maximize": -1.0}
@@ -315,10 +319,17 @@ def _variables(root: Section) -> tuple[Variable, ...]:
     out = []
     for name in list(sec.mapping):
         _identifier(sec, str(name), name)
+        param = _parameter(sec, name)
+        if not param.numeric:
+            sec.fail(name, f"is not a number (a {param.kind}): it cannot be searched, only fixed")
         v = sec.section(name, required=True)
         integer = _boolean(v, "integer", False)
+        if param.kind == "integer" and not integer:
+            sec.fail(name, "is a whole number: the variable needs 'integer: true'")
         scale = v.choice("scale", SCALES, "linear")
         lower, upper = v.number("lower"), v.number("upper")
+        for key, value in (("lower", lower), ("upper", upper)):
+            v.check_number(key, value, lo=param.lo, hi=param.hi, lo_open=param.lo_open)
         if integer:
             for key, value in (("lower", lower), ("upper", upper)):
                 if value != int(value):
@@ -359,8 +370,9 @@ def with_initial_controllers(bounds: TuningBounds, paths: Sequence[str | Path]) 
     added to the first generation: each must give every variable, within its bounds."""
     rows = []
     for path in paths:
-        sec = Document(path, "controller").root().section("mpc", required=True)
-        rows.append(_candidate(sec, bounds.variables))
+        doc = Document(path, "controller")
+        controller_from_document(doc, Path(path).stem)  # every check of `guamtune evaluate`
+        rows.append(_candidate(doc.root().section("mpc", required=True), bounds.variables))
     initial = bounds.initial + tuple(rows)
     if len(initial) > bounds.population:
         raise GuamtuneInputError(f"--initial: {len(initial)} initial candidates (with the bounds file's) are more "
@@ -375,22 +387,17 @@ def _fixed(root: Section, variables: set[str]) -> dict[str, Any]:
         _identifier(sec, str(name), name)
         if name in variables:
             sec.fail(name, "is also a variable: a parameter is either searched or fixed")
-        raw = sec.mapping[name]
-        if isinstance(raw, bool):
-            value: Any = _boolean(sec, name, False)
-        elif isinstance(raw, int):
-            value = sec.integer(name)
-        elif isinstance(raw, float):
-            value = sec.number(name)
-        elif isinstance(raw, str):
-            value = sec.text(name)
-        elif isinstance(raw, list):
-            value = list(sec.vector(name, len(raw)))
-        else:
-            sec.fail(name, f"must be a number, text, true/false or a list of numbers, got {describe(raw)}")
-        out[name] = value
+        value = _parameter(sec, name).read(sec, name)
+        out[name] = list(value) if isinstance(value, tuple) else value
     sec.done()
     return out
+
+
+def _parameter(sec: Section, name: str) -> KeySpec:
+    """The MPC parameter ``name`` (a key of ``sec``, the variables or the fixed values)."""
+    if name not in MPC_PARAMETERS:
+        sec.fail(name, f"the MPC has no parameter '{name}' (parameters: {', '.join(MPC_PARAMETERS)})")
+    return MPC_PARAMETERS[name]
 
 
 def _metric(sec: Section, key: str = "metric") -> str:
@@ -422,8 +429,9 @@ def _unique_names(root: Section, key: str, items: list[Section]) -> list[str]:
 
 def _objectives(root: Section, known: set[str], replaced: str) -> tuple[Objective, ...]:
     items = root.sections("objectives")
-    if not items:
-        root.fail("objectives", "must list at least one objective")
+    if len(items) < 2:
+        root.fail("objectives", f"must list at least two objectives (a Pareto front, its knee and its figures "
+                                f"need two), got {len(items)}")
     out = []
     for item, name in zip(items, _unique_names(root, "objectives", items)):
         metric = _metric(item)
