@@ -5,8 +5,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     name, description
     scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
     variables:   {param: {lower, upper, scale: linear|log (default linear), integer: bool (default false)}}
-    fixed:       {param: value}   (numbers, text or lists of numbers; passed to the evaluator as they are)
-    objectives:  [{name, metric, scenario, reference (> 0), sense: minimise|maximise (default minimise)}]
+    fixed:       {param: value}   (each checked as a controller file's value of that parameter)
+    objectives:  [{name, metric, scenario, reference (> 0), sense: minimise|maximise (default minimise)}], two or more
     constraints: [{name, metric, scenario (a name or "all", default all), max | min, scale (> 0, default 1)}]
     initial:     [{param: value, ...}]   candidates of the first generation (each names every variable; the rest
                  of the first generation is random; duplicates are flown once), e.g. the paper's defaults

@@ -4,8 +4,8 @@
 loads the scenarios, the vehicle and the LPV model once (the LPV model from the disk cache, which
 ``prepare`` fills in the main process before any worker starts) and keeps them for the next candidates.
 Parameters are the paper's names (``w_u``..``w_phi``, ``k_a``, ``k_ra``, ``k_r``, ``k_rr``, ``kx``, ``kp``,
-``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.mpc_config_from_mapping``); any the MPC
-does not know is an error of that candidate.
+``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.MPC_PARAMETERS``), checked as a controller
+file's are: a value the MPC does not accept is an error of that candidate.
 """
 
 from __future__ import annotations
