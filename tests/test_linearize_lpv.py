@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from guamtune.simulation.plant import Plant
 from guamtune.trim import trim
 from guamtune.trim.linearize import INPUT_SCALE, STATE_SCALE, discretize, linearize, state_derivative8
-from guamtune.trim.lpv import LPVGrid, build_lpv, load_or_build_lpv
+from guamtune.trim.lpv import LPVGrid, build_lpv, load_or_build_lpv, lpv_key
 
 UPPER = np.r_[np.full(8, INPUT_SCALE[0]), INPUT_SCALE[8], 0.0, np.full(3, np.radians(30.0))]
 
@@ -86,11 +86,31 @@ def test_lpv_cache_hits_and_key_changes(polynomial_vehicle, small_lpv):
     assert cached2 and path2 == path
     np.testing.assert_array_equal(again.B, model.B)
     other = LPVGrid(u_fps=(50.0, 60.0, 70.0, 80.0), w_fps=(0.0, 11.0))
-    from guamtune.trim.lpv import lpv_key
     from guamtune.trim.trim import TrimSchedule
 
     assert lpv_key(polynomial_vehicle, other, TrimSchedule(), "central") != model.key
     assert lpv_key(polynomial_vehicle, grid, TrimSchedule(), "richardson") != model.key
+
+
+def test_lpv_key_follows_the_trim_cost_and_the_code_of_the_model():
+    """The key hashes the modules (the trim module, not the ``trim`` function its package rebinds the name to)."""
+    from dataclasses import replace
+
+    from guamtune.trim.lpv import model_sources
+    from guamtune.trim.trim import TrimSchedule
+    from guamtune.vehicle.buildup import BuildupVehicle
+
+    vehicle, grid, schedule = BuildupVehicle(), LPVGrid(), TrimSchedule()
+    sources = model_sources()
+    key = lpv_key(vehicle, grid, schedule, "central")
+    assert lpv_key(vehicle, grid, schedule, "central", sources) == key
+    cost = "return float(np.sum(self.weight * d * d) + self.w_spread * np.sum(spread * spread))"
+    assert sources["guamtune.trim.trim"].count(cost) == 1  # the trim cost, a method outside ``trim()``
+    changed = dict(sources, **{"guamtune.trim.trim": sources["guamtune.trim.trim"].replace(cost, cost.replace("d * d", "abs(d)"))})
+    assert lpv_key(vehicle, grid, schedule, "central", changed) != key
+    for name in ("guamtune.trim.linearize", "guamtune.scaling", "guamtune.simulation.plant"):
+        assert lpv_key(vehicle, grid, schedule, "central", dict(sources, **{name: sources[name] + "#"})) != key
+    assert lpv_key(vehicle, grid, replace(schedule, w_spread=11.0), "central") != key
 
 
 def test_lpv_reproduces_grid_points_and_interpolates(small_lpv):

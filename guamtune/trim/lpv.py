@@ -5,18 +5,21 @@ The scheduling parameter ``p = (u_fps, w_fps, turn_rate_rps)`` is the heading-fr
 the trim state and the trim effectors.  The rotor stop is a discontinuity of the vehicle's schedule, so
 the default grid has a point just below it (rotors turning) and one at it (rotors stopped), and no
 interpolation spans the two regimes by more than that gap.  A built model is cached on disk under a key
-that changes with the vehicle, the grid, the trim schedule and the linearisation method.
+that changes with the vehicle, the grid, the trim schedule, the linearisation method and the code that makes
+the model (``MODEL_MODULES``).
 """
 
 from __future__ import annotations
 
 import bisect
 import hashlib
+import importlib
+import inspect
 import json
 import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -26,6 +29,16 @@ from guamtune.trim.trim import TrimResult, TrimSchedule, trim
 from guamtune.vehicle.base import Vehicle
 
 LPV_FORMAT_VERSION = "1"
+#: The modules whose code makes an LPV model besides the vehicle's own (whose fingerprint covers its kernels and
+#: data): the trim problem and its cost, the linearisation, the build here, the scale factors of the finite
+#: differences, and the plant's equations of motion.
+MODEL_MODULES = (
+    "guamtune.trim.trim",
+    "guamtune.trim.linearize",
+    "guamtune.trim.lpv",
+    "guamtune.scaling",
+    "guamtune.simulation.plant",
+)
 
 
 def default_airspeeds(schedule: TrimSchedule = TrimSchedule()) -> tuple[float, ...]:
@@ -122,18 +135,26 @@ def interpolate(arr: np.ndarray, weights: list[tuple[tuple[int, int, int], float
     return out
 
 
-def lpv_key(vehicle: Vehicle, grid: LPVGrid, schedule: TrimSchedule, method: str) -> str:
-    """Cache key: changes when the vehicle, the grid, the trim schedule or the linearisation changes."""
-    from guamtune.trim import linearize as lin_module, trim as trim_module
-    import inspect
+def model_sources() -> dict[str, str]:
+    """The source text of each of ``MODEL_MODULES``, by module name."""
+    return {name: inspect.getsource(importlib.import_module(name)) for name in MODEL_MODULES}
 
+
+def lpv_key(
+    vehicle: Vehicle, grid: LPVGrid, schedule: TrimSchedule, method: str, sources: Mapping[str, str] | None = None
+) -> str:
+    """Cache key: changes with the vehicle, the grid, the trim schedule, the linearisation method or the code.
+
+    ``sources`` (module name to source text) defaults to ``model_sources()``; given, it lets a test see the key
+    of changed code without building a model.
+    """
+    texts = model_sources() if sources is None else sources
     h = hashlib.sha256()
     h.update(vehicle.fingerprint.encode())
     h.update(json.dumps(asdict(grid), sort_keys=True).encode())
     h.update(json.dumps(asdict(schedule), sort_keys=True).encode())
     h.update(method.encode())
-    h.update(inspect.getsource(trim_module).encode())
-    h.update(inspect.getsource(lin_module).encode())
+    h.update(json.dumps(texts, sort_keys=True).encode())
     h.update(LPV_FORMAT_VERSION.encode())
     return h.hexdigest()[:16]
 
