@@ -14,7 +14,6 @@ from guamtune.metrics import (
     PUSHER_POWER_K,
     FlightLog,
     PathDistance,
-    ScaleFactors,
     compute_metrics,
     dcm_from_euler,
     specific_force_from_velocity,
@@ -194,10 +193,12 @@ def test_constant_commands_have_no_rate_and_their_normalised_effort():
     m = compute_metrics(log, traj)
     assert m["control_rate_rms"] == 0.0 and m["rotor_rate_rms"] == 0.0 and m["surface_rate_rms"] == 0.0
     assert m["rotor_effort_rms"] == pytest.approx(1.0) and m["pusher_effort_rms"] == pytest.approx(0.5)
-    assert m["surface_effort_rms"] == pytest.approx(0.5)
-    assert m["control_effort_rms"] == pytest.approx(math.sqrt((8 + 0.25 + 4 * 0.25) / 13))
-    half = ScaleFactors(rotor_rpm=800.0, pusher_rpm=1000.0, surface_deg=15.0)
-    assert compute_metrics(log, traj, half)["rotor_effort_rms"] == pytest.approx(2.0)
+    # the paper's surface scale factor is the span of [-30, 30] deg: 15 deg is a quarter of it
+    assert m["surface_effort_rms"] == pytest.approx(0.25)
+    assert m["control_effort_rms"] == pytest.approx(math.sqrt((8 + 0.25 + 4 * 0.25**2) / 13))
+    half = np.r_[[800.0 * RPM_TO_RAD_S] * 8, [1000.0 * RPM_TO_RAD_S], [math.radians(30.0)] * 4]
+    m_half = compute_metrics(log, traj, half)
+    assert m_half["rotor_effort_rms"] == pytest.approx(2.0) and m_half["surface_effort_rms"] == pytest.approx(0.5)
 
 
 def test_a_held_command_ramp_has_its_slope_as_rate():
@@ -210,7 +211,7 @@ def test_a_held_command_ramp_has_its_slope_as_rate():
     cmd[:, 11] = slope * ts * np.floor(t / ts + 1e-9)
     log = make_log(t, ref.position_ned_ft, ref.velocity_ned_ft_s, commands=cmd, command_sample_time_s=ts)
     m = compute_metrics(log, traj)
-    per_channel = slope / math.radians(30.0)
+    per_channel = slope / math.radians(60.0)  # the span of [-30, 30] deg
     assert m["surface_rate_rms"] == pytest.approx(per_channel / 2.0, rel=1e-9)  # one of four surfaces
     assert m["control_rate_rms"] == pytest.approx(per_channel / math.sqrt(13.0), rel=1e-9)
     assert m["rotor_rate_rms"] == 0.0

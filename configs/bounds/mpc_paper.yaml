@@ -5,8 +5,8 @@
 #   guamtune optimize --bounds configs/bounds/mpc_paper.yaml --out results/mpc_paper --jobs 2
 #
 # Objectives are metric / reference (so ~1 at the reference); the hypervolume is taken against
-# hypervolume_reference x each reference.  The tracking references are the paper's RSLQR (55 ft); the other
-# references are order-of-magnitude values of the paper-default MPC, to be refined from `guamtune evaluate`.
+# hypervolume_reference x each reference.  The tracking references are the paper's RSLQR (55 ft); effort is
+# the paper-default MPC's, measured (see there); comfort and coupling are order-of-magnitude values of it.
 # Every run that diverges or fails is infeasible (the built-in constraint no_divergence); the search goes on.
 name: mpc_paper
 description: Paper's MPC variables around its defaults; tracking nominal and N7 50 %, effort, comfort, coupling.
@@ -50,9 +50,10 @@ objectives:
     scenario: all_regime_n7_50
     reference: 55.0
   - name: effort
-    metric: control_effort_rms  # normalised commands (rotors 1600 RPM, pusher 2000 RPM, surfaces 30 deg)
+    metric: control_effort_rms  # normalised commands (rotors 1600 RPM, pusher 2000 RPM, surfaces 60 deg)
     scenario: all_regime
-    reference: 0.5
+    reference: 0.41             # the paper-default MPC here, polynomial model: 0.4096 (`guamtune evaluate mpc
+                                # --scenario configs/scenarios/all_regime.yaml`); the tuned MPC and the RSLQR are close
   - name: comfort
     metric: rms_jerk_g_s        # rate of change of the felt acceleration
     scenario: all_regime

@@ -15,7 +15,8 @@ Attitude and damping
     ``rms_roll_error_deg``: roll minus the coordinated-turn bank ``atan(a_lat / g)`` of the reference's lateral
     acceleration.  ``rms_roll_rate_deg_s``, ``rms_pitch_rate_deg_s`` (p, q): oscillation and damping.
     ``rms_heading_rate_error_deg_s``: Euler heading rate minus the reference's.  ``max_abs_roll/pitch_deg``.
-Effort (commands normalised by ``ScaleFactors``: rotors 1600 RPM, pusher 2000 RPM, surfaces 30 deg)
+Effort (commands divided by the paper's scale factors, ``guamtune.scaling.INPUT_SCALE``: rotors 1600 RPM,
+pusher 2000 RPM, surfaces 60 deg, the spans of their ranges)
     ``control_effort_rms`` (all 13), ``rotor/pusher/surface_effort_rms``; ``control_rate_rms`` etc.: RMS of the
     normalised commands' rates (1/s) between controller samples.
 Comfort
@@ -52,16 +53,16 @@ from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from guamtune.metrics.log import G_FT_S2, FlightLog, specific_force_from_velocity
 from guamtune.metrics.path import PathDistance
+from guamtune.scaling import INPUT_SCALE
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.simulation.effectors import N_ROTORS, PHYSICAL_EFFECTOR_NAMES, nominal_limit_table
-from guamtune.vehicle.config import RPM_TO_RAD_S, ActuatorConfig
+from guamtune.vehicle.config import ActuatorConfig
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
 ATTITUDE_LIMIT_DEG = 30.0
@@ -80,20 +81,6 @@ LIFT_ROTOR_POWER_K = 0.054
 PUSHER_POWER_K = 0.063
 FT_LBF_TO_J = 1.3558179483314004
 _ROTORS, _PUSHER, _SURFACES = slice(0, 8), slice(8, 9), slice(9, 13)
-
-
-@dataclass(frozen=True)
-class ScaleFactors:
-    """The paper's normalisation of the commands (its Table of normalisation parameters)."""
-
-    rotor_rpm: float = 1600.0
-    pusher_rpm: float = 2000.0
-    surface_deg: float = 30.0
-
-    def command_scales(self) -> np.ndarray:
-        """(13,) scale of each command, in the commands' units (rad/s, rad)."""
-        rotor, pusher = self.rotor_rpm * RPM_TO_RAD_S, self.pusher_rpm * RPM_TO_RAD_S
-        return np.array([rotor] * 8 + [pusher] + [math.radians(self.surface_deg)] * 4)
 
 
 def command_limits(actuators: ActuatorConfig) -> np.ndarray:
@@ -166,10 +153,10 @@ def _finite_rows(log: FlightLog) -> int:
 def compute_metrics(
     log: FlightLog,
     trajectory: Trajectory,
-    scales: ScaleFactors = ScaleFactors(),
+    input_scale: np.ndarray = INPUT_SCALE,
     actuators: ActuatorConfig = ActuatorConfig(),
 ) -> dict[str, Any]:
-    """The metrics of the module docstring for ``log`` flown against ``trajectory``."""
+    """The metrics of the module docstring for ``log`` flown against ``trajectory``; ``input_scale`` (13,) normalises the commands."""
     n = max(_finite_rows(log), 1)
     t = np.asarray(log.time_s[:n], dtype=float)
     pos, vel = log.position_ned_ft[:n], log.velocity_ned_ft_s[:n]
@@ -227,8 +214,7 @@ def compute_metrics(
     }
 
     # Effort and rate, normalised.
-    scale = scales.command_scales()
-    u = log.commands[:n] / scale
+    u = log.commands[:n] / input_scale
     k = 1
     if log.command_sample_time_s is not None and n > 1:
         k = max(1, int(round(log.command_sample_time_s / float(np.median(np.diff(t))))))
