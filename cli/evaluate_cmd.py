@@ -64,9 +64,10 @@ def evaluate_command(
     results: dict[str, dict[str, dict]] = {}
     out.mkdir(parents=True, exist_ok=True)
     for sc in scenarios:
-        key = (aero or sc.vehicle.aero, str(guam_data or sc.vehicle.guam_data or ""))
+        key = (aero or sc.vehicle.aero, str(guam_data or sc.vehicle.guam_data or ""), sc.vehicle.rotor_spin)
         if key not in vehicles:
-            vehicles[key] = load_vehicle(aero=key[0], guam_data=guam_data or sc.vehicle.guam_data)
+            vehicles[key] = load_vehicle(aero=key[0], guam_data=guam_data or sc.vehicle.guam_data,
+                                         rotor_spin=sc.vehicle.rotor_spin)
             err.print(f"vehicle: aero model '{vehicles[key].aero}' (requested '{key[0]}')")
         vehicle = vehicles[key]
         if vehicle.fingerprint not in lpvs:

@@ -351,3 +351,71 @@ def test_guam_hover_trim_is_an_equilibrium_of_the_polynomial_plant(guam_data_dir
     d = plant.rigid_body_derivative(x[:13], u, 0.0023769, 1116.45)
     assert np.max(np.abs(d[3:6])) < 1e-3
     assert np.max(np.abs(plant.config.inertia_slugft2 @ d[6:9])) < 0.01
+
+
+# ------------------------------------------------------------------------------- the rotors' sense of rotation
+
+
+def torque_sense(vehicle) -> np.ndarray:
+    """(9,) the sense of rotation each propulsor's reaction torque implies (+1: along its thrust axis).
+
+    Speeding a propulsor up at hover turns the airframe about the thrust axis against the rotor's rotation; the
+    thrust has no moment about its own line, so the moment along the axis is the reaction torque alone.
+    """
+    axes = vehicle.config.rotor_axis_body
+    x, rotors, surfaces = np.zeros(6), np.full(9, 1000.0 * RPM_TO_RAD_S), np.zeros(5)
+    sense = np.empty(9)
+    for k in range(9):
+        d = np.zeros(9)
+        d[k] = 5.0 * RPM_TO_RAD_S
+        dm = (vehicle.forces_moments(x, rotors + d, surfaces, RHO0, 1116.45)
+              - vehicle.forces_moments(x, rotors - d, surfaces, RHO0, 1116.45))[3:]
+        sense[k] = -np.sign(dm @ axes[k])
+    return sense
+
+
+def _momentum_sense(vehicle) -> np.ndarray:
+    """(9,) the sign of each rotor's angular momentum along its thrust axis, as the plant takes it."""
+    return np.sign(np.einsum("ki,ki->k", vehicle.rotor_momentum_axes(), vehicle.config.rotor_axis_body))
+
+
+def test_buildup_rotors_angular_momentum_turns_the_way_of_their_torque():
+    from guamtune.vehicle.buildup import BuildupVehicle
+
+    vehicle = BuildupVehicle()
+    sense = torque_sense(vehicle)
+    np.testing.assert_array_equal(_momentum_sense(vehicle), sense)
+    # not GUAM's labels: the lift rotors turn the other way (rotation_sense -1), the pusher GUAM's (+1)
+    np.testing.assert_array_equal(sense, np.r_[-vehicle.config.rotor_spin[:8], vehicle.config.rotor_spin[8]])
+
+
+def test_polynomial_rotor_spin_is_guams_by_default_and_the_option_follows_the_torque(guam_db, polynomial_vehicle):
+    from guamtune.vehicle.polynomial import PolynomialVehicle
+
+    guam = polynomial_vehicle
+    consistent = PolynomialVehicle(guam_db, rotor_spin="torque_consistent")
+    np.testing.assert_array_equal(_momentum_sense(guam), guam.config.rotor_spin)
+    np.testing.assert_array_equal(_momentum_sense(consistent), torque_sense(guam))
+    np.testing.assert_array_equal(_momentum_sense(consistent)[:8], -_momentum_sense(guam)[:8])  # lift rotors flip
+    assert _momentum_sense(consistent)[8] == _momentum_sense(guam)[8]  # the pusher does not
+    assert consistent.fingerprint != guam.fingerprint  # a distinct LPV model
+    with pytest.raises(GuamtuneInputError, match="rotor_spin 'ccw'"):
+        PolynomialVehicle(guam_db, rotor_spin="ccw")
+
+
+def test_rotor_spin_option_reverses_the_lift_rotors_gyroscopic_moment(guam_db, polynomial_vehicle):
+    from guamtune.vehicle.polynomial import PolynomialVehicle
+
+    cfg = polynomial_vehicle.config
+    # lift rotors of GUAM's spin +1 faster than those of spin -1, so that they carry a net angular momentum
+    rotors = np.r_[np.where(cfg.rotor_spin[:8] > 0, 120.0, 80.0), 100.0]
+    omega = np.array([0.1, 0.2, -0.1])
+    guam, consistent = (Plant(v) for v in (polynomial_vehicle, PolynomialVehicle(guam_db, "torque_consistent")))
+    x = guam.initial_state(velocity_body_ft_s=(10.0, 0.0, 0.0), rates_rad_s=omega, effectors13=commands(rotors))
+    d_guam, d_consistent = guam.derivative(x, commands(rotors)), consistent.derivative(x, commands(rotors))
+    np.testing.assert_array_equal(d_guam[3:6], d_consistent[3:6])  # same forces
+    h_lift = (cfg.rotor_axis_body[:8] * (cfg.rotor_inertia_slugft2[:8] * cfg.rotor_spin[:8] * rotors[:8])[:, None]).sum(0)
+    assert np.linalg.norm(h_lift) > 1000.0  # slug ft^2/s
+    # the lift rotors' gyroscopic moment -omega x H changes sign: the two differ by twice it
+    np.testing.assert_allclose(cfg.inertia_slugft2 @ (d_guam[6:9] - d_consistent[6:9]), -2.0 * np.cross(omega, h_lift),
+                               rtol=1e-9, atol=1e-9)

@@ -118,6 +118,7 @@ def test_out_of_range_message_names_file_key_path_and_line(tmp_path):
         ("duration_s: .nan\n", "key 'duration_s': must be a finite number"),
         ("vehicle:\n  aero: cfd\n", "key 'vehicle.aero': must be one of auto, polynomial, buildup, got 'cfd' (text)"),
         ("vehicle:\n  propulsor_model: third_order\n", "key 'vehicle.propulsor_model': must be one of ideal"),
+        ("vehicle:\n  rotor_spin: ccw\n", "key 'vehicle.rotor_spin': must be one of guam, torque_consistent"),
         ("vehicle:\n  guam_data: nowhere\n", "key 'vehicle.guam_data': no such directory"),
         ("vehicle: polynomial\n", "key 'vehicle': must be a mapping of keys, got 'polynomial' (text)"),
         ("abort:\n  min_altitude_ft: 250.0\n", "key 'initial.altitude_ft': must be above abort.min_altitude_ft (250)"),
@@ -286,6 +287,12 @@ def test_guam_data_is_resolved_against_the_scenario_file(tmp_path):
     (tmp_path / "guam").mkdir()
     s = load_scenario(write(tmp_path, BASE + "vehicle:\n  aero: polynomial\n  guam_data: guam\n"))
     assert s.vehicle.aero == "polynomial" and s.vehicle.guam_data == tmp_path / "guam"
+
+
+def test_rotor_spin_defaults_to_guams_and_is_read(tmp_path):
+    assert load_scenario(SCENARIOS / "all_regime.yaml").vehicle.rotor_spin == "guam"
+    s = load_scenario(write(tmp_path, BASE + "vehicle:\n  rotor_spin: torque_consistent\n"))
+    assert s.vehicle.rotor_spin == "torque_consistent"
 
 
 def test_fault_units_are_converted_to_the_plants(tmp_path):

@@ -10,6 +10,7 @@ vehicle:
   aero: auto               # polynomial (NASA database) when found, else the built-in buildup model
   # guam_data: ../../../shared/guam   # database directory, relative to this file (or set GUAMTUNE_GUAM_DATA)
   propulsor_model: ideal   # ideal | first_order | second_order (GUAM's 4*pi rad/s, zeta 0.7)
+  # rotor_spin: guam       # guam (GUAM's 6-DOF) | torque_consistent: the polynomial model's rotor angular momentum
 
 initial:                   # trimmed hover here; u_fps, w_fps, turn_rate_deg_s default to the reference's
   altitude_ft: 200.0

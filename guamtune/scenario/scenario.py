@@ -3,7 +3,8 @@
 Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for commented examples)::
 
     name, description
-    vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model
+    vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model,
+                rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES)
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
@@ -37,7 +38,7 @@ from guamtune.scenario.trajectory import Trajectory, bezier_trajectory, series_t
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
 from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
-from guamtune.vehicle.config import RPM_TO_RAD_S, ActuatorConfig
+from guamtune.vehicle.config import ROTOR_SPIN_MODES, RPM_TO_RAD_S, ActuatorConfig
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 AERO_MODELS = ("auto", "polynomial", "buildup")
@@ -66,6 +67,7 @@ class VehicleSpec:
     aero: str = "auto"
     guam_data: Path | None = None
     propulsor_model: str = "ideal"
+    rotor_spin: str = "guam"
 
 
 @dataclass(frozen=True)
@@ -198,6 +200,7 @@ def load_scenario(path: str | Path) -> Scenario:
 def _vehicle(sec: Section) -> VehicleSpec:
     aero = sec.choice("aero", AERO_MODELS, "auto")
     propulsor_model = sec.choice("propulsor_model", PROPULSOR_MODELS, "ideal")
+    rotor_spin = sec.choice("rotor_spin", ROTOR_SPIN_MODES, "guam")
     guam_data = sec.text("guam_data", None)
     resolved = None
     if guam_data is not None:
@@ -205,7 +208,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
         if not resolved.is_dir():
             sec.fail("guam_data", f"no such directory '{resolved}' (relative paths are read from the file's directory)")
     sec.done()
-    return VehicleSpec(aero, resolved, propulsor_model)
+    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin)
 
 
 def _abort(sec: Section) -> AbortLimits:

@@ -23,8 +23,10 @@ Equations (the paper's Eq. (1) in vector form, MODEL.md "Rigid-body and propulso
     I omega' = M - omega x (I omega) - (Hdot + omega x H),    H = sum_k axis_k I_k s_k Omega_k,
     quat' = 0.5 quat * [0, omega]
 
-with ``F, M`` from the vehicle kernel at the air-relative velocity ``v - R^T wind`` and the standard
-atmosphere at the current altitude.  Ideal propulsors change speed only at step boundaries, so they add no
+with ``s_k`` the sense of rotation the vehicle gives its rotor k (``Vehicle.rotor_rotation_sign``: GUAM's spin
+label for the polynomial model unless ``rotor_spin: torque_consistent``, the sense of its reaction torque for
+the buildup model), and ``F, M`` from the vehicle kernel at the air-relative velocity ``v - R^T wind`` and the
+standard atmosphere at the current altitude.  Ideal propulsors change speed only at step boundaries, so they add no
 ``Hdot`` (GUAM's ideal propulsor has none either).
 
 The kernels that call the vehicle's compiled ``fm`` take it as an argument; ``_bind`` binds it in a generated
@@ -484,10 +486,7 @@ def _plant_constants(vehicle: Vehicle, propulsor_model: str) -> np.ndarray:
     cfg = vehicle.config
     act = cfg.actuators
     inertia = np.asarray(cfg.inertia_slugft2, dtype=float).reshape(3, 3)
-    h_axis = (
-        np.asarray(cfg.rotor_axis_body, float)
-        * (np.asarray(cfg.rotor_inertia_slugft2, float) * np.asarray(cfg.rotor_spin, float))[:, None]
-    )
+    h_axis = vehicle.rotor_momentum_axes()
     c = np.empty(_N_CONSTS)
     c[_C_MASS] = cfg.mass_slug
     c[_C_G] = cfg.g_ft_s2

@@ -94,7 +94,7 @@ def reference_derivative(
     _, _, rho, a = standard_atmosphere(-x[2])
     fm = plant.vehicle.forces_moments(np.concatenate([v_air, omega]), rotors, surfaces, rho, a)
     inertia = np.asarray(cfg.inertia_slugft2, dtype=float)
-    h_axis = cfg.rotor_axis_body * (cfg.rotor_inertia_slugft2 * cfg.rotor_spin)[:, None]
+    h_axis = plant.vehicle.rotor_momentum_axes()
     h = h_axis.T @ rotors
     h_dot = h_axis.T @ out_rate
     dx[0:3] = dcm @ vel

@@ -42,9 +42,9 @@ class FlightEvaluator:
             for name, sc in loaded.items():
                 aero = self.aero or sc.vehicle.aero
                 data = self.guam_data or (str(sc.vehicle.guam_data) if sc.vehicle.guam_data else None)
-                key = (aero, data)
+                key = (aero, data, sc.vehicle.rotor_spin)
                 if key not in vehicles:
-                    vehicles[key] = load_vehicle(aero=aero, guam_data=data)
+                    vehicles[key] = load_vehicle(aero=aero, guam_data=data, rotor_spin=sc.vehicle.rotor_spin)
                 veh = vehicles[key]
                 if veh.fingerprint not in lpvs:
                     lpvs[veh.fingerprint] = load_or_build_lpv(veh)[0]

@@ -35,6 +35,21 @@ class Vehicle(ABC):
     #: Identifies the model and its data; cache keys of derived products (LPV models) include it.
     fingerprint: str
 
+    @property
+    def rotor_rotation_sign(self) -> np.ndarray:
+        """(9,) +1/-1, paper order: propulsor k turns at ``rotor_rotation_sign[k] * Omega_k * config.rotor_axis_body[k]``.
+
+        The plant's rotor angular momentum follows it.  By default GUAM's spin labels, the sense GUAM's equations
+        of motion give each rotor's angular momentum; a model whose reaction torques imply another says so.
+        """
+        return np.asarray(self.config.rotor_spin, dtype=float)
+
+    def rotor_momentum_axes(self) -> np.ndarray:
+        """(9, 3) body axes, slug ft^2: the rotors' angular momentum is ``H = rotor_momentum_axes().T @ Omega``."""
+        cfg = self.config
+        return np.asarray(cfg.rotor_axis_body, float) * (
+            np.asarray(cfg.rotor_inertia_slugft2, float) * self.rotor_rotation_sign)[:, None]
+
     @abstractmethod
     def forces_moments(self, x: np.ndarray, rotors: np.ndarray, surfaces: np.ndarray, rho: float, a: float) -> np.ndarray:
         """Forces and moments at one point, shape (6,)."""

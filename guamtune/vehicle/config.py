@@ -11,6 +11,22 @@ from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER
 
 RPM_TO_RAD_S = 2.0 * np.pi / 60.0
 
+#: The sense of the polynomial model's rotor angular momentum (a vehicle option, ``vehicle.rotor_spin``): "guam",
+#: as GUAM's equations of motion (STARS) take it from the spin labels (+1 CW from below, so along the thrust
+#: axis); "torque_consistent", the sense the polynomial data's reaction torques imply, which is the opposite for
+#: the eight lift rotors and the same for the pusher.  The buildup model always turns its rotors one way, that
+#: of its reaction torques.
+ROTOR_SPIN_MODES = ("guam", "torque_consistent")
+
+
+def check_rotor_spin(mode: str) -> str:
+    """``mode`` if it is one of ``ROTOR_SPIN_MODES``, else a ``GuamtuneInputError``."""
+    from guamtune.errors import GuamtuneInputError
+
+    if mode not in ROTOR_SPIN_MODES:
+        raise GuamtuneInputError(f"unknown rotor_spin '{mode}' (choose {', '.join(ROTOR_SPIN_MODES)}).")
+    return mode
+
 
 def hub_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
     """GUAM's body-to-hub rotation of a propulsor (MODEL.md, "Isolated propulsors"); used exactly as NASA does."""

@@ -19,7 +19,8 @@ rotor's inflow and each surface's angle of attack, which is the model's damping.
   little and a stopped one only its hub drag.  Also the H-force (profile drag and lift tilted by the inflow), the
   hub rolling moment of the advancing blade, and the torque
   ``Q = R [(V_in + kappa v_i) T/U - mu H_i + rho A U^2 sigma c_d0/8 (1 + 4.65 mu^2)]``, whose reaction on the
-  airframe is ``-Q`` about the rotation vector ``rotation_sense * spin * axis``.
+  airframe is ``-Q`` about the rotation vector ``rotation_sense * spin * axis``; the plant's rotor angular
+  momentum turns the same way (``rotor_rotation_sign``).
 * **Wing**: two panels (strips at +-b/4, so roll damping is the elliptic wing's ``-CL_alpha/8``), each with the
   flaperon of its side (flap and aileron commands are ganged onto ``left/right_aileron``).  **Horizontal tail**: two
   panels with their elevators, in the wing's downwash ``2 CL_w / (pi AR)``.  **Fin** with the rudder.  Each panel:
@@ -103,6 +104,11 @@ class BuildupVehicle(Vehicle):
     @property
     def kernel(self) -> VehicleKernel:
         return VehicleKernel(kernels.forces_moments, self._params)
+
+    @property
+    def rotor_rotation_sign(self) -> np.ndarray:
+        """``rotation_sense * spin``: the sense each rotor turns in this model, that of its reaction torque."""
+        return self._params[0][:, kernels.SENSE].copy()
 
     def forces_moments(self, x, rotors, surfaces, rho, a) -> np.ndarray:
         out = np.empty(6)

@@ -6,7 +6,7 @@ import numpy as np
 
 from guamtune.io.guam_data import GuamDatabase
 from guamtune.vehicle.base import Vehicle, VehicleKernel
-from guamtune.vehicle.config import VehicleConfig
+from guamtune.vehicle.config import VehicleConfig, check_rotor_spin
 from guamtune.vehicle.polynomial.codegen import database_key, load_specialised
 from guamtune.vehicle.polynomial.tables import PolynomialTables, compile_tables
 
@@ -20,13 +20,24 @@ class PolynomialVehicle(Vehicle):
 
     aero = "polynomial"
 
-    def __init__(self, database: GuamDatabase):
+    def __init__(self, database: GuamDatabase, rotor_spin: str = "guam"):
+        """``rotor_spin``: the sense of the rotors' angular momentum, one of ``config.ROTOR_SPIN_MODES`` (see there)."""
         self.database = database
         self.config = VehicleConfig.from_guam(database.vehicle)
+        self.rotor_spin = check_rotor_spin(rotor_spin)
         self.tables: PolynomialTables = compile_tables(database.polynomial, database.vehicle)
         self._params = self.tables.as_tuple()
-        self.fingerprint = "polynomial:" + database_key(database.polynomial, database.vehicle)
-        self.kernels = load_specialised(self.tables, self.fingerprint.split(":")[1])
+        key = database_key(database.polynomial, database.vehicle)
+        self.fingerprint = "polynomial:" + key + ("" if rotor_spin == "guam" else f":{rotor_spin}")
+        self.kernels = load_specialised(self.tables, key)
+        sign = np.asarray(self.config.rotor_spin, dtype=float).copy()
+        if rotor_spin == "torque_consistent":
+            sign[:8] = -sign[:8]  # the lift rotors N1..N8; the pusher N9 keeps GUAM's
+        self._rotation_sign = sign
+
+    @property
+    def rotor_rotation_sign(self) -> np.ndarray:
+        return self._rotation_sign.copy()
 
     @property
     def kernel(self) -> VehicleKernel:
