@@ -387,6 +387,10 @@ def test_buildup_rotors_angular_momentum_turns_the_way_of_their_torque():
     np.testing.assert_array_equal(_momentum_sense(vehicle), sense)
     # not GUAM's labels: the lift rotors turn the other way (rotation_sense -1), the pusher GUAM's (+1)
     np.testing.assert_array_equal(sense, np.r_[-vehicle.config.rotor_spin[:8], vehicle.config.rotor_spin[8]])
+    from guamtune.vehicle import load_vehicle
+
+    with pytest.raises(GuamtuneInputError, match="rotor_spin 'ccw'"):
+        load_vehicle("buildup", rotor_spin="ccw")
 
 
 def test_polynomial_rotor_spin_is_guams_by_default_and_the_option_follows_the_torque(guam_db, polynomial_vehicle):

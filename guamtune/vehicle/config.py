@@ -19,13 +19,12 @@ RPM_TO_RAD_S = 2.0 * np.pi / 60.0
 ROTOR_SPIN_MODES = ("guam", "torque_consistent")
 
 
-def check_rotor_spin(mode: str) -> str:
-    """``mode`` if it is one of ``ROTOR_SPIN_MODES``, else a ``GuamtuneInputError``."""
+def check_rotor_spin(mode: str) -> None:
+    """A ``GuamtuneInputError`` unless ``mode`` is one of ``ROTOR_SPIN_MODES``."""
     from guamtune.errors import GuamtuneInputError
 
     if mode not in ROTOR_SPIN_MODES:
         raise GuamtuneInputError(f"unknown rotor_spin '{mode}' (choose {', '.join(ROTOR_SPIN_MODES)}).")
-    return mode
 
 
 def hub_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:

@@ -22,9 +22,9 @@ class PolynomialVehicle(Vehicle):
 
     def __init__(self, database: GuamDatabase, rotor_spin: str = "guam"):
         """``rotor_spin``: the sense of the rotors' angular momentum, one of ``config.ROTOR_SPIN_MODES`` (see there)."""
+        check_rotor_spin(rotor_spin)
         self.database = database
         self.config = VehicleConfig.from_guam(database.vehicle)
-        self.rotor_spin = check_rotor_spin(rotor_spin)
         self.tables: PolynomialTables = compile_tables(database.polynomial, database.vehicle)
         self._params = self.tables.as_tuple()
         key = database_key(database.polynomial, database.vehicle)
