@@ -43,12 +43,14 @@ class FlightEvaluator:
 
             vehicles, lpvs, flights = {}, {}, {}
             for name, path, aero, data in self.scenarios:
-                if (aero, data) not in vehicles:
-                    vehicles[aero, data] = load_vehicle(aero=aero, guam_data=data)
-                veh = vehicles[aero, data]
+                sc = load_scenario(path)
+                key = (aero, data, sc.vehicle.rotor_spin)
+                if key not in vehicles:
+                    vehicles[key] = load_vehicle(aero=aero, guam_data=data, rotor_spin=sc.vehicle.rotor_spin)
+                veh = vehicles[key]
                 if veh.fingerprint not in lpvs:
                     lpvs[veh.fingerprint] = load_or_build_lpv(veh)[0]
-                flights[name] = (load_scenario(path), veh, lpvs[veh.fingerprint])
+                flights[name] = (sc, veh, lpvs[veh.fingerprint])
             state = _WORKER[self] = {"flights": flights}
         return state
 

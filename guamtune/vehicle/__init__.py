@@ -6,7 +6,7 @@ import os
 from typing import TYPE_CHECKING
 
 from guamtune.vehicle.base import Vehicle, VehicleKernel
-from guamtune.vehicle.config import VehicleConfig
+from guamtune.vehicle.config import ROTOR_SPIN_MODES, VehicleConfig, check_rotor_spin
 
 if TYPE_CHECKING:
     from guamtune.io.guam_data import GuamDatabase
@@ -50,20 +50,26 @@ def choose_model(aero: str, guam_data: str | os.PathLike[str] | None = None) -> 
                             "is given: fix the directory, or give none.") from None
 
 
-def load_vehicle(aero: str = "polynomial", guam_data: str | os.PathLike[str] | None = None) -> Vehicle:
+def load_vehicle(
+    aero: str = "polynomial", guam_data: str | os.PathLike[str] | None = None, rotor_spin: str = "guam"
+) -> Vehicle:
     """Return the vehicle model ``aero`` ("polynomial", "buildup" or "auto"); ``vehicle.aero`` says which it is.
 
     NASA's data for the polynomial model is read from ``guam_data`` or ``$GUAMTUNE_GUAM_DATA`` (see
-    :func:`choose_model`); the buildup model ships with guamtune.
+    :func:`choose_model`); the buildup model ships with guamtune.  ``rotor_spin`` (``ROTOR_SPIN_MODES``) is the
+    polynomial model's sense of rotor angular momentum; the buildup model's rotors always turn the way of their
+    reaction torques.
     """
+    check_rotor_spin(rotor_spin)
     name, database = choose_model(aero, guam_data)
     if database is not None:
         from guamtune.vehicle.polynomial import PolynomialVehicle
 
-        return PolynomialVehicle(database)
+        return PolynomialVehicle(database, rotor_spin)
     from guamtune.vehicle.buildup import BuildupVehicle
 
     return BuildupVehicle()
 
 
-__all__ = ["Vehicle", "VehicleKernel", "VehicleConfig", "load_vehicle", "choose_model", "resolve_aero", "AERO_MODELS"]
+__all__ = ["Vehicle", "VehicleKernel", "VehicleConfig", "load_vehicle", "choose_model", "resolve_aero", "AERO_MODELS",
+           "ROTOR_SPIN_MODES"]
