@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from guamtune.simulation.plant import Plant
 from guamtune.trim import trim
 from guamtune.trim.linearize import INPUT_SCALE, STATE_SCALE, discretize, linearize, state_derivative8
-from guamtune.trim.lpv import LPVGrid, build_lpv, load_or_build_lpv, lpv_key
+from guamtune.trim.lpv import MODEL_MODULES, LPVGrid, build_lpv, load_or_build_lpv, lpv_key
 
 UPPER = np.r_[np.full(8, INPUT_SCALE[0]), INPUT_SCALE[8], 0.0, np.full(3, np.radians(30.0))]
 
@@ -108,7 +108,7 @@ def test_lpv_key_follows_the_trim_cost_and_the_code_of_the_model():
     assert sources["guamtune.trim.trim"].count(cost) == 1  # the trim cost, a method outside ``trim()``
     changed = dict(sources, **{"guamtune.trim.trim": sources["guamtune.trim.trim"].replace(cost, cost.replace("d * d", "abs(d)"))})
     assert lpv_key(vehicle, grid, schedule, "central", changed) != key
-    for name in ("guamtune.trim.linearize", "guamtune.scaling", "guamtune.simulation.plant"):
+    for name in set(MODEL_MODULES) - {"guamtune.trim.trim"}:
         assert lpv_key(vehicle, grid, schedule, "central", dict(sources, **{name: sources[name] + "#"})) != key
     assert lpv_key(vehicle, grid, replace(schedule, w_spread=11.0), "central") != key
 

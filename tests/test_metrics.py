@@ -21,7 +21,7 @@ from guamtune.metrics import (
 from guamtune.scenario import Profile, Ramps, profile_trajectory
 from guamtune.simulation.kinematics import dcm_body_to_ned, quaternion_from_euler
 from guamtune.simulation.simulate import SimulationResult
-from guamtune.vehicle.config import RPM_TO_RAD_S
+from guamtune.units import RPM_TO_RAD_S
 
 G = 9.80665 / 0.3048
 DT = 0.005

@@ -15,7 +15,8 @@ from guamtune.simulation.effectors import PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.kinematics import dcm_body_to_ned, euler_from_quaternion
 from guamtune.simulation.plant import ACTUATORS, ROTOR_RATES, Plant, PlantOptions
 from guamtune.simulation.reference import reference_derivative
-from guamtune.vehicle.config import RPM_TO_RAD_S, VehicleConfig
+from guamtune.units import RPM_TO_RAD_S
+from guamtune.vehicle.config import VehicleConfig
 from guamtune.vehicle.numbering import engine_to_paper, gang_surfaces
 from plant_fakes import RHO0, constant_vehicle, toy_vehicle, zero_vehicle
 

@@ -38,14 +38,14 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from guamtune.control.limits import effector_bounds
-from guamtune.control.outer_loop import G_FT_S2, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, outer_loop, \
+from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, outer_loop, \
     outer_loop_values
 from guamtune.control.tracking import lpv_state, turn_reference_states
-from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.scenario._yaml import Document, KeySpec, Section
 from guamtune.trim.linearize import discretize
-from guamtune.trim.lpv import LPVModel, _weights, interpolate
+from guamtune.trim.lpv import LPVModel
+from guamtune.units import G_FT_S2
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_STOP_FPS, effector_bounds
 
 N_X, N_U = 8, 13
 THETA, PHI = 3, 7
@@ -304,7 +304,7 @@ class MPCController:
     """The adaptive LPV MPC with the outer loop, following ``reference``."""
 
     def __init__(self, lpv: LPVModel, config: MPCConfig, reference: Reference,
-                 faults: Sequence[EffectorFaultModel] = (), rotor_stop_fps: float = 160.0):
+                 faults: Sequence[EffectorFaultModel] = (), rotor_stop_fps: float = ROTOR_STOP_FPS):
         self.lpv, self.cfg, self.reference = lpv, config, reference
         self.sample_time_s = config.sample_time_s
         self.faults = tuple(faults)
@@ -336,16 +336,14 @@ class MPCController:
         self.x_prev = None
 
     # -- the model at p, with the faults the controller knows of ---------------------------------------------
-    def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
-        return interpolate(arr, _weights(self.lpv.grid, u, w, 0.0))
-
     def _active_faults(self, t_s: float):
         return [f for f in self.faults if t_s + 1e-9 >= f.start_time_s]
 
     def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel]) -> None:
         t0 = time.perf_counter()
-        A = self._interp(self.lpv.A, u, w)
-        B = self._interp(self.lpv.B, u, w).copy()
+        at_p = self.lpv.weights(u, w)
+        A = at_p.interpolate(self.lpv.A)
+        B = at_p.interpolate(self.lpv.B).copy()
         for f in faults:
             B[:, f.index] *= 0.0 if f.stuck else f.scale
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
@@ -418,9 +416,9 @@ class MPCController:
             self._update_model(vx, vz, faults)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
-        at_cmd = _weights(self.lpv.grid, vx, vz, 0.0)
-        x_trim = interpolate(self.lpv.x_trim, at_cmd)
-        u_trim = interpolate(self.lpv.u_trim, at_cmd)
+        at_cmd = self.lpv.weights(vx, vz)
+        x_trim = at_cmd.interpolate(self.lpv.x_trim)
+        u_trim = at_cmd.interpolate(self.lpv.u_trim)
         lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, faults, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance

@@ -16,8 +16,7 @@ from typing import Protocol
 import numpy as np
 
 from guamtune.scenario._yaml import KeySpec, Section
-
-G_FT_S2 = 9.80665 / 0.3048
+from guamtune.units import G_FT_S2
 
 
 class Reference(Protocol):

@@ -24,13 +24,12 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from guamtune.control.limits import effector_bounds
 from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop, outer_loop_values
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
-from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
 from guamtune.scenario._yaml import Section
 from guamtune.trim.linearize import discretize
-from guamtune.trim.lpv import LPVModel, _weights, interpolate
+from guamtune.trim.lpv import LPVModel
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_STOP_FPS, effector_bounds
 
 #: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
@@ -98,7 +97,7 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign()) -> RSLQRGai
 class RSLQRController:
     """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
 
-    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, rotor_stop_fps: float = 160.0):
+    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, rotor_stop_fps: float = ROTOR_STOP_FPS):
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
         self.rotor_stop_fps = rotor_stop_fps
@@ -108,9 +107,6 @@ class RSLQRController:
         self.position_integral = np.zeros(3)
         self._bounds = {on: effector_bounds(on) for on in (False, True)}
         self._xi_limit = np.asarray(gains.design.integral_limit)
-
-    def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
-        return interpolate(arr, _weights(self.lpv.grid, u, w, 0.0))
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
@@ -134,10 +130,10 @@ class RSLQRController:
         z = tracked_outputs(x8)
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
-        K = self._interp(self.gains.K, z[0], z[1])
-        at_cmd = _weights(self.lpv.grid, vx, vz, 0.0)
-        x_trim = interpolate(self.lpv.x_trim, at_cmd)
-        u_trim = interpolate(self.lpv.u_trim, at_cmd)
+        K = self.lpv.weights(z[0], z[1]).interpolate(self.gains.K)
+        at_cmd = self.lpv.weights(vx, vz)
+        x_trim = at_cmd.interpolate(self.lpv.x_trim)
+        u_trim = at_cmd.interpolate(self.lpv.u_trim)
         x_ref = turn_reference_states(x_trim, cmd.velocity_heading_ft_s, cmd.psi_dot_rad_s, cmd.phi_rad)[0]
         dx = x8 - x_ref
         err = z - z_ref

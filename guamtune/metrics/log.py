@@ -10,8 +10,7 @@ import numpy as np
 
 from guamtune.simulation.kinematics import euler_from_quaternion
 from guamtune.simulation.simulate import SimulationResult
-
-G_FT_S2 = 9.80665 / 0.3048
+from guamtune.units import G_FT_S2
 
 
 def dcm_from_euler(euler_rad: np.ndarray) -> np.ndarray:

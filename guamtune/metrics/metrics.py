@@ -15,7 +15,7 @@ Attitude and damping
     ``rms_roll_error_deg``: roll minus the coordinated-turn bank ``atan(a_lat / g)`` of the reference's lateral
     acceleration.  ``rms_roll_rate_deg_s``, ``rms_pitch_rate_deg_s`` (p, q): oscillation and damping.
     ``rms_heading_rate_error_deg_s``: Euler heading rate minus the reference's.  ``max_abs_roll/pitch_deg``.
-Effort (commands divided by the paper's scale factors, ``guamtune.scaling.INPUT_SCALE``: rotors 1600 RPM,
+Effort (commands divided by the paper's scale factors, ``guamtune.vehicle.envelope.INPUT_SCALE``: rotors 1600 RPM,
 pusher 2000 RPM, surfaces 60 deg, the spans of their ranges)
     ``control_effort_rms`` (all 13), ``rotor/pusher/surface_effort_rms``; ``control_rate_rms`` etc.: RMS of the
     normalised commands' rates (1/s) between controller samples.
@@ -57,12 +57,13 @@ from typing import Any
 
 import numpy as np
 
-from guamtune.metrics.log import G_FT_S2, FlightLog, specific_force_from_velocity
+from guamtune.metrics.log import FlightLog, specific_force_from_velocity
 from guamtune.metrics.path import PathDistance
-from guamtune.scaling import INPUT_SCALE
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.simulation.effectors import N_ROTORS, PHYSICAL_EFFECTOR_NAMES, nominal_limit_table
+from guamtune.units import G_FT_S2
 from guamtune.vehicle.config import ActuatorConfig
+from guamtune.vehicle.envelope import INPUT_SCALE, command_limits
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
 ATTITUDE_LIMIT_DEG = 30.0
@@ -81,16 +82,6 @@ LIFT_ROTOR_POWER_K = 0.054
 PUSHER_POWER_K = 0.063
 FT_LBF_TO_J = 1.3558179483314004
 _ROTORS, _PUSHER, _SURFACES = slice(0, 8), slice(8, 9), slice(9, 13)
-
-
-def command_limits(actuators: ActuatorConfig) -> np.ndarray:
-    """(13, 2) limits of the commands: the effectors' ranges, and the paper's -30..0 deg for the flap."""
-    lim = np.empty((13, 2))
-    lim[_ROTORS] = actuators.rotor_speed_limit_rad_s
-    lim[_PUSHER] = actuators.pusher_speed_limit_rad_s
-    lim[_SURFACES] = actuators.surface_limit_rad
-    lim[9, 1] = 0.0
-    return lim
 
 
 _PATHS: "weakref.WeakKeyDictionary[Trajectory, PathDistance]" = weakref.WeakKeyDictionary()

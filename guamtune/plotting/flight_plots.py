@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import Sequence
@@ -11,9 +10,7 @@ import numpy as np
 
 from guamtune.plotting.style import plt
 from guamtune.simulation.closed_loop import FlightResult
-
-RPM = 60.0 / (2.0 * math.pi)
-G_FT_S2 = 9.80665 / 0.3048
+from guamtune.units import G_FT_S2, RAD_S_TO_RPM
 
 
 def _heading_frame(velocity_ned: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -96,7 +93,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         cmd = f.log.commands
         for j in range(4):
             axes[j].plot(f.log.time_s, np.degrees(cmd[:, 9 + j]), color=c, lw=0.9, label=f.controller)
-        axes[4].plot(f.log.time_s, f.log.effectors[:, 8] * RPM, color=c, lw=0.9, label=f.controller)
+        axes[4].plot(f.log.time_s, f.log.effectors[:, 8] * RAD_S_TO_RPM, color=c, lw=0.9, label=f.controller)
     for ax, name in zip(axes, names):
         ax.set_ylabel(name, fontsize=8)
     axes[-1].set_xlabel("time [s]")
@@ -109,8 +106,8 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
         for ax, n in zip(axes, rotors):
             for f, c in zip(flights, colors):
-                ax.plot(f.log.time_s, f.log.effectors[:, n - 1] * RPM, color=c, lw=0.9, label=f"{f.controller} (actual)")
-                ax.plot(f.log.time_s, f.log.commands[:, n - 1] * RPM, color=c, lw=0.6, ls=":", alpha=0.8,
+                ax.plot(f.log.time_s, f.log.effectors[:, n - 1] * RAD_S_TO_RPM, color=c, lw=0.9, label=f"{f.controller} (actual)")
+                ax.plot(f.log.time_s, f.log.commands[:, n - 1] * RAD_S_TO_RPM, color=c, lw=0.6, ls=":", alpha=0.8,
                         label=f"{f.controller} (command)")
             ax.set_ylabel(f"N{n} [RPM]")
         axes[-1].set_xlabel("time [s]")

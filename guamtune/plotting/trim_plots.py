@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import math
 import os
 import numpy as np
 
 from guamtune.plotting.style import plt
 from guamtune.trim.lpv import LPVModel
-
-RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+from guamtune.units import RAD_S_TO_RPM
 
 
 def plot_trim_schedule(model: LPVModel, path: str | os.PathLike[str], guam_table=None, title: str = "Trim schedule") -> None:

@@ -16,11 +16,12 @@ from guamtune.scenario._yaml import FieldError
 from guamtune.scenario.profile import Profile, Ramps, profile_trajectory
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.trim.trim import MAX_AIRSPEED_FPS
+from guamtune.units import G_FT_S2
 
 MAX_CLIMB_FT_S = 7.5
 MAX_DESCENT_FT_S = 35.0 / 3.0
 #: Steepest speed change a designed trajectory may ask for (a quarter g).
-MAX_ACCEL_FT_S2 = 0.25 * 9.80665 / 0.3048
+MAX_ACCEL_FT_S2 = 0.25 * G_FT_S2
 TURNS = ("right", "left")
 
 

@@ -41,7 +41,9 @@ from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_traj
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
 from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
-from guamtune.vehicle.config import ROTOR_SPIN_MODES, RPM_TO_RAD_S, ActuatorConfig
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.vehicle.config import ROTOR_SPIN_MODES, ActuatorConfig
+from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 AERO_MODELS = ("auto", "polynomial", "buildup")
@@ -50,7 +52,6 @@ CSV_COLUMNS = ("t", "x", "y", "z")
 #: MIL-F-8785C low-altitude Dryden: wind speed at 20 ft (knots) of each turbulence intensity.
 TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
 TURBULENCE_MODELS = ("dryden",)
-G_FT_S2 = 9.80665 / 0.3048
 #: The trim envelope (``guamtune.trim.trim``): |w| and |turn rate| limits.
 MAX_TRIM_W_FPS = 30.0
 MAX_TRIM_TURN_RATE_RPS = 0.5
@@ -431,7 +432,7 @@ def _check_reference(sec: Section, trajectory: Trajectory, abort: AbortLimits) -
 # ------------------------------------------------------------------------------------------------ faults, wind
 
 
-_ROTOR_MAX_RPM = {name: 1600.0 for name in PAPER_ROTOR_NAMES[:-1]} | {PAPER_ROTOR_NAMES[-1]: 2000.0}
+_ROTOR_RANGE_RPM = {name: ROTOR_SPEED_RANGE_RPM for name in PAPER_ROTOR_NAMES[:-1]} | {PAPER_ROTOR_NAMES[-1]: PUSHER_SPEED_RANGE_RPM}
 
 
 def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
@@ -448,7 +449,7 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
         rotor = effector in PAPER_ROTOR_NAMES
         if rotor:
             unit, rate_unit, to_si, rate_to_si = "rpm", "rpm_s", RPM_TO_RAD_S, RPM_TO_RAD_S
-            lo, hi, rate_hi = 0.0, _ROTOR_MAX_RPM[effector], act.rotor_accel_limit_rad_s2 / RPM_TO_RAD_S
+            (lo, hi), rate_hi = _ROTOR_RANGE_RPM[effector], act.rotor_accel_limit_rad_s2 / RPM_TO_RAD_S
         else:
             unit, rate_unit, to_si, rate_to_si = "deg", "deg_s", math.radians(1.0), math.radians(1.0)
             lo, hi = (math.degrees(x) for x in act.surface_limit_rad)

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-# Defining constants of the standard (SI).
-G0_M_S2 = 9.80665
+from guamtune.units import FT_M, G0_M_S2
+
+# Defining constants of the standard (SI); its standard gravity, G0_M_S2, and the foot are guamtune.units'.
 R_STAR_J_KMOL_K = 8.31432e3  # the standard's universal gas constant, J/(kmol K)
 M0_KG_KMOL = 28.9644
 R_AIR_J_KG_K = R_STAR_J_KMOL_K / M0_KG_KMOL
@@ -28,7 +29,6 @@ T0_K = 288.15
 P0_PA = 101325.0
 
 # Exact unit conversions.
-FT_M = 0.3048
 LBF_N = 4.4482216152605
 SLUG_KG = LBF_N / FT_M  # 1 slug = 1 lbf s^2/ft
 PSF_PA = LBF_N / FT_M**2

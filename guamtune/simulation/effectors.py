@@ -21,9 +21,6 @@ N_SURFACES = len(SURFACE_NAMES)
 N_EFFECTORS = len(PHYSICAL_EFFECTOR_NAMES)
 FAULT_KINDS = ("scale", "stuck", "limits")
 
-# Columns of the nominal table (N_EFFECTORS, 3): position limits and rate limit (rad/s for surfaces,
-# rad/s^2 for propulsors).
-LIM_LO, LIM_HI, LIM_RATE = 0, 1, 2
 # Columns of the fault table (N_EFFECTORS, 8); a start time of +inf means "no such fault".
 F_SCALE_T0, F_SCALE, F_STUCK_T0, F_STUCK_VALUE, F_LIMIT_T0, F_LO, F_HI, F_RATE = range(8)
 N_FAULT_COLUMNS = 8
@@ -80,7 +77,8 @@ class Fault:
 
 
 def nominal_limit_table(actuators: ActuatorConfig) -> np.ndarray:
-    """(N_EFFECTORS, 3) position limits and rate limits of the healthy effectors."""
+    """(N_EFFECTORS, 3) position limits (lower, upper) and rate limits (rad/s for surfaces, rad/s^2 for
+    propulsors) of the healthy effectors."""
     table = np.empty((N_EFFECTORS, 3))
     table[: N_ROTORS - 1] = (*actuators.rotor_speed_limit_rad_s, actuators.rotor_accel_limit_rad_s2)
     table[N_ROTORS - 1] = (*actuators.pusher_speed_limit_rad_s, actuators.rotor_accel_limit_rad_s2)

@@ -65,10 +65,6 @@ class Measurement:
     def rotor_speeds_rad_s(self) -> np.ndarray:
         return self.effectors[:N_ROTORS]
 
-    @property
-    def surfaces_rad(self) -> np.ndarray:
-        return self.effectors[N_ROTORS:]
-
 
 class Controller(Protocol):
     """A sample time and ``update(t_s, measurement) -> 13 commands``; an optional ``reset(measurement)`` runs first."""

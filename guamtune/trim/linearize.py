@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from guamtune.scaling import INPUT_SCALE, OUTPUT_NAMES, OUTPUT_SCALE
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
 from guamtune.trim.trim import TrimResult, VAR_NAMES
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_NAMES, OUTPUT_SCALE
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
 STATE_NAMES = OUTPUT_NAMES
@@ -39,10 +39,6 @@ class LinearModel:
     D: np.ndarray  # (8, 13)
     x_trim: np.ndarray  # (8,)
     u_trim: np.ndarray  # (13,)
-
-    def discretize(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """Zero-order-hold ``(A_d, B_d)`` at sample time ``dt_s``."""
-        return discretize(self.A, self.B, dt_s)
 
 
 def discretize(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:

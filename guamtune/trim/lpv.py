@@ -1,12 +1,13 @@
 """The LPV model of the vehicle: trims and linear models on a grid of scheduling parameters, interpolated.
 
 The scheduling parameter ``p = (u_fps, w_fps, turn_rate_rps)`` is the heading-frame velocity of the trim
-(GUAM's trim-table grid) and the turn rate.  ``LPVModel.at(p)`` interpolates multilinearly ``A, B, C, D``,
-the trim state and the trim effectors.  The rotor stop is a discontinuity of the vehicle's schedule, so
-the default grid has a point just below it (rotors turning) and one at it (rotors stopped), and no
-interpolation spans the two regimes by more than that gap.  A built model is cached on disk under a key
-that changes with the vehicle, the grid, the trim schedule, the linearisation method and the code that makes
-the model (``MODEL_MODULES``).
+(GUAM's trim-table grid) and the turn rate.  ``LPVModel.weights(p)`` gives the grid points around ``p`` and
+their multilinear weights, with which the controllers schedule the model and their gains; ``LPVModel.at(p)``
+interpolates with them ``A, B, C, D``, the trim state and the trim effectors.  The rotor stop is a
+discontinuity of the vehicle's schedule, so the default grid has a point just below it (rotors turning) and
+one at it (rotors stopped), and no interpolation spans the two regimes by more than that gap.  A built model
+is cached on disk under a key that changes with the vehicle, the grid, the trim schedule, the linearisation
+method and the code that makes the model (``MODEL_MODULES``).
 """
 
 from __future__ import annotations
@@ -31,13 +32,15 @@ from guamtune.vehicle.base import Vehicle
 LPV_FORMAT_VERSION = "1"
 #: The modules whose code makes an LPV model besides the vehicle's own (whose fingerprint covers its kernels and
 #: data): the trim problem and its cost, the linearisation, the build here, the scale factors of the finite
-#: differences, and the plant's equations of motion.
+#: differences (the envelope) and the unit conversions, and the plant's facade and equations of motion (its kernels).
 MODEL_MODULES = (
     "guamtune.trim.trim",
     "guamtune.trim.linearize",
     "guamtune.trim.lpv",
-    "guamtune.scaling",
+    "guamtune.units",
+    "guamtune.vehicle.envelope",
     "guamtune.simulation.plant",
+    "guamtune.simulation.plant_kernels",
 )
 
 
@@ -66,6 +69,44 @@ class LPVGrid:
         return (len(self.u_fps), len(self.w_fps), len(self.turn_rate_rps))
 
 
+def _axis_weights(axis: tuple[float, ...], value: float) -> list[tuple[int, float]]:
+    """Linear interpolation weights on one axis; outside it, the nearest edge."""
+    if len(axis) == 1 or value <= axis[0]:
+        return [(0, 1.0)]
+    if value >= axis[-1]:
+        return [(len(axis) - 1, 1.0)]
+    i = bisect.bisect_right(axis, value) - 1
+    t = (value - axis[i]) / (axis[i + 1] - axis[i])
+    return [(i, 1.0 - t), (i + 1, t)]
+
+
+@dataclass(frozen=True)
+class ScheduleWeights:
+    """Multilinear interpolation on an ``LPVGrid``: the grid points around a scheduling point (``indices``,
+    ``(i_u, i_w, i_turn)``) and their weights, which sum to 1 (zero weights left out)."""
+
+    indices: tuple[tuple[int, int, int], ...]
+    weights: tuple[float, ...]
+
+    @classmethod
+    def on(cls, grid: LPVGrid, u_fps: float, w_fps: float, turn_rate_rps: float) -> "ScheduleWeights":
+        indices, weights = [], []
+        for iu, wu in _axis_weights(grid.u_fps, u_fps):
+            for iw, ww in _axis_weights(grid.w_fps, w_fps):
+                for it, wt in _axis_weights(grid.turn_rate_rps, turn_rate_rps):
+                    if wu * ww * wt > 0.0:
+                        indices.append((iu, iw, it))
+                        weights.append(wu * ww * wt)
+        return cls(tuple(indices), tuple(weights))
+
+    def interpolate(self, arr: np.ndarray) -> np.ndarray:
+        """``sum weight * arr[index]``: the scheduled value of ``arr``, an array indexed ``[i_u, i_w, i_turn, ...]``."""
+        out = self.weights[0] * arr[self.indices[0]]
+        for idx, wt in zip(self.indices[1:], self.weights[1:]):
+            out += wt * arr[idx]
+        return out
+
+
 @dataclass(frozen=True)
 class LPVModel:
     """Linear models on a grid; arrays indexed ``[i_u, i_w, i_turn, ...]``."""
@@ -81,12 +122,19 @@ class LPVModel:
     success: np.ndarray
     key: str
 
+    def weights(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0) -> ScheduleWeights:
+        """The grid points around ``p`` and their multilinear weights; outside the grid the nearest edge.
+
+        ``.interpolate(arr)`` schedules any array indexed like the grid (the model's, or gains designed on it).
+        """
+        return ScheduleWeights.on(self.grid, u_fps, w_fps, turn_rate_rps)
+
     def at(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0) -> LinearModel:
         """The model interpolated at ``p``; outside the grid the nearest edge is used."""
-        wts = _weights(self.grid, u_fps, w_fps, turn_rate_rps)
-        return LinearModel(A=interpolate(self.A, wts), B=interpolate(self.B, wts), C=interpolate(self.C, wts),
-                           D=interpolate(self.D, wts), x_trim=interpolate(self.x_trim, wts),
-                           u_trim=interpolate(self.u_trim, wts))
+        wts = self.weights(u_fps, w_fps, turn_rate_rps)
+        return LinearModel(A=wts.interpolate(self.A), B=wts.interpolate(self.B), C=wts.interpolate(self.C),
+                           D=wts.interpolate(self.D), x_trim=wts.interpolate(self.x_trim),
+                           u_trim=wts.interpolate(self.u_trim))
 
     def save(self, path: str | os.PathLike[str]) -> None:
         np.savez_compressed(
@@ -102,37 +150,6 @@ class LPVModel:
             grid = LPVGrid(**{k: tuple(v) for k, v in g.items()})
             return cls(grid=grid, A=data["A"], B=data["B"], C=data["C"], D=data["D"], x_trim=data["x_trim"],
                        u_trim=data["u_trim"], residual=data["residual"], success=data["success"], key=str(data["key"]))
-
-
-def _axis_weights(axis: tuple[float, ...], value: float) -> list[tuple[int, float]]:
-    """Linear interpolation weights on one axis; outside it, the nearest edge."""
-    if len(axis) == 1 or value <= axis[0]:
-        return [(0, 1.0)]
-    if value >= axis[-1]:
-        return [(len(axis) - 1, 1.0)]
-    i = bisect.bisect_right(axis, value) - 1
-    t = (value - axis[i]) / (axis[i + 1] - axis[i])
-    return [(i, 1.0 - t), (i + 1, t)]
-
-
-def _weights(grid: LPVGrid, u: float, w: float, turn: float) -> list[tuple[tuple[int, int, int], float]]:
-    """Multilinear weights of the grid points around ``(u, w, turn)`` (zero weights left out)."""
-    out = []
-    for iu, wu in _axis_weights(grid.u_fps, u):
-        for iw, ww in _axis_weights(grid.w_fps, w):
-            for it, wt in _axis_weights(grid.turn_rate_rps, turn):
-                if wu * ww * wt > 0.0:
-                    out.append(((iu, iw, it), wu * ww * wt))
-    return out
-
-
-def interpolate(arr: np.ndarray, weights: list[tuple[tuple[int, int, int], float]]) -> np.ndarray:
-    """``sum weight * arr[index]`` over ``weights`` (from ``_weights``): the scheduled value of ``arr``."""
-    (idx, wt), *rest = weights
-    out = wt * arr[idx]
-    for idx, wt in rest:
-        out += wt * arr[idx]
-    return out
 
 
 def model_sources() -> dict[str, str]:

@@ -33,12 +33,11 @@ from guamtune.errors import GuamtuneInputError
 from guamtune.simulation.atmosphere import standard_atmosphere
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
+from guamtune.units import DEG, KNOT_FT_S, RPM_TO_RAD_S
 from guamtune.vehicle.base import Vehicle
-from guamtune.vehicle.config import RPM_TO_RAD_S
+from guamtune.vehicle.envelope import ROTOR_FLOOR_RPM, ROTOR_STOP_FPS
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
-KNOT_FT_S = 1.68780985710119
-DEG = math.pi / 180.0
 #: Trim requests beyond this airspeed leave the polynomial models' identified envelope (132.6 kt).
 MAX_AIRSPEED_FPS = 132.6 * KNOT_FT_S
 
@@ -52,8 +51,8 @@ VAR_NAMES = ("phi", "theta") + EFFECTOR_NAMES
 class TrimSchedule:
     """The stated trim cost and GUAM-like schedule (see the module docstring)."""
 
-    rotor_stop_fps: float = 160.0
-    rotor_floor_rpm: float = 550.0
+    rotor_stop_fps: float = ROTOR_STOP_FPS
+    rotor_floor_rpm: float = ROTOR_FLOOR_RPM
     flap_hover_deg: float = -25.0
     flap_zero_fps: float = 50.0 * KNOT_FT_S
     theta_deg_per_kt: float = 0.12

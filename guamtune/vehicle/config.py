@@ -7,9 +7,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM, SURFACE_RANGE_DEG
 from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER
-
-RPM_TO_RAD_S = 2.0 * np.pi / 60.0
 
 #: The sense of the polynomial model's rotor angular momentum (a vehicle option, ``vehicle.rotor_spin``): "guam",
 #: as GUAM's equations of motion (STARS) take it from the spin labels (+1 CW from below, so along the thrust
@@ -47,12 +47,12 @@ class ActuatorConfig:
 
     surface_bandwidth_rad_s: float = 20.0
     surface_rate_limit_rad_s: float = 100.0
-    surface_limit_rad: tuple[float, float] = (np.deg2rad(-30.0), np.deg2rad(30.0))
+    surface_limit_rad: tuple[float, float] = (np.deg2rad(SURFACE_RANGE_DEG[0]), np.deg2rad(SURFACE_RANGE_DEG[1]))
     rotor_natural_frequency_rad_s: float = 4.0 * np.pi
     rotor_damping: float = 0.7
     rotor_accel_limit_rad_s2: float = 100.0
-    rotor_speed_limit_rad_s: tuple[float, float] = (0.0, 1600.0 * RPM_TO_RAD_S)
-    pusher_speed_limit_rad_s: tuple[float, float] = (0.0, 2000.0 * RPM_TO_RAD_S)
+    rotor_speed_limit_rad_s: tuple[float, float] = (ROTOR_SPEED_RANGE_RPM[0] * RPM_TO_RAD_S, ROTOR_SPEED_RANGE_RPM[1] * RPM_TO_RAD_S)
+    pusher_speed_limit_rad_s: tuple[float, float] = (PUSHER_SPEED_RANGE_RPM[0] * RPM_TO_RAD_S, PUSHER_SPEED_RANGE_RPM[1] * RPM_TO_RAD_S)
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ class VehicleConfig:
     rotor_spin: np.ndarray  # (9,)
     rotor_inertia_slugft2: np.ndarray  # (9,)
     rotor_axis_body: np.ndarray  # (9, 3)
-    g_ft_s2: float = 9.80665 / 0.3048
+    g_ft_s2: float = G_FT_S2
     actuators: ActuatorConfig = ActuatorConfig()
 
     @classmethod
@@ -92,14 +92,14 @@ class VehicleConfig:
         actuators = ActuatorConfig(
             surface_bandwidth_rad_s=float(surf.get("natural_frequency_rad_s", defaults.surface_bandwidth_rad_s)),
             surface_rate_limit_rad_s=float(surf.get("rate_limit_rad_s", defaults.surface_rate_limit_rad_s)),
-            surface_limit_rad=tuple(np.deg2rad(surf.get("position_limit_deg", [-30.0, 30.0])).tolist()),
+            surface_limit_rad=tuple(np.deg2rad(surf.get("position_limit_deg", list(SURFACE_RANGE_DEG))).tolist()),
             rotor_natural_frequency_rad_s=float(rot.get("natural_frequency_rad_s", defaults.rotor_natural_frequency_rad_s)),
             rotor_damping=float(rot.get("damping", defaults.rotor_damping)),
             rotor_accel_limit_rad_s2=float(rot.get("rate_limit_rad_s_per_s", defaults.rotor_accel_limit_rad_s2)),
-            rotor_speed_limit_rad_s=tuple((np.asarray(rot.get("rotor_speed_limit_rpm", [0, 1600]), float) * RPM_TO_RAD_S).tolist()),
-            pusher_speed_limit_rad_s=tuple((np.asarray(rot.get("pusher_speed_limit_rpm", [0, 2000]), float) * RPM_TO_RAD_S).tolist()),
+            rotor_speed_limit_rad_s=tuple((np.asarray(rot.get("rotor_speed_limit_rpm", ROTOR_SPEED_RANGE_RPM), float) * RPM_TO_RAD_S).tolist()),
+            pusher_speed_limit_rad_s=tuple((np.asarray(rot.get("pusher_speed_limit_rpm", PUSHER_SPEED_RANGE_RPM), float) * RPM_TO_RAD_S).tolist()),
         )
-        g = vehicle.get("constants", {}).get("g_ft_s2", 9.80665 / 0.3048)
+        g = vehicle.get("constants", {}).get("g_ft_s2", G_FT_S2)
         return cls(
             mass_slug=float(vehicle["mass"]),
             inertia_slugft2=np.asarray(vehicle["inertia"], dtype=float),

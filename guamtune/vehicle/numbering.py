@@ -12,8 +12,6 @@ import numpy as np
 
 #: ``ENGINE_INDEX_OF_PAPER[k]`` is the 0-based engine index of paper rotor N(k+1).
 ENGINE_INDEX_OF_PAPER = np.array([0, 4, 1, 5, 2, 6, 3, 7, 8], dtype=np.int64)
-#: ``PAPER_INDEX_OF_ENGINE[j]`` is the 0-based paper index of engine n(j+1).
-PAPER_INDEX_OF_ENGINE = np.argsort(ENGINE_INDEX_OF_PAPER)
 
 PAPER_ROTOR_NAMES = tuple(f"N{k}" for k in range(1, 10))
 SURFACE_NAMES = ("left_aileron", "right_aileron", "left_elevator", "right_elevator", "rudder")
@@ -36,11 +34,6 @@ GANG_MATRIX = np.array(
 def engine_to_paper(n_engine: np.ndarray) -> np.ndarray:
     """Reorder propulsor values (last axis, 9 entries) from GUAM engine order to paper order."""
     return np.asarray(n_engine)[..., ENGINE_INDEX_OF_PAPER]
-
-
-def paper_to_engine(n_paper: np.ndarray) -> np.ndarray:
-    """Reorder propulsor values (last axis, 9 entries) from paper order to GUAM engine order."""
-    return np.asarray(n_paper)[..., PAPER_INDEX_OF_ENGINE]
 
 
 def gang_surfaces(ganged: np.ndarray) -> np.ndarray:

@@ -19,12 +19,12 @@ import numpy as np
 import yaml
 
 from guamtune.errors import GuamtuneInputError
+from guamtune.units import DEG
 from guamtune.vehicle.buildup import kernels as K
 from guamtune.vehicle.config import VehicleConfig
 
 FORMAT = "guamtune-buildup/1"
 PACKAGED_YAML = "lift_cruise.yaml"
-DEG = math.pi / 180.0
 
 
 def helmbold_lift_slope(airfoil_slope_per_rad: float, aspect_ratio: float) -> float:
@@ -68,11 +68,6 @@ class RotorBlades:
     def root_collective_rad(self) -> float:
         """Collective at the hub of the linear twist, ``theta_75 - 0.75 theta_tw``."""
         return self.collective_75_rad - 0.75 * self.twist_rad
-
-    def figure_of_merit(self, ct: float) -> float:
-        """Hover figure of merit at thrust coefficient ``ct`` (modified momentum theory): ideal over actual power."""
-        ideal = ct**1.5 / math.sqrt(2.0)
-        return ideal / (self.induced_power_factor * ideal + self.solidity * self.profile_drag / 8.0)
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,9 @@ import math
 import numpy as np
 
 from guamtune._jit import njit, njit_inline
+from guamtune.units import KNOT_FT_S
 from guamtune.vehicle.polynomial.tables import MAX_POWER
 
-KNOT_FT_S = 1.68780985710119
 
 # Branch edges, as the products GUAM writes.
 HOVER_U_LO = -5 * 1.02
