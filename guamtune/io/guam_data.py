@@ -15,12 +15,11 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from guamtune.errors import GuamDataError
+from guamtune.io.guam_schema import validate_polynomial, validate_vehicle
 
 ENV_VAR = "GUAMTUNE_GUAM_DATA"
 POLYNOMIAL_FILE = "polynomial_v2p1.json"
 VEHICLE_FILE = "lift_cruise.json"
-POLYNOMIAL_FORMAT = "guamtune-guam-polynomial/1"
-VEHICLE_FORMAT = "guamtune-guam-vehicle/1"
 
 
 @dataclass(frozen=True)
@@ -112,8 +111,6 @@ def load_guam_database(path: str | os.PathLike[str] | None = None) -> GuamDataba
 
 
 def _load_directory(where: Path) -> GuamDatabase:
-    from guamtune.io.guam_schema import validate_polynomial, validate_vehicle
-
     if not where.is_dir():
         what = "is not a directory" if where.exists() else "directory not found"
         raise GuamDataError(f"{where}: GUAM database {what} (expected a directory with {POLYNOMIAL_FILE} and {VEHICLE_FILE}).")

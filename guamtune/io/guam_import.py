@@ -2,7 +2,8 @@
 
 ``import_guam_checkout(root, out_dir)`` reads NASA's MATLAB sources and writes ``polynomial_v2p1.json`` and
 ``lift_cruise.json`` in the format :func:`guamtune.io.guam_data.load_guam_database` reads.  Nothing is copied
-from NASA into this project: the parsers below learn the *format* of the generated files, the numbers come from
+from NASA into this project: the parsers (:mod:`guamtune.io.guam_parsers`, over the MATLAB reader
+:mod:`guamtune.io.matlab`) learn the *format* of the generated files, the numbers come from
 the user's own checkout.
 
 What is parsed, and from which file (paths relative to the checkout; ``P`` = ``vehicles/Lift+Cruise/AeroProp/Polynomial``):
@@ -36,39 +37,46 @@ section is merged into ``polynomial_v2p1.json`` the same way (e.g. ``polynomial:
 
 from __future__ import annotations
 
-import ast
-import bisect
 import json
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-import numpy as np
-
 from guamtune.errors import GuamDataError, GuamtuneInputError
-from guamtune.io.guam_data import (
-    POLYNOMIAL_FILE,
-    POLYNOMIAL_FORMAT,
-    VEHICLE_FILE,
-    VEHICLE_FORMAT,
-    load_guam_database,
+from guamtune.io.guam_data import POLYNOMIAL_FILE, VEHICLE_FILE, load_guam_database
+from guamtune.io.guam_parsers import (
+    ACTUATORS_FILE,
+    DAMPING_FILE,
+    ENGINES_FILE,
+    HOVER_SCHEDULE_FILE,
+    INTERP_FILE,
+    ISO_PROP_FILE,
+    MODELS_DIR,
+    PARAMS_FILE,
+    POLY_DIR,
+    PUSHER_FILE,
+    ROTOR_FILE,
+    TRANSITION_SCHEDULE_FILE,
+    parse_model,
+    parse_pusher_limits,
+    parse_pusher_model,
+    parse_rotor_model,
+    parse_schedule,
 )
-
-POLY_DIR = Path("vehicles/Lift+Cruise/AeroProp/Polynomial")
-MODELS_DIR = POLY_DIR / "LpC_Polynomial_Models_v2p1" / "MOF_k0p2"
-HOVER_SCHEDULE_FILE = MODELS_DIR / "LpC_Hover_GlobalModel_L.m"
-TRANSITION_SCHEDULE_FILE = MODELS_DIR / "LpC_Trans_GlobalModel_L.m"
-INTERP_FILE = POLY_DIR / "LpC_interp_p_v2.m"
-ROTOR_FILE = POLY_DIR / "RotorModels" / "LpC_CCW_RotorModel_J040914.m"
-PUSHER_FILE = POLY_DIR / "RotorModels" / "LpC_PusherProp_Model.m"
-ISO_PROP_FILE = POLY_DIR / "RotorModels" / "LpC_Iso_PropFM.m"
-DAMPING_FILE = POLY_DIR / "LpC_glider_damping.m"
-PARAMS_FILE = Path("vehicles/Lift+Cruise/setup/LpC_model_parameters.m")
-ACTUATORS_FILE = Path("vehicles/Lift+Cruise/setup/setupActuators.m")
-ENGINES_FILE = Path("vehicles/Lift+Cruise/setup/setupEngines.m")
+from guamtune.io.guam_schema import (
+    COEFFICIENT_RESPONSES,
+    GLIDER_DAMPING_KEYS,
+    POLYNOMIAL_FORMAT,
+    REGIME_INPUTS,
+    VEHICLE_FORMAT,
+    validate_polynomial,
+    validate_vehicle,
+)
+from guamtune.io.matlab.expressions import Script, shaped
+from guamtune.io.matlab.source import ParseError, Source, split_statements
 
 #: lift_cruise.json key -> (MATLAB name in LpC_model_parameters.m, shape).
 VEHICLE_PARAMETERS: tuple[tuple[str, str, tuple[int, ...]], ...] = (
@@ -84,12 +92,13 @@ VEHICLE_PARAMETERS: tuple[tuple[str, str, tuple[int, ...]], ...] = (
     ("propulsors.rotational_inertia", "Model.Ip", (9,)),
     ("propulsors.orientation_roll_pitch_yaw_deg", "Model.Prop_angles", (3, 9)),
 )
-GLIDER_DAMPING_NAMES = ("Cyp", "Clp", "Cnp", "Cxq", "Czq", "Cmq", "Cyr", "Clr", "Cnr")
 #: Keys a vehicle-facts file may hold at its top level.
 FACTS_KEYS = frozenset(
     ("mass", "inertia", "cg_body", "wing_area", "mean_chord", "span", "propulsors", "glider_damping", "surfaces",
      "actuators", "constants", "polynomial", "source", "units")
 )
+#: In an ``if``/``elseif`` chain of GUAM's setup scripts, the branch whose condition names this one is taken.
+_SCRIPT_BRANCH = "Polynomial"
 #: Names GUAM's setup scripts read from the ``SimIn`` structure, as GUAM sets them for the Lift+Cruise.
 _SEED_NAMES: dict[str, float] = {"pi": math.pi, "SimIn.numEngines": 9.0, "SimIn.numSurfaces": 5.0, "SimIn.Units.deg": math.pi / 180.0}
 _RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
@@ -110,148 +119,11 @@ class ImportReport:
 
 
 # --------------------------------------------------------------------------------------------------------------
-# MATLAB source as logical statements
+# Reading the checkout
 # --------------------------------------------------------------------------------------------------------------
 
 
-class _ParseError(Exception):
-    """A parse failure at a line of the file being read; turned into a GuamDataError naming the file."""
-
-    def __init__(self, msg: str, line: int) -> None:
-        super().__init__(msg)
-        self.msg = msg
-        self.line = line
-
-
-@dataclass(frozen=True)
-class _Stmt:
-    """One MATLAB statement with comments and ``...`` continuations removed; ``line_at`` maps offsets to lines."""
-
-    text: str
-    line: int
-    marks: tuple[tuple[int, int], ...]
-
-    def line_at(self, offset: int) -> int:
-        i = bisect.bisect_right([m[0] for m in self.marks], offset) - 1
-        return self.marks[max(i, 0)][1]
-
-
-@dataclass
-class _Source:
-    path: Path  # full path, for messages
-    rel: str  # checkout-relative path, for provenance
-    stmts: list[_Stmt]
-    comments: list[tuple[int, str]]
-
-    def error(self, msg: str, line: int) -> GuamDataError:
-        return GuamDataError(f"{self.path}, line {line}: cannot import: {msg}.")
-
-
-_TRANSPOSE_AFTER = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_)]}.'")
-
-
-def _split_statements(text: str) -> tuple[list[_Stmt], list[tuple[int, str]]]:
-    """Split MATLAB source into statements (``;``, ``,`` or a newline at bracket depth 0 end one).
-
-    Inside ``[...]`` a newline is a row separator, as in MATLAB.  Comments (``%``, ``%{ ... %}``) are
-    collected separately with their line numbers.
-    """
-    stmts: list[_Stmt] = []
-    comments: list[tuple[int, str]] = []
-    buf: list[str] = []
-    marks: list[tuple[int, int]] = []
-    stack: list[str] = []
-    start_line = 0
-    in_block_comment = False
-
-    def flush() -> None:
-        nonlocal buf, marks
-        raw = "".join(buf)
-        lead = len(raw) - len(raw.lstrip())
-        body = raw.strip()
-        if body:
-            shifted = tuple((max(0, off - lead), ln) for off, ln in marks) or ((0, start_line),)
-            first_line = [ln for off, ln in shifted if off == 0][-1]  # the line of the first non-blank character
-            stmts.append(_Stmt(body, first_line, shifted))
-        buf = []
-        marks = []
-
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if in_block_comment:
-            if stripped == "%}":
-                in_block_comment = False
-            comments.append((lineno, line))
-            continue
-        if stripped == "%{":
-            in_block_comment = True
-            continue
-        if not buf:
-            start_line = lineno
-        marks.append((len(buf), lineno))
-        i, n = 0, len(line)
-        continued = False
-        while i < n:
-            ch = line[i]
-            if ch == "%":
-                comments.append((lineno, line[i + 1 :]))
-                break
-            if line.startswith("...", i):
-                continued = True
-                buf.append(" ")
-                break
-            if ch in "'\"":
-                prev = buf[-1][-1] if buf and buf[-1] else ""
-                if ch == "'" and prev and prev in _TRANSPOSE_AFTER:
-                    buf.append(ch)
-                    i += 1
-                    continue
-                j = i + 1
-                while j < n:
-                    if line[j] == ch:
-                        if j + 1 < n and line[j + 1] == ch:
-                            j += 2
-                            continue
-                        break
-                    j += 1
-                if j >= n:
-                    raise _ParseError("unterminated string", lineno)
-                buf.append(line[i : j + 1])
-                i = j + 1
-                continue
-            if ch in "([{":
-                stack.append(ch)
-            elif ch in ")]}":
-                if not stack or "([{"[")]}".index(ch)] != stack[-1]:
-                    raise _ParseError(f"unbalanced '{ch}'", lineno)
-                stack.pop()
-            elif ch in ";," and not stack:
-                flush()
-                i += 1
-                if not buf:
-                    start_line = lineno
-                marks.append((len(buf), lineno))
-                continue
-            buf.append(ch)
-            i += 1
-        if continued:
-            continue
-        if stack:
-            if stack[-1] == "[" or stack[-1] == "{":
-                tail = "".join(buf).rstrip()
-                if tail and tail[-1] not in "[;,":
-                    buf.append(";")
-            else:
-                buf.append(" ")
-            continue
-        flush()
-    if stack:
-        raise _ParseError(f"'{stack[-1]}' is never closed", start_line)
-    flush()
-    return stmts, comments
-
-
-def _read_source(root: Path, rel: Path) -> _Source:
+def _read_source(root: Path, rel: Path) -> Source:
     path = root / rel
     if not path.is_file():
         raise GuamDataError(f"{path}: file not found (is {root} a GUAM checkout? expected {rel}).")
@@ -260,744 +132,10 @@ def _read_source(root: Path, rel: Path) -> _Source:
     except OSError as exc:
         raise GuamDataError(f"{path}: cannot be read ({exc}).") from None
     try:
-        stmts, comments = _split_statements(text)
-    except _ParseError as exc:
+        stmts, comments = split_statements(text)
+    except ParseError as exc:
         raise GuamDataError(f"{path}, line {exc.line}: cannot import: {exc.msg}.") from None
-    return _Source(path=path, rel=str(rel), stmts=stmts, comments=comments)
-
-
-# --------------------------------------------------------------------------------------------------------------
-# Tokens
-# --------------------------------------------------------------------------------------------------------------
-
-_NUM = r"(?:\d+(?:\.(?![*/^'\\])\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
-_TOKEN_RE = re.compile(
-    rf"(?P<ws>\s+)|(?P<num>{_NUM})|(?P<name>[A-Za-z_]\w*)"
-    r"|(?P<op>\.\*|\.\^|\./|\.'|==|~=|<=|>=|&&|\|\||[-+*/^()\[\],;<>=&|~'{}:.])"
-)
-
-
-@dataclass(frozen=True)
-class _Tok:
-    kind: str  # num, name, op, end
-    text: str
-    pos: int
-    space_before: bool
-
-
-def _tokenize(stmt: _Stmt, start: int = 0) -> list[_Tok]:
-    text = stmt.text
-    toks: list[_Tok] = []
-    pos = start
-    space = False
-    while pos < len(text):
-        m = _TOKEN_RE.match(text, pos)
-        if m is None:
-            raise _ParseError(f"unexpected character {text[pos]!r}", stmt.line_at(pos))
-        kind = m.lastgroup or "op"
-        if kind == "ws":
-            space = True
-        else:
-            toks.append(_Tok(kind, m.group(), pos, space))
-            space = False
-        pos = m.end()
-    toks.append(_Tok("end", "", len(text), space))
-    return toks
-
-
-class _Cursor:
-    def __init__(self, stmt: _Stmt, toks: list[_Tok]) -> None:
-        self.stmt = stmt
-        self.toks = toks
-        self.i = 0
-
-    @property
-    def tok(self) -> _Tok:
-        return self.toks[self.i]
-
-    def peek(self, k: int = 1) -> _Tok:
-        return self.toks[min(self.i + k, len(self.toks) - 1)]
-
-    def take(self) -> _Tok:
-        t = self.toks[self.i]
-        if t.kind != "end":
-            self.i += 1
-        return t
-
-    def error(self, msg: str, tok: _Tok | None = None) -> _ParseError:
-        t = tok or self.tok
-        return _ParseError(msg, self.stmt.line_at(t.pos))
-
-    def expect_op(self, op: str) -> _Tok:
-        if self.tok.kind != "op" or self.tok.text != op:
-            raise self.error(f"expected '{op}' but found {self.tok.text or 'the end of the statement'!r}")
-        return self.take()
-
-
-# --------------------------------------------------------------------------------------------------------------
-# Polynomial expressions: sum of coef .* X.^p .* ...
-# --------------------------------------------------------------------------------------------------------------
-
-Term = list  # [coef, [[var, power], ...]]
-
-
-def _parse_polynomial(stmt: _Stmt, start: int, variable: Callable[[str], str | None], what: str) -> list[Term]:
-    """Parse ``c1 .* X .* Y.^2 + c2 .* 1 + ...`` from ``stmt.text[start:]`` into ``[[coef, [[var, p], ...]], ...]``.
-
-    ``variable(name)`` maps a source name to the database variable, or ``None`` when the name is not allowed.
-    """
-    cur = _Cursor(stmt, _tokenize(stmt, start))
-    terms: list[Term] = []
-    if cur.tok.kind == "end":
-        raise cur.error("empty expression")
-    first = True
-    while cur.tok.kind != "end":
-        if not first:
-            if not (cur.tok.kind == "op" and cur.tok.text in ("+", "-")):
-                raise cur.error(f"expected '+' or '-' between terms but found {cur.tok.text!r}")
-        sign = 1.0
-        while cur.tok.kind == "op" and cur.tok.text in ("+", "-"):
-            if cur.take().text == "-":
-                sign = -sign
-        first = False
-        coef: float | None = None
-        factors: dict[str, int] = {}
-        while True:
-            t = cur.take()
-            if t.kind == "num":
-                val = float(t.text)
-                coef = val if coef is None else coef * val
-            elif t.kind == "name":
-                var = variable(t.text)
-                if var is None:
-                    raise cur.error(f"'{t.text}' is not {what}", t)
-                power = 1
-                if cur.tok.kind == "op" and cur.tok.text in (".^", "^"):
-                    cur.take()
-                    if cur.tok.kind == "op" and cur.tok.text == "+":
-                        cur.take()
-                    p = cur.take()
-                    if p.kind != "num" or not p.text.isdigit() or int(p.text) < 1:
-                        raise cur.error(f"expected a positive integer power after '{t.text}.^' but found {p.text!r}", p)
-                    power = int(p.text)
-                factors[var] = factors.get(var, 0) + power
-            else:
-                raise cur.error(f"expected a number or a variable but found {t.text or 'the end of the statement'!r}", t)
-            if cur.tok.kind == "op" and cur.tok.text in (".*", "*"):
-                cur.take()
-                continue
-            break
-        value = 1.0 if coef is None else coef
-        terms.append([value if sign > 0 else -value, [[v, p] for v, p in factors.items()]])
-    return terms
-
-
-# --------------------------------------------------------------------------------------------------------------
-# NASA's generated response-surface models
-# --------------------------------------------------------------------------------------------------------------
-
-_SNUM = rf"[-+]?{_NUM}"
-_FUNC_RE = re.compile(r"^function\s+(?:\[\s*([\w\s,]*?)\s*\]|(\w+))\s*=\s*(\w+)\s*\(([^)]*)\)$")
-_CODING_RE = re.compile(rf"^(\w+)_cv\s*=\s*\(\s*(\w+)\s*-\s*\(\s*({_SNUM})\s*\)\s*\)\s*\.?/\s*\(\s*({_SNUM})\s*\)$")
-_OUTPUT_RE = re.compile(r"^(\w+)\s*=\s*\[([\w\s,]*)\]$")
-_ASSIGN_RE = re.compile(r"^(\w+)\s*=(?!=)")
-_RANGE_RE = re.compile(rf"^\s*(\w+)\s*:\s*\[\s*({_SNUM})\s*,\s*({_SNUM})\s*\]")
-_SKIP_RE = re.compile(r"^(?:return|end)$")
-
-
-def _names(text: str) -> list[str]:
-    return [n for n in re.split(r"[\s,]+", text.strip()) if n]
-
-
-def _header(src: _Source) -> tuple[list[str], str, list[str], _Stmt]:
-    if not src.stmts:
-        raise src.error("the file is empty", 1)
-    st = src.stmts[0]
-    m = _FUNC_RE.match(st.text)
-    if m is None:
-        raise src.error("expected a 'function [C]=NAME(inputs)' line first", st.line)
-    outs = _names(m.group(1)) if m.group(1) is not None else [m.group(2)]
-    return outs, m.group(3), _names(m.group(4)), st
-
-
-def _parse_model(src: _Source) -> tuple[str, dict[str, Any]]:
-    """One generated response-surface model file -> (name, model in the database format)."""
-    outs, name, inputs, head = _header(src)
-    if len(outs) != 1:
-        raise src.error(f"a response-surface model returns one matrix, not {outs}", head.line)
-    out = outs[0]
-    if len(set(inputs)) != len(inputs) or not inputs:
-        raise src.error(f"the inputs {inputs} must be distinct and not empty", head.line)
-    coding: dict[str, list[float]] = {}
-    terms: dict[str, list[Term]] = {}
-    responses: list[str] | None = None
-    coded = {f"{v}_cv": v for v in inputs}
-
-    def variable(n: str) -> str | None:
-        return coded.get(n)
-
-    for st in src.stmts[1:]:
-        text = st.text
-        if _SKIP_RE.match(text):
-            continue
-        m = _CODING_RE.match(text)
-        if m is not None:
-            var, var2, center, scale = m.groups()
-            if var != var2 or var not in inputs:
-                raise src.error(f"'{var}_cv' must code the input '{var}' (inputs: {', '.join(inputs)})", st.line)
-            if var in coding:
-                raise src.error(f"'{var}_cv' is coded twice", st.line)
-            coding[var] = [float(center), float(scale)]
-            continue
-        m = _OUTPUT_RE.match(text)
-        if m is not None and m.group(1) == out:
-            responses = _names(m.group(2))
-            continue
-        m = _ASSIGN_RE.match(text)
-        if m is not None:
-            resp = m.group(1)
-            if resp in inputs or resp in coded or resp == out:
-                raise src.error(f"unexpected assignment to '{resp}'", st.line)
-            if resp in terms:
-                raise src.error(f"the response '{resp}' is defined twice", st.line)
-            terms[resp] = _parse_polynomial(st, m.end(), variable, "a coded input (NAME_cv) of this model")
-            continue
-        raise src.error(f"unrecognised statement {text[:60]!r}", st.line)
-    last = src.stmts[-1].line
-    if responses is None:
-        raise src.error(f"no output line '{out} = [...]' naming the responses", last)
-    missing = [v for v in inputs if v not in coding]
-    if missing:
-        raise src.error(f"no coding line 'X_cv = ( X-(center) )/(scale)' for {missing}", last)
-    for v, (_c, s) in coding.items():
-        if s == 0.0:
-            raise src.error(f"'{v}_cv' has a zero scale", last)
-    undefined = [r for r in responses if r not in terms]
-    if undefined:
-        raise src.error(f"the responses {undefined} have no polynomial", last)
-    unused = [r for r in terms if r not in responses]
-    if unused:
-        raise src.error(f"the polynomials {unused} are not among the outputs {responses}", last)
-    ranges: dict[str, list[float]] = {}
-    for _ln, comment in src.comments:
-        m = _RANGE_RE.match(comment)
-        if m is not None and m.group(1) in coding and m.group(1) not in ranges:
-            ranges[m.group(1)] = [float(m.group(2)), float(m.group(3))]
-    model: dict[str, Any] = {"inputs": inputs, "coding": {v: coding[v] for v in inputs}}
-    if ranges:
-        model["ranges"] = {v: ranges[v] for v in inputs if v in ranges}
-    model["responses"] = responses
-    model["terms"] = {r: terms[r] for r in responses}
-    return name, model
-
-
-_DERIVED_RE = re.compile(rf"^(\w+)\s*=\s*(\w+)\s*-\s*({_NUM})$")
-_CLAMP_RE = re.compile(r"^(\w+)\s*\(\s*(\w+)\s*<\s*0\s*\)\s*=\s*0$")
-_ZEROS_RE = re.compile(r"^(\w+)\s*=\s*zeros\s*\(.*\)$")
-_NEGATE_RE = re.compile(r"^(\w+)\s*=\s*-\s*(?:1\s*\.?\*\s*)?(\w+)$")
-
-
-def _parse_rotor_model(src: _Source) -> dict[str, Any]:
-    """NASA's isolated lift-rotor model file -> the database's ``rotor_model``."""
-    outs, name, inputs, head = _header(src)
-    if len(outs) != 1:
-        raise src.error(f"the rotor model returns one matrix, not {outs}", head.line)
-    out = outs[0]
-    derived: dict[str, str] = {}
-    zeros: list[str] = []
-    negate: set[str] = set()
-    terms: dict[str, list[Term]] = {}
-    order: list[str] | None = None
-    stmts = src.stmts[1:]
-
-    def variable(n: str) -> str | None:
-        return n if n in inputs or n in derived else None
-
-    i = 0
-    while i < len(stmts):
-        st = stmts[i]
-        text = st.text
-        i += 1
-        if _SKIP_RE.match(text):
-            continue
-        m = _DERIVED_RE.match(text)
-        if m is not None and m.group(2) in inputs and i < len(stmts):
-            c = _CLAMP_RE.match(stmts[i].text)
-            if c is not None and c.group(1) == m.group(1) and c.group(2) == m.group(1):
-                if m.group(1) in inputs or m.group(1) in derived:
-                    raise src.error(f"'{m.group(1)}' is defined twice", st.line)
-                derived[m.group(1)] = f"max({m.group(2)} - {float(m.group(3))!r}, 0)"
-                i += 1
-                continue
-        m = _ZEROS_RE.match(text)
-        if m is not None:
-            if m.group(1) != out:
-                zeros.append(m.group(1))
-            continue
-        m = _OUTPUT_RE.match(text)
-        if m is not None and m.group(1) == out:
-            order = _names(m.group(2))
-            continue
-        m = _NEGATE_RE.match(text)
-        if m is not None and m.group(1) == m.group(2):
-            if m.group(1) not in terms:
-                raise src.error(f"'{m.group(1)}' is negated before it is defined", st.line)
-            negate ^= {m.group(1)}
-            continue
-        m = _ASSIGN_RE.match(text)
-        if m is not None:
-            resp = m.group(1)
-            if resp in inputs or resp in derived or resp == out or resp in terms or resp in zeros:
-                raise src.error(f"unexpected assignment to '{resp}'", st.line)
-            terms[resp] = _parse_polynomial(st, m.end(), variable, "an input or spline variable of the rotor model")
-            continue
-        raise src.error(f"unrecognised statement {text[:60]!r}", st.line)
-    last = src.stmts[-1].line
-    if order is None:
-        raise src.error(f"no output line '{out} = [...]'", last)
-    unknown = [r for r in order if r not in terms and r not in zeros]
-    if unknown:
-        raise src.error(f"the outputs {unknown} are neither polynomials nor zeros", last)
-    return {
-        "name": name,
-        "inputs": inputs,
-        "derived": derived,
-        "responses": [r for r in order if r in terms],
-        "zero_responses": [r for r in order if r in zeros],
-        "negate_after_sum": [r for r in order if r in negate],
-        "terms": {r: terms[r] for r in order if r in terms},
-    }
-
-
-def _parse_pusher_model(src: _Source) -> dict[str, Any]:
-    """NASA's pusher-propeller model file -> ``{"CT": {"Jx2", "const"}, "CQ": {...}}`` (limits added later)."""
-    outs, _name, inputs, head = _header(src)
-    if sorted(outs) != ["CQ", "CT"] or len(inputs) != 1:
-        raise src.error(f"expected 'function [CT,CQ]=NAME(Jx)', found outputs {outs} and inputs {inputs}", head.line)
-    jx = inputs[0]
-    result: dict[str, dict[str, float]] = {}
-    for st in src.stmts[1:]:
-        if _SKIP_RE.match(st.text):
-            continue
-        m = _ASSIGN_RE.match(st.text)
-        if m is None or m.group(1) not in outs:
-            raise src.error(f"unrecognised statement {st.text[:60]!r}", st.line)
-        if m.group(1) in result:
-            raise src.error(f"'{m.group(1)}' is defined twice", st.line)
-        block = {"Jx2": 0.0, "const": 0.0}
-        for coef, factors in _parse_polynomial(st, m.end(), lambda n: n if n == jx else None, f"the input '{jx}'"):
-            if factors == []:
-                block["const"] += coef
-            elif factors == [[jx, 2]]:
-                block["Jx2"] += coef
-            else:
-                raise src.error(f"'{m.group(1)}' has a term {factors} that is not of the form a*{jx}^2 + b", st.line)
-        result[m.group(1)] = block
-    for k in ("CT", "CQ"):
-        if k not in result:
-            raise src.error(f"no '{k} = ...' line", src.stmts[-1].line)
-    return {"CT": result["CT"], "CQ": result["CQ"]}
-
-
-_LIMIT_RE = re.compile(rf"^\w+\s*=\s*check_fac_limits\s*\(\s*(\w+)\s*,\s*({_SNUM})\s*,\s*({_SNUM})\s*,")
-
-
-def _parse_pusher_limits(src: _Source) -> tuple[list[float], int]:
-    """The ``Jx`` clip of the pusher branch (``pk==9``) of ``LpC_Iso_PropFM.m``; returns (limits, line)."""
-    in_pusher = False
-    for st in src.stmts:
-        if re.search(r"\bpk\s*==\s*9\b", st.text):
-            in_pusher = True
-            continue
-        if in_pusher:
-            m = _LIMIT_RE.match(st.text)
-            if m is not None and m.group(1) == "Jx":
-                return [float(m.group(2)), float(m.group(3))], st.line
-    raise src.error("no 'Jx=check_fac_limits(Jx, lo, hi, ...)' in the pusher branch (pk==9)", src.stmts[-1].line if src.stmts else 1)
-
-
-def _arith(text: str) -> float:
-    """Evaluate a constant arithmetic expression such as ``8 + 1/(-2)``; nothing but numbers and + - * /."""
-    node = ast.parse(text.strip(), mode="eval").body
-
-    def ev(n: ast.AST) -> float:
-        if isinstance(n, ast.Constant) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
-            return float(n.value)
-        if isinstance(n, ast.UnaryOp) and isinstance(n.op, (ast.USub, ast.UAdd)):
-            v = ev(n.operand)
-            return -v if isinstance(n.op, ast.USub) else v
-        if isinstance(n, ast.BinOp) and isinstance(n.op, (ast.Add, ast.Sub, ast.Mult, ast.Div)):
-            a, b = ev(n.left), ev(n.right)
-            if isinstance(n.op, ast.Add):
-                return a + b
-            if isinstance(n.op, ast.Sub):
-                return a - b
-            if isinstance(n.op, ast.Mult):
-                return a * b
-            return a / b
-        raise ValueError("not a constant arithmetic expression")
-
-    return ev(node)
-
-
-_CASE_RE = re.compile(r"^case\s+(.+)$")
-_CALL_RE = re.compile(r"^\[\s*(\w+)\s*\]\s*=\s*(\w+)\s*\(")
-_BOUND_RE = re.compile(r"^u\s*(<|>=)\s*(.+)$")
-_QUINTIC = "w1=6*wx.^5-15*wx.^4+10*wx.^3"
-
-
-def _parse_schedule(src: _Source, models: Mapping[str, Any]) -> dict[str, Any]:
-    """A ``*_GlobalModel_L.m`` blend -> ``{"variable": "u", "weight": "quintic", "models": [...], "breakpoints": [...]}``."""
-    cases: list[tuple[int, float | None, float | None, list[str]]] = []
-    quintic = False
-    for st in src.stmts:
-        m = _CASE_RE.match(st.text)
-        if m is not None:
-            lo = hi = None
-            for part in m.group(1).split("&&"):
-                b = _BOUND_RE.match(part.strip())
-                if b is None:
-                    raise src.error(f"a case must bound u as 'u<(...)' and/or 'u>=(...)', not {part.strip()!r}", st.line)
-                try:
-                    val = _arith(b.group(2))
-                except (ValueError, SyntaxError, ZeroDivisionError):
-                    raise src.error(f"cannot evaluate the bound {b.group(2).strip()!r}", st.line) from None
-                if b.group(1) == "<":
-                    hi = val
-                else:
-                    lo = val
-            cases.append((st.line, lo, hi, []))
-            continue
-        m = _CALL_RE.match(st.text)
-        if m is not None and cases and m.group(2) != "zeros":
-            if m.group(2) not in models:
-                raise src.error(f"the case calls '{m.group(2)}', which is not a model file in {MODELS_DIR}", st.line)
-            cases[-1][3].append(m.group(2))
-            continue
-        if st.text.replace(" ", "") == _QUINTIC:
-            quintic = True
-    if len(cases) < 2:
-        raise src.error(f"expected 'case u<(...)' blocks selecting models, found {len(cases)}", src.stmts[-1].line if src.stmts else 1)
-    if not quintic:
-        raise src.error(f"the blend weight is not the quintic '{_QUINTIC}' the database format describes", src.stmts[-1].line)
-    # case 0: u < B0 -> [M0]; case i: B(i-1) <= u < B(i) -> [M(i-1), M(i)]; last: u >= B(K-1) -> [M(K-1)]
-    line0, lo0, hi0, calls0 = cases[0]
-    if lo0 is not None or hi0 is None or len(calls0) != 1:
-        raise src.error("the first case must be 'u<(B0)' and call one model", line0)
-    names = [calls0[0]]
-    bps = [hi0]
-    for line, lo, hi, calls in cases[1:-1]:
-        if lo != bps[-1] or hi is None or len(calls) != 2 or calls[0] != names[-1]:
-            raise src.error(f"expected 'u>=({bps[-1]}) && u<(...)' blending '{names[-1]}' with the next model", line)
-        if not hi > lo:
-            raise src.error(f"the case's bounds {lo} and {hi} are not increasing", line)
-        names.append(calls[1])
-        bps.append(hi)
-    line, lo, hi, calls = cases[-1]
-    if lo != bps[-1] or hi is not None or calls != [names[-1]]:
-        raise src.error(f"the last case must be 'u>=({bps[-1]})' calling '{names[-1]}' alone", line)
-    return {"variable": "u", "weight": "quintic", "models": names, "breakpoints": bps}
-
-
-# --------------------------------------------------------------------------------------------------------------
-# A small MATLAB expression interpreter for the parameter scripts
-# --------------------------------------------------------------------------------------------------------------
-
-
-class _EvalError(Exception):
-    def __init__(self, msg: str, line: int) -> None:
-        super().__init__(msg)
-        self.msg = msg
-        self.line = line
-
-
-@dataclass
-class _Assign:
-    target: str
-    stmt: _Stmt
-    index: int  # statement number, for "the value as of this statement"
-    rhs_start: int
-    value: np.ndarray | None = None
-
-
-@dataclass
-class _Script:
-    """The assignments of a MATLAB script as GUAM runs it for the polynomial Lift+Cruise, evaluated on demand.
-
-    Only plain ``NAME = expr`` statements are followed.  In an ``if``/``elseif`` chain the branch whose condition
-    names ``Polynomial`` is taken and the others are skipped; a name assigned inside a loop, a ``switch`` or by
-    an indexed assignment is marked as not followed, and asking for it is an error naming that line.
-    """
-
-    src: _Source
-    assigns: dict[str, list[_Assign]] = field(default_factory=dict)
-    opaque: dict[str, list[tuple[int, int]]] = field(default_factory=dict)  # name -> [(index, line)]
-
-    @classmethod
-    def build(cls, src: _Source) -> "_Script":
-        script = cls(src)
-        stack: list[tuple[str, bool]] = []  # ("if", branch taken) or ("loop", False)
-        n_functions = 0
-        for index, st in enumerate(src.stmts):
-            word = re.match(r"^(\w+)", st.text)
-            kw = word.group(1) if word else ""
-            rest = st.text[len(kw):]
-            is_keyword = not rest.lstrip().startswith("=")
-            if kw == "function" and is_keyword:
-                n_functions += 1
-                if n_functions > 1:
-                    break
-                continue
-            if kw == "if" and is_keyword:
-                stack.append(("if", "Polynomial" in rest))
-                continue
-            if kw == "elseif" and stack:
-                stack[-1] = ("if", "Polynomial" in rest)
-                continue
-            if kw == "else" and stack and rest.strip() == "":
-                stack[-1] = ("if", False) if stack[-1][0] == "if" else stack[-1]
-                continue
-            if kw in ("for", "parfor", "while", "switch", "try") and is_keyword:
-                stack.append(("loop", False))
-                continue
-            if kw in ("case", "otherwise", "catch") and is_keyword:
-                continue
-            if kw == "end" and rest.strip() == "":
-                if stack:
-                    stack.pop()
-                continue
-            if not all(taken for kind, taken in stack if kind == "if"):
-                continue
-            in_loop = any(kind == "loop" for kind, _t in stack)
-            m = re.match(r"^([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)\s*=(?!=)", st.text)
-            if m is not None:
-                if in_loop:
-                    script.opaque.setdefault(m.group(1), []).append((index, st.line))
-                else:
-                    script.assigns.setdefault(m.group(1), []).append(_Assign(m.group(1), st, index, m.end()))
-                continue
-            m = re.match(r"^([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)\s*[({]", st.text)
-            if m is not None and re.search(r"[)}]\s*=(?!=)", st.text):
-                script.opaque.setdefault(m.group(1), []).append((index, st.line))
-        return script
-
-    def lookup(self, name: str, before: int) -> np.ndarray | None:
-        """Value of ``name`` just before statement number ``before``; ``None`` if nothing set it."""
-        cands = [a for a in self.assigns.get(name, []) if a.index < before]
-        last = cands[-1].index if cands else -1
-        for idx, line in self.opaque.get(name, []):
-            if last < idx < before:
-                raise _EvalError(f"'{name}' is set here in a way the importer does not follow (loop, switch or indexed assignment)", line)
-        if not cands:
-            seed = _SEED_NAMES.get(name)
-            return None if seed is None else np.array([[seed]])
-        a = cands[-1]
-        if a.value is None:
-            a.value = _Evaluator(self, a).run()
-        return a.value
-
-    def value(self, name: str) -> tuple[np.ndarray, int] | None:
-        """Final value of ``name`` and the line that set it; ``None`` if the script never sets it."""
-        if name not in self.assigns and name not in self.opaque:
-            return None
-        try:
-            val = self.lookup(name, len(self.src.stmts) + 1)
-        except (_EvalError, _ParseError) as exc:
-            raise self.src.error(exc.msg, exc.line) from None
-        assert val is not None
-        return val, self.assigns[name][-1].stmt.line
-
-
-class _Evaluator:
-    """Recursive-descent evaluation of one right-hand side (numbers, names, [..] matrices, + - * / .* ./ ^ .^ ')."""
-
-    FUNCS = ("ones", "zeros", "eye", "diag", "repmat", "sqrt", "abs", "cos", "sin", "cosd", "sind", "deg2rad")
-
-    def __init__(self, script: _Script, assign: _Assign) -> None:
-        self.script = script
-        self.assign = assign
-        self.stmt = assign.stmt
-        self.cur: _Cursor | None = None
-
-    def err(self, msg: str, tok: _Tok | None = None) -> _EvalError:
-        assert self.cur is not None
-        t = tok or self.cur.tok
-        return _EvalError(msg, self.stmt.line_at(t.pos))
-
-    def run(self) -> np.ndarray:
-        self.cur = _Cursor(self.stmt, _tokenize(self.stmt, self.assign.rhs_start))
-        val = self.expr(False)
-        if self.cur.tok.kind != "end":
-            raise self.err(f"unexpected {self.cur.tok.text!r}")
-        return val
-
-    def is_op(self, *ops: str) -> bool:
-        t = self.cur.tok
-        return t.kind == "op" and t.text in ops
-
-    def element_break(self) -> bool:
-        """In a matrix, ``[1 -2]`` is two elements: a spaced sign followed directly by its operand."""
-        t = self.cur.tok
-        return t.space_before and not self.cur.peek().space_before
-
-    def expr(self, in_matrix: bool) -> np.ndarray:
-        val = self.term(in_matrix)
-        while self.is_op("+", "-"):
-            if in_matrix and self.element_break():
-                break
-            op = self.cur.take().text
-            rhs = self.term(in_matrix)
-            val = self.binary(val, rhs, op)
-        return val
-
-    def term(self, in_matrix: bool) -> np.ndarray:
-        val = self.unary(in_matrix)
-        while self.is_op("*", "/", ".*", "./"):
-            tok = self.cur.take()
-            rhs = self.unary(in_matrix)
-            if tok.text == "*" and val.size > 1 and rhs.size > 1:
-                if val.shape[1] != rhs.shape[0]:
-                    raise self.err(f"matrix sizes {val.shape} and {rhs.shape} do not agree for '*'", tok)
-                val = val @ rhs
-            elif tok.text == "/" and rhs.size > 1:
-                raise self.err("division by a matrix is not supported", tok)
-            else:
-                val = self.binary(val, rhs, "*" if tok.text in ("*", ".*") else "/")
-        return val
-
-    def unary(self, in_matrix: bool) -> np.ndarray:
-        if self.is_op("-", "+"):
-            op = self.cur.take().text
-            val = self.unary(in_matrix)
-            return -val if op == "-" else val
-        return self.power(in_matrix)
-
-    def power(self, in_matrix: bool) -> np.ndarray:
-        val = self.postfix(in_matrix)
-        while self.is_op("^", ".^"):
-            tok = self.cur.take()
-            sign = 1.0
-            if self.is_op("-", "+"):
-                sign = -1.0 if self.cur.take().text == "-" else 1.0
-            exp = sign * self.postfix(in_matrix)
-            if tok.text == "^" and val.size > 1:
-                raise self.err("matrix power is not supported", tok)
-            val = self.binary(val, exp, "^")
-        return val
-
-    def postfix(self, in_matrix: bool) -> np.ndarray:
-        val = self.primary(in_matrix)
-        while self.is_op("'", ".'") and not self.cur.tok.space_before:
-            self.cur.take()
-            val = val.T
-        return val
-
-    def binary(self, a: np.ndarray, b: np.ndarray, op: str) -> np.ndarray:
-        try:
-            with np.errstate(all="raise"):
-                if op == "+":
-                    return a + b
-                if op == "-":
-                    return a - b
-                if op == "*":
-                    return a * b
-                if op == "/":
-                    return a / b
-                return np.power(a, b)
-        except (ValueError, FloatingPointError) as exc:
-            raise self.err(f"cannot compute '{op}' ({exc})") from None
-
-    def primary(self, in_matrix: bool) -> np.ndarray:
-        cur = self.cur
-        tok = cur.take()
-        if tok.kind == "num":
-            return np.array([[float(tok.text)]])
-        if tok.kind == "op" and tok.text == "(":
-            val = self.expr(False)
-            cur.expect_op(")")
-            return val
-        if tok.kind == "op" and tok.text == "[":
-            return self.matrix()
-        if tok.kind == "name":
-            name = tok.text
-            while self.is_op(".") and cur.peek().kind == "name" and not cur.tok.space_before:
-                cur.take()
-                name += "." + cur.take().text
-            if self.is_op("(") and not (in_matrix and cur.tok.space_before):
-                if name not in self.FUNCS:
-                    raise self.err(f"'{name}(...)' is not a function the importer evaluates", tok)
-                cur.take()
-                args = [self.expr(False)]
-                while self.is_op(","):
-                    cur.take()
-                    args.append(self.expr(False))
-                cur.expect_op(")")
-                return self.call(name, args, tok)
-            if name in ("true", "false"):
-                return np.array([[1.0 if name == "true" else 0.0]])
-            val = self.script.lookup(name, self.assign.index)
-            if val is None:
-                raise self.err(f"'{name}' is not defined before this line", tok)
-            return val
-        raise self.err(f"unexpected {tok.text or 'end of the statement'!r}", tok)
-
-    def matrix(self) -> np.ndarray:
-        cur = self.cur
-        rows: list[list[np.ndarray]] = [[]]
-        while True:
-            if self.is_op("]"):
-                cur.take()
-                break
-            if cur.tok.kind == "end":
-                raise self.err("'[' is never closed")
-            if self.is_op(";"):
-                cur.take()
-                rows.append([])
-                continue
-            if self.is_op(","):
-                cur.take()
-                continue
-            rows[-1].append(self.expr(True))
-        try:
-            blocks = [np.hstack(r) for r in rows if r]
-            return np.vstack(blocks) if blocks else np.zeros((0, 0))
-        except ValueError as exc:
-            raise self.err(f"matrix rows do not agree in size ({exc})") from None
-
-    def call(self, name: str, args: list[np.ndarray], tok: _Tok) -> np.ndarray:
-        def ints(vals: list[np.ndarray]) -> list[int]:
-            out = []
-            for v in vals:
-                if v.size != 1 or float(v.flat[0]) != int(v.flat[0]) or v.flat[0] < 0:
-                    raise self.err(f"'{name}' needs non-negative integer sizes", tok)
-                out.append(int(v.flat[0]))
-            return out
-
-        if name in ("ones", "zeros", "eye"):
-            dims = ints(args)
-            shape = (dims[0], dims[0]) if len(dims) == 1 else tuple(dims[:2])
-            return {"ones": np.ones, "zeros": np.zeros}[name](shape) if name != "eye" else np.eye(*shape)
-        if name == "diag":
-            v = args[0]
-            return np.diag(v.ravel()) if 1 in v.shape else np.diag(v).reshape(-1, 1)
-        if name == "repmat":
-            reps = ints(args[1:])
-            return np.tile(args[0], (reps[0], reps[0]) if len(reps) == 1 else tuple(reps[:2]))
-        x = args[0]
-        funcs: dict[str, Callable[[np.ndarray], np.ndarray]] = {
-            "sqrt": np.sqrt, "abs": np.abs, "cos": np.cos, "sin": np.sin,
-            "cosd": lambda a: np.cos(np.deg2rad(a)), "sind": lambda a: np.sin(np.deg2rad(a)), "deg2rad": np.deg2rad,
-        }
-        return funcs[name](x)
-
-
-def _shaped(val: np.ndarray, shape: tuple[int, ...]) -> Any:
-    """Convert a 2-D MATLAB value to the JSON shape wanted, or ``None`` if it does not have it."""
-    if shape == ():
-        return float(val.flat[0]) if val.size == 1 else None
-    if len(shape) == 1:
-        return [float(x) for x in val.ravel()] if (1 in val.shape and val.size == shape[0]) else None
-    return [[float(x) for x in row] for row in val] if val.shape == shape else None
+    return Source(path=path, rel=str(rel), stmts=stmts, comments=comments)
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -1063,11 +201,11 @@ def _round(x: float) -> float:
     return r if abs(r - x) < 1e-9 * max(1.0, abs(x)) else x
 
 
-def _parsed(src: _Source, parse: Callable[[_Source], Any]) -> Any:
+def _parsed(src: Source, parse: Callable[[Source], Any]) -> Any:
     """Run a parser, turning a low-level parse error into a GuamDataError naming the file and line."""
     try:
         return parse(src)
-    except _ParseError as exc:
+    except ParseError as exc:
         raise src.error(exc.msg, exc.line) from None
 
 
@@ -1081,14 +219,14 @@ class _Importer:
         self.provenance: dict[str, str] = {}  # vehicle facts and other non-model values
         self.origins: dict[str, str] = {}  # database key -> source file, for error messages only
         self.notes: list[str] = []
-        self._scripts: dict[Path, _Script | None] = {}
+        self._scripts: dict[Path, Script | None] = {}
 
-    def source(self, rel: Path) -> _Source:
+    def source(self, rel: Path) -> Source:
         return _read_source(self.root, rel)
 
-    def script(self, rel: Path) -> _Script | None:
+    def script(self, rel: Path) -> Script | None:
         if rel not in self._scripts:
-            self._scripts[rel] = _Script.build(self.source(rel)) if (self.root / rel).is_file() else None
+            self._scripts[rel] = Script.build(self.source(rel), _SCRIPT_BRANCH, _SEED_NAMES) if (self.root / rel).is_file() else None
         return self._scripts[rel]
 
     def from_facts(self, key: str) -> Any:
@@ -1104,7 +242,7 @@ class _Importer:
         if got is None:
             return None
         val, line = got
-        out = _shaped(val, shape)
+        out = shaped(val, shape)
         if out is None:
             want = "a number" if shape == () else "x".join(map(str, shape))
             raise script.src.error(f"'{name}' is {val.shape[0]}x{val.shape[1]}, expected {want} for '{key}'", line)
@@ -1133,26 +271,26 @@ class _Importer:
         for p in files:
             rel = p.relative_to(self.root)
             src = self.source(rel)
-            name, model = _parsed(src, _parse_model)
+            name, model = _parsed(src, parse_model)
             if name != p.stem:
                 raise src.error(f"the function is named '{name}' but the file '{p.stem}'", src.stmts[0].line)
             models[name] = model
             self.origins[f"models.{name}"] = str(rel)
         schedules = {}
         for regime, rel in (("hover", HOVER_SCHEDULE_FILE), ("transition", TRANSITION_SCHEDULE_FILE)):
-            schedules[regime] = _parsed(self.source(rel), lambda src: _parse_schedule(src, models))
+            schedules[regime] = _parsed(self.source(rel), lambda src: parse_schedule(src, models))
             self.origins[f"schedules.{regime}"] = str(rel)
         for regime in ("cruise", "glider"):
             schedules[regime] = {"models": [self.coefficient_model(models, regime)]}
         used = sorted({m for s in schedules.values() for m in s["models"]})
         ignored = sorted(set(models) - set(used))
-        rotor = _parsed(self.source(ROTOR_FILE), _parse_rotor_model)
+        rotor = _parsed(self.source(ROTOR_FILE), parse_rotor_model)
         self.origins["rotor_model"] = str(ROTOR_FILE)
-        pusher = _parsed(self.source(PUSHER_FILE), _parse_pusher_model)
+        pusher = _parsed(self.source(PUSHER_FILE), parse_pusher_model)
         self.origins["pusher_model"] = str(PUSHER_FILE)
         limits = self.from_facts("polynomial.pusher_model.Jx_limits")
         if limits is None:
-            limits, line = _parsed(self.source(ISO_PROP_FILE), _parse_pusher_limits)
+            limits, line = _parsed(self.source(ISO_PROP_FILE), parse_pusher_limits)
             self.provenance["polynomial.pusher_model.Jx_limits"] = f"{ISO_PROP_FILE}:{line}"
         pusher["Jx_limits"] = limits
         poly = {
@@ -1170,8 +308,6 @@ class _Importer:
 
     def coefficient_model(self, models: Mapping[str, Any], regime: str) -> str:
         """The cruise (with ``n9oV``) or glider (without) model: the one coefficient model of that regime's inputs."""
-        from guamtune.io.guam_schema import COEFFICIENT_RESPONSES, REGIME_INPUTS
-
         with_pusher = regime == "cruise"
         cands = [
             n for n, m in models.items()
@@ -1203,7 +339,7 @@ class _Importer:
             else:
                 _set(veh, key, val)
         damping: dict[str, Any] = {}
-        for name in GLIDER_DAMPING_NAMES:
+        for name in GLIDER_DAMPING_KEYS:
             val = self.fact(f"glider_damping.{name}", DAMPING_FILE, name, ())
             if val is None:
                 missing.append(f"glider_damping.{name} ({name} in {DAMPING_FILE})")
@@ -1346,8 +482,6 @@ def import_guam_checkout(
     Everything is parsed and validated before anything is written; the result is read back with
     :func:`load_guam_database`.
     """
-    from guamtune.io.guam_schema import validate_polynomial, validate_vehicle
-
     root = Path(guam_root).expanduser()
     out = Path(out_dir).expanduser()
     if not root.is_dir():

@@ -16,6 +16,9 @@ from typing import Any, Mapping, NoReturn, Sequence
 
 from guamtune.errors import GuamDataError
 
+#: The ``format`` value each database file must carry.
+POLYNOMIAL_FORMAT = "guamtune-guam-polynomial/1"
+VEHICLE_FORMAT = "guamtune-guam-vehicle/1"
 #: The variables each regime's models may take (MODEL.md, "Static aerodynamics").
 SURFACE_INPUTS = ("LA", "RA", "LE", "RE", "RUD")
 ROTOR_INPUTS = tuple(f"N{k}" for k in range(1, 9))
@@ -293,8 +296,6 @@ def _validate_pusher_model(c: _Checker, pusher: Any) -> None:
 
 def validate_polynomial(data: Mapping[str, Any], path: Path) -> None:
     """Check ``polynomial_v2p1.json``; raise :class:`GuamDataError` naming ``path`` and the key."""
-    from guamtune.io.guam_data import POLYNOMIAL_FORMAT
-
     c = _Checker(path)
     c.obj(data, "(top level)")
     c.check_format(data, POLYNOMIAL_FORMAT)
@@ -327,8 +328,6 @@ def _validate_actuators(c: _Checker, act: Any) -> None:
 
 def validate_vehicle(data: Mapping[str, Any], path: Path) -> None:
     """Check ``lift_cruise.json``; raise :class:`GuamDataError` naming ``path`` and the key."""
-    from guamtune.io.guam_data import VEHICLE_FORMAT
-
     c = _Checker(path)
     c.obj(data, "(top level)")
     c.check_format(data, VEHICLE_FORMAT)
