@@ -21,10 +21,14 @@ GuamDataOption = Annotated[
 
 
 def console(stderr: bool = False) -> Console:
-    """A rich console; when the output is not a terminal (a file, a pipe, CI), wide enough for the tables."""
+    """A rich console; when the output is not a terminal (a file, a pipe, CI), wide enough for the tables.
+
+    Without markup: what guamtune prints is plain text, so units such as ``[ft]`` and names or paths with
+    brackets in table cells, titles and messages are printed as they are.
+    """
     stream = sys.stderr if stderr else sys.stdout
     width = None if stream.isatty() else 200
-    return Console(highlight=False, soft_wrap=True, stderr=stderr, width=width)
+    return Console(highlight=False, soft_wrap=True, stderr=stderr, width=width, markup=False)
 
 
 def load_vehicle_announced(aero: str, guam_data: Optional[Path]):

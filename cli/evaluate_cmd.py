@@ -10,29 +10,32 @@ from rich.table import Table
 
 from guamtune.cli.common import console, progress_bar
 
+#: The metrics of the table and their formats; their labels are ``guamtune.metrics.METRIC_LABELS``.
 TABLE_METRICS = [
-    ("max_path_deviation_ft", "max path deviation [ft]", "{:.2f}"),
-    ("rms_position_error_ft", "RMS position error [ft]", "{:.2f}"),
-    ("max_position_error_ft", "max position error [ft]", "{:.2f}"),
-    ("rms_velocity_error_ft_s", "RMS velocity error [ft/s]", "{:.3f}"),
-    ("max_abs_roll_deg", "max |roll| [deg]", "{:.2f}"),
-    ("max_abs_pitch_deg", "max |pitch| [deg]", "{:.2f}"),
-    ("rms_roll_rate_deg_s", "RMS roll rate [deg/s]", "{:.3f}"),
-    ("rms_pitch_rate_deg_s", "RMS pitch rate [deg/s]", "{:.3f}"),
-    ("control_effort_rms", "control effort (RMS, normalised)", "{:.4f}"),
-    ("control_rate_rms", "control rate (RMS, normalised /s)", "{:.4f}"),
-    ("rms_specific_force_deviation_g", "comfort: RMS specific-force deviation [g]", "{:.4f}"),
-    ("rms_jerk_g_s", "comfort: RMS jerk [g/s]", "{:.4f}"),
-    ("lateral_error_in_longitudinal_rms_ft", "coupling: lateral error in lon. manoeuvres [ft]", "{:.2f}"),
-    ("longitudinal_error_in_lateral_rms_ft", "coupling: lon. error in lateral manoeuvres [ft]", "{:.2f}"),
-    ("constraints_satisfied", "constraints satisfied", "{}"),
-    ("saturation_time_fraction", "saturation time fraction", "{:.3f}"),
-    ("energy_estimate_kwh", "energy estimate [kWh]", "{:.2f}"),
-    ("solver_fallbacks", "QP fallbacks", "{}"),
-    ("solver_mean_solve_ms", "mean QP solve [ms]", "{:.3f}"),
-    ("completed", "completed", "{}"),
-    ("stop_reason", "stop reason", "{}"),
-    ("realtime_factor", "faster than real time [x]", "{:.1f}"),
+    ("max_path_deviation_ft", "{:.2f}"),
+    ("rms_position_error_ft", "{:.2f}"),
+    ("max_position_error_ft", "{:.2f}"),
+    ("rms_velocity_error_ft_s", "{:.3f}"),
+    ("max_abs_roll_deg", "{:.2f}"),
+    ("max_abs_pitch_deg", "{:.2f}"),
+    ("rms_roll_rate_deg_s", "{:.3f}"),
+    ("rms_pitch_rate_deg_s", "{:.3f}"),
+    ("control_effort_rms", "{:.4f}"),
+    ("control_rate_rms", "{:.4f}"),
+    ("rms_specific_force_deviation_g", "{:.4f}"),
+    ("rms_jerk_g_s", "{:.4f}"),
+    ("lateral_error_in_longitudinal_rms_ft", "{:.2f}"),
+    ("longitudinal_error_in_lateral_rms_ft", "{:.2f}"),
+    ("constraints_satisfied", "{}"),
+    ("command_saturation_time_fraction", "{:.3f}"),
+    ("most_saturated_command", "{}"),
+    ("output_saturation_time_fraction", "{:.3f}"),
+    ("energy_estimate_kwh", "{:.2f}"),
+    ("solver_fallbacks", "{}"),
+    ("solver_mean_solve_ms", "{:.3f}"),
+    ("completed", "{}"),
+    ("stop_reason", "{}"),
+    ("realtime_factor", "{:.1f}"),
 ]
 
 
@@ -103,15 +106,17 @@ def evaluate_command(
 
 
 def _print_table(results: dict, specs) -> None:
+    from guamtune.metrics import metric_label
+
     table = Table(title="closed-loop metrics")
     table.add_column("metric")
     cols = [(sc, s.name) for sc in results for s in specs if s.name in results[sc]]
     for sc, name in cols:
         table.add_column(f"{sc}\n{name}", justify="right")
-    for key, label, fmt in TABLE_METRICS:
+    for key, fmt in TABLE_METRICS:
         row = []
         for sc, name in cols:
             v = results[sc][name].get(key)
-            row.append("-" if v is None else (fmt.format(v) if not isinstance(v, str) else v))
-        table.add_row(label, *row)
+            row.append("-" if v is None or v == "" else (fmt.format(v) if not isinstance(v, str) else v))
+        table.add_row(metric_label(key), *row)
     console().print(table)

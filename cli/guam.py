@@ -20,7 +20,7 @@ guam_app = typer.Typer(
 
 
 def _console() -> Console:
-    return Console(highlight=False, soft_wrap=True)
+    return Console(highlight=False, soft_wrap=True, markup=False)
 
 
 def _by_source(provenance: tuple[tuple[str, str], ...]) -> dict[str, list[str]]:

@@ -49,7 +49,7 @@ def info(
     from guamtune.io.guam_data import ENV_VAR, guam_data_status
     from guamtune.vehicle import AERO_MODELS
 
-    con = Console(highlight=False, soft_wrap=True)
+    con = Console(highlight=False, soft_wrap=True, markup=False)
     con.print(Text(f"guamtune {__version__} (Python {platform.python_version()})"))
 
     status = guam_data_status(guam_data)

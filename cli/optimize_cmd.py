@@ -108,12 +108,14 @@ def optimize_command(
 
 
 def _report(result, bounds) -> None:
+    from guamtune.metrics import metric_label
+
     con = console()
     table = Table(title=f"chosen controllers ({len(result.front)} on the front)")
     table.add_column("controller")
     table.add_column("eval_id")
     for o in bounds.objectives:
-        table.add_column(f"{o.name}\n{o.metric}@{o.scenario}", justify="right")
+        table.add_column(f"{o.name}\n{metric_label(o.metric)}\non {o.scenario}", justify="right")
     table.add_column("file")
     for label, path in result.controllers.items():
         row = result.front[result.front["eval_id"] == result.chosen[label]].iloc[0]

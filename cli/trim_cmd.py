@@ -18,16 +18,17 @@ RPM = 60.0 / (2.0 * math.pi)
 
 
 def trim_command(
-    u: Annotated[float, typer.Option("--u", help="Heading-frame forward speed [ft/s].")],
-    w: Annotated[float, typer.Option("--w", help="Heading-frame vertical speed [ft/s], positive down (-7.5 climbs).")] = 0.0,
-    turn_rate: Annotated[float, typer.Option("--turn-rate", help="Heading rate [deg/s], positive right.")] = 0.0,
-    altitude: Annotated[float, typer.Option("--altitude", help="Altitude [ft] (US 1976 atmosphere).")] = 0.0,
+    u: Annotated[float, typer.Option("--u", help="Heading-frame forward speed \\[ft/s].")],
+    w: Annotated[float, typer.Option("--w", help="Heading-frame vertical speed \\[ft/s], positive down (-7.5 climbs).")] = 0.0,
+    turn_rate: Annotated[float, typer.Option("--turn-rate", help="Heading rate \\[deg/s], positive right.")] = 0.0,
+    altitude: Annotated[float, typer.Option("--altitude", help="Altitude \\[ft] (US 1976 atmosphere).")] = 0.0,
     aero: AeroOption = "auto",
     guam_data: GuamDataOption = None,
 ) -> None:
     """Trim the vehicle and print the state and the 13 effectors as a table."""
     from guamtune.trim import trim
 
+    _check_trim_request(u, w, turn_rate)
     vehicle = load_vehicle_announced(aero, guam_data)
     r = trim(vehicle, u, w, math.radians(turn_rate), altitude_ft=altitude)
     con = console()
@@ -50,6 +51,21 @@ def trim_command(
     if not r.success:
         console(stderr=True).print(f"error: trim failed: {r.message}; residual reached {r.residual:.3e}")
         raise typer.Exit(1)
+
+
+def _check_trim_request(u_fps: float, w_fps: float, turn_rate_deg_s: float) -> None:
+    """The trim envelope in the options' own units, so that a request outside it is reported as it was given."""
+    from guamtune.errors import GuamtuneInputError
+    from guamtune.trim.trim import MAX_AIRSPEED_FPS, MAX_TURN_RATE_RPS, MAX_VERTICAL_SPEED_FPS
+
+    max_turn_deg_s = math.degrees(MAX_TURN_RATE_RPS)
+    bad = [text for ok, text in (
+        (0.0 <= u_fps <= MAX_AIRSPEED_FPS, f"--u {u_fps:g} ft/s (0 to {MAX_AIRSPEED_FPS:.1f} ft/s)"),
+        (abs(w_fps) <= MAX_VERTICAL_SPEED_FPS, f"--w {w_fps:g} ft/s (-{MAX_VERTICAL_SPEED_FPS:g} to {MAX_VERTICAL_SPEED_FPS:g} ft/s)"),
+        (abs(turn_rate_deg_s) <= max_turn_deg_s, f"--turn-rate {turn_rate_deg_s:g} deg/s (-{max_turn_deg_s:.1f} to {max_turn_deg_s:.1f} deg/s)"),
+    ) if not ok]
+    if bad:
+        raise GuamtuneInputError(f"guamtune trim: outside the trim envelope: {'; '.join(bad)}.")
 
 
 @lpv_app.command("build")

@@ -10,6 +10,7 @@ from guamtune.metrics.metrics import (
     compute_metrics,
     path_distance,
 )
+from guamtune.metrics.labels import METRIC_LABELS, metric_label
 from guamtune.metrics.path import PathDistance
 
 __all__ = [
@@ -24,4 +25,6 @@ __all__ = [
     "compute_metrics",
     "path_distance",
     "PathDistance",
+    "METRIC_LABELS",
+    "metric_label",
 ]

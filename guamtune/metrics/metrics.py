@@ -35,10 +35,13 @@ Constraints
     ``attitude_violation_time_s/count/max_deg``: |phi| or |theta| beyond ``ATTITUDE_LIMIT_DEG`` (episodes,
     worst excess); ``command_limit_violation_time_s/fraction``: any command outside its limits (rotors and
     pusher from 0 to their maximum speed, flap -30..0 deg, the other surfaces +-30 deg); ``constraints_satisfied``.
-Saturation
-    ``saturation_time_fraction``: time with any effector output within ``SATURATION_TOLERANCE`` of its range
-    from a position limit (a propulsor stopped at 0 is off, not saturated); ``most_saturated_effector`` and
-    its fraction.
+Saturation (within ``SATURATION_TOLERANCE`` of its range from a limit, or beyond it; a propulsor at 0 is off,
+not saturated, and the flap's 0 deg bound, where it rests in cruise, does not count)
+    ``command_saturation_time_fraction``: time with any controller command at a limit of ``command_limits``
+    (what the controller asked for: a faulted rotor held at full command counts though its output is
+    scaled down); ``most_saturated_command`` and ``most_saturated_command_fraction``.
+    ``output_saturation_time_fraction``: the same of the effector outputs against the actuators' position
+    limits (after faults); ``most_saturated_output`` and ``most_saturated_output_fraction``.
 Energy
     ``energy_estimate_kwh``, ``mean_power_kw``: rotor shaft power ``k Omega^3`` of the measured speeds, with
     ``LIFT_ROTOR_POWER_K`` and ``PUSHER_POWER_K`` (see there).
@@ -104,6 +107,23 @@ def command_limits(actuators: ActuatorConfig) -> np.ndarray:
     lim[_SURFACES] = actuators.surface_limit_rad
     lim[9, 1] = 0.0
     return lim
+
+
+def _saturation_limits(actuators: ActuatorConfig) -> np.ndarray:
+    """(13, 2) limits the saturation metrics hold the 13 commands to: ``command_limits`` with the flap's
+    physical range (its 0 deg bound is where it rests in cruise, not a saturation)."""
+    lim = command_limits(actuators)
+    lim[9] = actuators.surface_limit_rad
+    return lim
+
+
+def _at_limit(x: np.ndarray, lim: np.ndarray) -> np.ndarray:
+    """(N, k) whether each column of ``x`` is within ``SATURATION_TOLERANCE`` of its range from a limit of
+    ``lim`` (k, 2) or beyond it; the propulsors' lower limit is off, not saturated."""
+    band = SATURATION_TOLERANCE * (lim[:, 1] - lim[:, 0])
+    at_lo = x <= lim[:, 0] + band
+    at_lo[:, :N_ROTORS] = False
+    return at_lo | (x >= lim[:, 1] - band)
 
 
 _PATHS: "weakref.WeakKeyDictionary[Trajectory, PathDistance]" = weakref.WeakKeyDictionary()
@@ -284,24 +304,22 @@ def compute_metrics(
         "constraints_satisfied": bool(not over.any() and not beyond.any()),
     }
 
-    # Saturation of the effector outputs.
+    # Saturation of the commands and of the effector outputs.
     eff = log.effectors[:n]
     if eff.shape[1] == len(PHYSICAL_EFFECTOR_NAMES):
-        names, elim = PHYSICAL_EFFECTOR_NAMES, nominal_limit_table(actuators)[:, :2]
+        out_names, out_lim = PHYSICAL_EFFECTOR_NAMES, nominal_limit_table(actuators)[:, :2]
     else:
-        names, elim = EFFECTOR_NAMES, command_limits(actuators)
-        elim[9] = actuators.surface_limit_rad
-    band = SATURATION_TOLERANCE * (elim[:, 1] - elim[:, 0])
-    at_lo = eff <= elim[:, 0] + band
-    at_lo[:, :N_ROTORS] = False
-    saturated = at_lo | (eff >= elim[:, 1] - band)
-    per_effector = np.array([T.fraction(saturated[:, j]) for j in range(len(names))])
-    j = int(np.argmax(per_effector))
-    out |= {
-        "saturation_time_fraction": T.fraction(saturated.any(axis=1)),
-        "most_saturated_effector": names[j] if per_effector[j] > 0.0 else "",
-        "most_saturated_effector_fraction": float(per_effector[j]),
-    }
+        out_names, out_lim = EFFECTOR_NAMES, _saturation_limits(actuators)
+    for kind, x, names, lim in (("command", cmd, EFFECTOR_NAMES, _saturation_limits(actuators)),
+                                ("output", eff, out_names, out_lim)):
+        saturated = _at_limit(x, lim)
+        per = np.array([T.fraction(saturated[:, j]) for j in range(len(names))])
+        j = int(np.argmax(per))
+        out |= {
+            f"{kind}_saturation_time_fraction": T.fraction(saturated.any(axis=1)),
+            f"most_saturated_{kind}": names[j] if per[j] > 0.0 else "",
+            f"most_saturated_{kind}_fraction": float(per[j]),
+        }
 
     # Energy.
     omega = np.abs(eff[:, :N_ROTORS])

@@ -1,4 +1,5 @@
-"""The paper's figures of closed-loop flights: one or more controllers on one scenario, reference dashed."""
+"""The paper's figures of closed-loop flights: one or more controllers on one scenario, reference dashed, and the
+path deviation over time (at flight scale the 3D view cannot show errors of a few feet)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ from typing import Sequence
 
 import numpy as np
 
-from guamtune.plotting.style import plt
+from guamtune.metrics import metric_label, path_distance
+from guamtune.plotting.style import plt, save_figure
 from guamtune.simulation.closed_loop import FlightResult
 
 RPM = 60.0 / (2.0 * math.pi)
@@ -23,7 +25,8 @@ def _heading_frame(velocity_ned: np.ndarray, psi: np.ndarray) -> np.ndarray:
 
 
 def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the six figures of the paper for ``flights`` (same scenario) into ``out_dir``; returns their paths."""
+    """Write the six figures of the paper for ``flights`` (same scenario) into ``out_dir``, the 3D trajectory with
+    the path deviation beneath it, and ``path_deviation.png``; returns their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     colors = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
@@ -33,21 +36,39 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     title = flights[0].scenario
     paths = []
 
-    # 1. 3D trajectory
-    fig = plt.figure(figsize=(9, 7))
-    ax = fig.add_subplot(projection="3d")
+    # 1. 3D trajectory, with the path deviation beneath it
+    fig = plt.figure(figsize=(9, 9.5))
+    grid = fig.add_gridspec(2, 1, height_ratios=(3.2, 1.0))
+    ax = fig.add_subplot(grid[0], projection="3d")
     p = ref.position_ned_ft
     ax.plot(p[:, 1], p[:, 0], -p[:, 2], "k--", lw=1.2, label="reference")
     for f, c in zip(flights, colors):
         q = f.log.position_ned_ft
         ax.plot(q[:, 1], q[:, 0], -q[:, 2], color=c, lw=1.1,
-                label=f"{f.controller} (max path deviation {f.metrics['max_path_deviation_ft']:.1f} ft)")
+                label=f"{f.controller}: {metric_label('max_path_deviation_ft')} {f.metrics['max_path_deviation_ft']:.2f}")
     ax.set_xlabel("east [ft]")
     ax.set_ylabel("north [ft]")
     ax.set_zlabel("altitude [ft]")
     ax.set_title(f"{title}: trajectory")
     ax.legend(loc="upper left")
-    paths.append(_save(fig, out / "trajectory_3d.png"))
+    _deviation_panel(fig.add_subplot(grid[1]), flights, trajectory, colors)
+    paths.append(save_figure(fig, out / "trajectory_3d.png"))
+
+    # 1b. path deviation and position error over time
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    _deviation_panel(axes[0], flights, trajectory, colors)
+    axes[0].set_xlabel("")
+    for f, c in zip(flights, colors):
+        t, pos = _finite(f)
+        err = np.linalg.norm(pos - trajectory.evaluate(t).position_ned_ft, axis=1)
+        axes[1].plot(t, err, color=c, lw=1.0,
+                     label=f"{f.controller}: {metric_label('rms_position_error_ft')} {f.metrics['rms_position_error_ft']:.2f}")
+    axes[1].set_ylabel(metric_label("position_error_ft"))
+    axes[1].set_title("distance to the reference's position at the same time (being early or late counts)", fontsize=9)
+    axes[1].set_xlabel("time [s]")
+    axes[1].legend()
+    fig.suptitle(f"{title}: path deviation and position error")
+    paths.append(save_figure(fig, out / "path_deviation.png"))
 
     # 2. translational (heading frame) and rotational velocities
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
@@ -70,7 +91,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     axes[0, 0].legend()
     axes[1, 2].legend()
     fig.suptitle(f"{title}: translational and rotational velocities")
-    paths.append(_save(fig, out / "velocities.png"))
+    paths.append(save_figure(fig, out / "velocities.png"))
 
     # 3. roll and pitch
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
@@ -87,7 +108,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     axes[1].set_xlabel("time [s]")
     axes[0].legend()
     fig.suptitle(f"{title}: roll and pitch")
-    paths.append(_save(fig, out / "attitude.png"))
+    paths.append(save_figure(fig, out / "attitude.png"))
 
     # 4. control surfaces and pusher
     fig, axes = plt.subplots(5, 1, figsize=(10, 10), sharex=True)
@@ -102,7 +123,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     axes[-1].set_xlabel("time [s]")
     axes[0].legend()
     fig.suptitle(f"{title}: control surfaces (commands) and pusher speed")
-    paths.append(_save(fig, out / "surfaces_pusher.png"))
+    paths.append(save_figure(fig, out / "surfaces_pusher.png"))
 
     # 5-6. front and rear rotors
     for fname, rotors, row in (("rotors_front.png", (1, 3, 5, 7), "front"), ("rotors_rear.png", (2, 4, 6, 8), "rear")):
@@ -116,12 +137,26 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         axes[-1].set_xlabel("time [s]")
         axes[0].legend(fontsize=7, ncol=2)
         fig.suptitle(f"{title}: {row} rotors")
-        paths.append(_save(fig, out / fname))
+        paths.append(save_figure(fig, out / fname))
     return paths
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+def _finite(flight: FlightResult) -> tuple[np.ndarray, np.ndarray]:
+    """The times and positions of the flight's rows with a finite position (a diverged run's end is not)."""
+    pos = flight.log.position_ned_ft
+    ok = np.all(np.isfinite(pos), axis=1)
+    return flight.log.time_s[ok], pos[ok]
+
+
+def _deviation_panel(ax, flights: Sequence[FlightResult], trajectory, colors) -> None:
+    """Each flight's distance to the nearest point of the reference path over time, its maximum dotted."""
+    for f, c in zip(flights, colors):
+        t, pos = _finite(f)
+        ax.plot(t, path_distance(trajectory).distance(pos), color=c, lw=1.0,
+                label=f"{f.controller}: {metric_label('max_path_deviation_ft')} {f.metrics['max_path_deviation_ft']:.2f}")
+        ax.axhline(f.metrics["max_path_deviation_ft"], color=c, lw=0.8, ls=":")
+    ax.set_ylim(bottom=0.0)
+    ax.set_ylabel(metric_label("path_deviation_ft"))
+    ax.set_xlabel("time [s]")
+    ax.set_title("distance to the nearest point of the reference path", fontsize=9)
+    ax.legend()

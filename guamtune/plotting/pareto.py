@@ -1,7 +1,7 @@
 """Figures of a search: Pareto fronts in 2D and 3D, a parallel-coordinates view of the front's variables, and
 the hypervolume per generation.
 
-Every figure is in the objectives' metric units (``metric on scenario``).  All finished evaluations are
+Every figure is in the objectives' metric units, labelled from ``guamtune.metrics.METRIC_LABELS``.  All finished evaluations are
 drawn faint (feasible grey, constraint-violating red crosses), the front (non-dominated in *all*
 objectives) bold, and the chosen controllers (knee, best of each objective) marked and labelled.  The
 figures read ``history.csv`` as it is, so they work on a running search.
@@ -17,7 +17,8 @@ import numpy as np
 import pandas as pd
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.plotting.style import plt
+from guamtune.metrics import metric_label
+from guamtune.plotting.style import plt, save_figure
 from guamtune.tuning.bounds import Objective
 from guamtune.tuning.results import KNEE, choose, history_frame, nondominated, pareto_front
 from guamtune.tuning.rundir import SUMMARY_FILE, RunSpec
@@ -39,7 +40,8 @@ def _values(df: pd.DataFrame, o: Objective) -> np.ndarray:
 
 
 def _axis_label(o: Objective) -> str:
-    return f"{o.name}\n{o.metric} on {o.scenario}"
+    """What the axis shows, with units, and which objective and scenario it is."""
+    return f"{metric_label(o.metric)}\nobjective {o.name}, on {o.scenario}"
 
 
 def _split(history: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -106,14 +108,15 @@ def plot_front(history: pd.DataFrame, front: pd.DataFrame, chosen: Mapping[str, 
     fig = plt.figure(figsize=(7.5, 6.0))
     ax = fig.add_subplot(projection="3d" if len(objs) == 3 else None)
     _panel(ax, objs, history, front, chosen, spec, annotate=True)
-    ax.set_xlabel(_axis_label(objs[0]))
-    ax.set_ylabel(_axis_label(objs[1]))
+    pad = 14 if len(objs) == 3 else 4  # 3D axes put their labels on their tick labels without it
+    ax.set_xlabel(_axis_label(objs[0]), labelpad=pad)
+    ax.set_ylabel(_axis_label(objs[1]), labelpad=pad)
     if len(objs) == 3:
-        ax.set_zlabel(_axis_label(objs[2]))
+        ax.set_zlabel(_axis_label(objs[2]), labelpad=pad)
         ax.view_init(elev=22, azim=-50)
     ax.legend(fontsize=7, loc="best")
     fig.suptitle(_title(spec, history, front), fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_front_pairs(history: pd.DataFrame, front: pd.DataFrame, chosen: Mapping[str, int], spec: RunSpec,
@@ -143,7 +146,7 @@ def plot_front_pairs(history: pd.DataFrame, front: pd.DataFrame, chosen: Mapping
         handles, labels = axes[0][0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="upper right", fontsize=8)
     fig.suptitle(_title(spec, history, front), fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_parallel(front: pd.DataFrame, chosen: Mapping[str, int], spec: RunSpec, path: Path,
@@ -165,28 +168,30 @@ def plot_parallel(front: pd.DataFrame, chosen: Mapping[str, int], spec: RunSpec,
             st = _style(label, spec)
             ax.plot(x, Y[i], color=st["color"], lw=2.4, zorder=st["zorder"], label=label)
         sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(c.min(), c.min() + span))
-        fig.colorbar(sm, ax=ax, pad=0.02).set_label(f"{o.metric} on {o.scenario}", fontsize=8)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.12, 1.0))
+        fig.colorbar(sm, ax=ax, pad=0.02).set_label(f"{metric_label(o.metric)} on {o.scenario}", fontsize=8)
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=min(len(chosen), 4), fontsize=7)
     for xi, v in zip(x, vs):
         ax.axvline(xi, color="0.3", lw=0.6)
-        ax.text(xi, -0.06, f"{v.lower:.3g}", ha="center", va="top", fontsize=7)
-        ax.text(xi, 1.06, f"{v.upper:.3g}", ha="center", va="bottom", fontsize=7)
+        bounds_box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none"}  # over the axis line, not under
+        ax.text(xi, -0.06, f"{v.lower:.3g}", ha="center", va="top", fontsize=7, bbox=bounds_box)
+        ax.text(xi, 1.06, f"{v.upper:.3g}", ha="center", va="bottom", fontsize=7, bbox=bounds_box)
     ax.set_xticks(x, [f"{v.name}{' (log)' if v.scale == 'log' else ''}" for v in vs], rotation=30, fontsize=8)
     ax.set_ylim(-0.12, 1.12)
     ax.set_yticks([])
     ax.spines["left"].set_visible(False)
     ax.grid(False)
     ax.set_title(f"{spec.name}: decision variables of the front ({len(front)} points)", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_hypervolume(hv: Sequence[float], spec: RunSpec, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(5.5, 3.5))
     ax.plot(np.arange(len(hv)), hv, marker="o", ms=3)
     ax.set_xlabel("generation")
-    ax.set_ylabel(f"hypervolume (reference {spec.hypervolume_reference:g} x each objective's reference)")
-    ax.set_title(f"{spec.name}: hypervolume of the merged front", fontsize=9)
-    return _save(fig, path)
+    ax.set_ylabel("hypervolume (normalised objectives)")
+    ax.set_title(f"{spec.name}: hypervolume of the merged front\n(reference point {spec.hypervolume_reference:g} x "
+                 "each objective's reference)", fontsize=9)
+    return save_figure(fig, path)
 
 
 def _objective(spec: RunSpec, name: str) -> Objective:
@@ -194,14 +199,6 @@ def _objective(spec: RunSpec, name: str) -> Objective:
         if o.name == name:
             return o
     raise GuamtuneInputError(f"no objective named '{name}' (objectives: {', '.join(o.name for o in spec.objectives)}).")
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
 
 
 def plot_run(out_dir: Path, spec: RunSpec, history: pd.DataFrame, front: pd.DataFrame, chosen: Mapping[str, int],

@@ -1,6 +1,9 @@
-"""A headless matplotlib with one look for every figure of the project."""
+"""A headless matplotlib with one look for every figure of the project, and the one way they are saved."""
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import matplotlib
 
@@ -17,6 +20,21 @@ plt.rcParams.update({
     "axes.spines.right": False,
     "legend.frameon": False,
     "font.size": 9,
+    # Labels, titles and legends get room beside the ticks (constrained layout) and nothing outside the
+    # figure is cut when it is saved (a tight bounding box: 3D axes' labels reach past their axes).
+    "figure.constrained_layout.use": True,
+    "savefig.bbox": "tight",
+    "savefig.pad_inches": 0.1,
 })
 
-__all__ = ["plt"]
+
+def save_figure(fig, path: str | os.PathLike[str]) -> Path:
+    """Write ``fig`` to ``path`` (folders made) and close it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["plt", "save_figure"]

@@ -6,7 +6,7 @@ import math
 import os
 import numpy as np
 
-from guamtune.plotting.style import plt
+from guamtune.plotting.style import plt, save_figure
 from guamtune.trim.lpv import LPVModel
 
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
@@ -57,9 +57,7 @@ def plot_trim_schedule(model: LPVModel, path: str | os.PathLike[str], guam_table
                         color=colors[iw % len(colors)], label=f"GUAM trim table, w = {w:g} ft/s")
     axes.flat[0].legend(fontsize=6.5, ncol=1)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_lpv_eigenvalues(model: LPVModel, path: str | os.PathLike[str]) -> None:
@@ -86,6 +84,4 @@ def plot_lpv_eigenvalues(model: LPVModel, path: str | os.PathLike[str]) -> None:
     ax2.set_xlabel("airspeed u [ft/s]")
     ax2.set_ylabel("real part [1/s]")
     ax2.set_title("stability: real parts against airspeed (all climb rates)")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(fig, path)

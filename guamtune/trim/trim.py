@@ -41,6 +41,9 @@ KNOT_FT_S = 1.68780985710119
 DEG = math.pi / 180.0
 #: Trim requests beyond this airspeed leave the polynomial models' identified envelope (132.6 kt).
 MAX_AIRSPEED_FPS = 132.6 * KNOT_FT_S
+#: The rest of the trim envelope: |w| (ft/s) and |heading rate| (rad/s).
+MAX_VERTICAL_SPEED_FPS = 30.0
+MAX_TURN_RATE_RPS = 0.5
 
 # indices into the 15 trim variables [phi, theta, N1..N9, flap, aileron, elevator, rudder]
 _PHI, _THETA, _ROT, _N9, _FLAP = 0, 1, slice(2, 10), 10, 11
@@ -260,10 +263,11 @@ def trim(
     that does not converge is returned with ``success=False``, the reason and the residual reached.
     """
     speed = math.hypot(u_fps, w_fps)
-    if not (0.0 <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > 30.0 or abs(turn_rate_rps) > 0.5:
+    if not (0.0 <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS or abs(turn_rate_rps) > MAX_TURN_RATE_RPS:
         raise GuamtuneInputError(
             f"trim request u={u_fps} ft/s, w={w_fps} ft/s, turn rate={turn_rate_rps} rad/s is outside the envelope "
-            f"(0 <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= 30 ft/s, |turn rate| <= 0.5 rad/s)."
+            f"(0 <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= {MAX_VERTICAL_SPEED_FPS:g} ft/s, "
+            f"|turn rate| <= {MAX_TURN_RATE_RPS:g} rad/s)."
         )
     plant = plant if plant is not None else Plant(vehicle)
     _, _, rho, a = standard_atmosphere(altitude_ft)
