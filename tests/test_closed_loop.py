@@ -54,7 +54,15 @@ def test_rotor_fault_is_applied_and_flown(polynomial_vehicle, lpv, tmp_path):
     log = flight.log
     # row i holds the output after the step that applied command row i-1 (ideal propulsors)
     np.testing.assert_allclose(log.effectors[1:, 6], 0.5 * log.commands[:-1, 6], rtol=1e-12)
-    assert flight.metrics["completed"] and flight.metrics["max_path_deviation_ft"] < 60.0
+    m = flight.metrics
+    assert m["completed"] and m["max_path_deviation_ft"] < 60.0
+    # the MPC holds N7's command at its limit (its output, at half of it, never is): the commands saturate
+    assert m["command_saturation_time_fraction"] > 0.0 and m["most_saturated_command"] == "N7"
+    assert m["most_saturated_command_fraction"] > 0.0 and m["output_saturation_time_fraction"] == 0.0
+    # every metric of a real flight (the runner's additions and the MPC's statistics too) has a label
+    from guamtune.metrics import METRIC_LABELS
+
+    assert not set(m) - set(METRIC_LABELS)
 
 
 def test_abort_limit_stops_the_flight_with_its_reason(polynomial_vehicle, lpv, tmp_path):
@@ -80,11 +88,14 @@ def test_evaluate_cli_writes_metrics_histories_and_figures(tmp_path, guam_data_d
     per = data["scenarios"]["hover_to_60"]
     assert set(per) == {"mpc", "rslqr"} and data["aero"] == "polynomial"
     assert per["rslqr"]["completed"] and per["mpc"]["completed"]
-    for name in ("trajectory_3d", "velocities", "attitude", "surfaces_pusher", "rotors_front", "rotors_rear"):
+    for name in ("trajectory_3d", "path_deviation", "velocities", "attitude", "surfaces_pusher", "rotors_front",
+                 "rotors_rear"):
         assert (out / "hover_to_60" / f"{name}.png").stat().st_size > 10_000
     hist = (out / "hover_to_60" / "history_mpc.csv").read_text().splitlines()
     assert len(hist) > 100 and "ref_north_ft" in hist[0]
-    assert "max path deviation" in proc.stdout
+    for label in ("max path deviation (ft)", "RMS velocity error (ft/s)", "max |roll| (deg)", "RMS jerk (g/s)",
+                  "time with a command at its limit (fraction)"):  # units survive rich's markup
+        assert label in proc.stdout, label
     # an existing results directory is not overwritten
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
     assert again.returncode == 2 and "overwrite" in again.stderr and "Traceback" not in again.stderr

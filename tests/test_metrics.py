@@ -323,17 +323,61 @@ def test_saturation_time_of_the_effector_outputs():
     eff[:, 0:8] = 0.0  # stopped lift rotors: off, not saturated
     eff[t < 9.0, 13] = math.radians(30.0)  # rudder hard over for 30 % of the time
     m = compute_metrics(make_log(t, ref.position_ned_ft, ref.velocity_ned_ft_s, effectors=eff), traj)
-    assert m["saturation_time_fraction"] == pytest.approx(0.3, abs=DT / 30)
-    assert m["most_saturated_effector"] == "rudder"
-    assert m["most_saturated_effector_fraction"] == pytest.approx(0.3, abs=DT / 30)
+    assert m["output_saturation_time_fraction"] == pytest.approx(0.3, abs=DT / 30)
+    assert m["most_saturated_output"] == "rudder"
+    assert m["most_saturated_output_fraction"] == pytest.approx(0.3, abs=DT / 30)
+    assert m["command_saturation_time_fraction"] == 0.0 and m["most_saturated_command"] == ""
     eff[:, 13] = 0.0
     eff[:, 3] = ROTOR_MAX  # N4 at full speed all the time
     m = compute_metrics(make_log(t, ref.position_ned_ft, ref.velocity_ned_ft_s, effectors=eff), traj)
-    assert m["saturation_time_fraction"] == pytest.approx(1.0) and m["most_saturated_effector"] == "N4"
+    assert m["output_saturation_time_fraction"] == pytest.approx(1.0) and m["most_saturated_output"] == "N4"
     # a 13-column (ganged) effector log: the flap hard over
     ganged = np.tile(np.r_[[100.0] * 9, [math.radians(-30.0), 0.0, 0.0, 0.0]], (len(t), 1))
     m = compute_metrics(make_log(t, ref.position_ned_ft, ref.velocity_ned_ft_s, effectors=ganged), traj)
-    assert m["most_saturated_effector"] == "flap" and m["saturation_time_fraction"] == pytest.approx(1.0)
+    assert m["most_saturated_output"] == "flap" and m["output_saturation_time_fraction"] == pytest.approx(1.0)
+
+
+def test_saturation_of_a_command_held_at_its_limit_while_its_output_is_scaled_down():
+    """N7 commanded at the controller's limit for 40 % of the flight, turning at half of it (a 50 % post-scale
+    fault): the commands saturate, the outputs do not."""
+    from guamtune.control.limits import ROTOR_MAX_RAD_S, SURFACE_MAX_RAD
+
+    traj = straight()
+    t = np.arange(0.0, 30.0 + DT / 2, DT)
+    ref = traj.evaluate(t)
+    cmd = np.tile(HOVER_CMD, (len(t), 1))
+    cmd[:, 8] = 0.0  # the pusher off: not saturated
+    cmd[:, 9] = 0.0  # the flap at rest (its 0 deg bound): not saturated
+    cmd[t < 12.0, 6] = ROTOR_MAX_RAD_S
+    eff = np.tile(MID_EFFECTORS, (len(t), 1))
+    eff[:, 6] = 0.5 * cmd[:, 6]
+    m = compute_metrics(make_log(t, ref.position_ned_ft, ref.velocity_ned_ft_s, commands=cmd, effectors=eff), traj)
+    assert m["command_saturation_time_fraction"] == pytest.approx(0.4, abs=DT / 30)
+    assert m["most_saturated_command"] == "N7"
+    assert m["most_saturated_command_fraction"] == pytest.approx(0.4, abs=DT / 30)
+    assert m["output_saturation_time_fraction"] == 0.0 and m["most_saturated_output"] == ""
+    # the rudder hard over for the last 20 % as well: any command at a limit counts
+    cmd[t > 24.0, 12] = -SURFACE_MAX_RAD
+    m = compute_metrics(make_log(t, ref.position_ned_ft, ref.velocity_ned_ft_s, commands=cmd, effectors=eff), traj)
+    assert m["command_saturation_time_fraction"] == pytest.approx(0.6, abs=DT / 30)
+    assert m["most_saturated_command"] == "N7"
+
+
+def test_every_metric_has_a_label_with_its_units():
+    from guamtune.metrics import METRIC_LABELS, metric_label
+
+    traj = straight()
+    m = compute_metrics(follow(traj, np.arange(0.0, 30.0 + DT / 2, DT)), traj)
+    assert not set(m) - set(METRIC_LABELS)
+    units = {"_ft": "(ft)", "_ft_s": "(ft/s)", "_deg": "(deg)", "_deg_s": "(deg/s)", "_g": "(g)", "_g_s": "(g/s)",
+             "_kwh": "(kWh)", "_kw": "(kW)", "_time_s": "(s)", "_fraction": "(fraction)"}
+    for key in m:
+        label = metric_label(key)
+        assert "_" not in label and "[" not in label, label  # words, not a key; a square bracket is rich markup
+        for suffix, unit in units.items():
+            if key.endswith(suffix):
+                assert unit in label, (key, label)
+    assert metric_label("solver_something_new") == "solver_something_new"
 
 
 # ------------------------------------------------------------------------------------------------ energy, run
