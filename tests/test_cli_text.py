@@ -71,3 +71,13 @@ def test_trim_reports_the_turn_rate_in_the_units_it_was_given():
     assert res.returncode == 2, res.stderr
     assert "--turn-rate 30 deg/s" in res.stderr and "28.6 deg/s" in res.stderr
     assert "rad/s" not in res.stderr and "Traceback" not in res.stderr
+
+
+def test_progress_bars_show_bracketed_names(capsys):
+    from guamtune.cli.common import progress_bar
+
+    with progress_bar("flights") as bar:
+        task = bar.add_task("hover [n7 50%] / mpc[b]", total=2, note="t = 3 [s]")
+        bar.update(task, completed=2)
+    err = capsys.readouterr().err
+    assert "hover [n7 50%] / mpc[b]" in err and "t = 3 [s]" in err
