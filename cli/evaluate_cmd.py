@@ -62,6 +62,12 @@ def evaluate_command(
         raise GuamtuneInputError(f"{out}: the results directory exists and is not empty (use --overwrite to replace it).")
     specs = [load_controller(controller)] + ([load_controller(baseline)] if baseline else [])
     scenarios = [load_scenario(p) for p in scenario]
+    for i, sc in enumerate(scenarios):  # results, histories and figures are filed by scenario name
+        first = next(j for j, other in enumerate(scenarios) if other.name == sc.name)
+        if first != i:
+            raise GuamtuneInputError(f"{scenario[i]}: key 'name': scenario name '{sc.name}' is also that of the "
+                                     f"--scenario before it ({scenario[first]}); the results are filed by name, so "
+                                     "give each scenario its own.")
     err = console(stderr=True)
     vehicles, lpvs = {}, {}
     results: dict[str, dict[str, dict]] = {}

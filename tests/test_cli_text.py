@@ -81,3 +81,16 @@ def test_progress_bars_show_bracketed_names(capsys):
         bar.update(task, completed=2)
     err = capsys.readouterr().err
     assert "hover [n7 50%] / mpc[b]" in err and "t = 3 [s]" in err
+
+
+def test_evaluate_refuses_two_scenarios_of_one_name(tmp_path):
+    """Results, histories and figures are filed by scenario name: a second one of the same name would overwrite."""
+    hover = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "hover_to_60.yaml"
+    faulted = tmp_path / "hover_n7.yaml"
+    faulted.write_text(hover.read_text().replace("faults: []", "faults: [{effector: N7, kind: scale, factor: 0.5}]"))
+    for second in (faulted, hover):
+        res = subprocess.run([str(GUAMTUNE), "evaluate", "rslqr", "--scenario", str(hover), "--scenario", str(second),
+                              "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+        assert res.returncode == 2, res.stderr
+        assert f"{second}: key 'name': scenario name 'hover_to_60'" in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "out").exists()

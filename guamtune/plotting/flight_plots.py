@@ -44,8 +44,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     ax.plot(p[:, 1], p[:, 0], -p[:, 2], "k--", lw=1.2, label="reference")
     for f, c in zip(flights, colors):
         q = f.log.position_ned_ft
-        ax.plot(q[:, 1], q[:, 0], -q[:, 2], color=c, lw=1.1,
-                label=f"{f.controller}: {metric_label('max_path_deviation_ft')} {f.metrics['max_path_deviation_ft']:.2f}")
+        ax.plot(q[:, 1], q[:, 0], -q[:, 2], color=c, lw=1.1, label=f.controller)  # its deviation: the panel below
     ax.set_xlabel("east [ft]")
     ax.set_ylabel("north [ft]")
     ax.set_zlabel("altitude [ft]")
