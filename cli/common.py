@@ -44,8 +44,8 @@ def load_vehicle_announced(aero: str, guam_data: Optional[Path]):
 @contextmanager
 def progress_bar(description: str) -> Iterator[Progress]:
     """A rich progress bar on stderr (so that stdout stays clean for tables and paths)."""
-    bar = Progress(TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   TimeRemainingColumn(), TextColumn("{task.fields[note]}", markup=False), console=console(stderr=True),
-                   transient=False)
+    bar = Progress(TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
+                   TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[note]}", markup=False),
+                   console=console(stderr=True), transient=False)
     with bar:
         yield bar

@@ -58,11 +58,11 @@ def _check_trim_request(u_fps: float, w_fps: float, turn_rate_deg_s: float) -> N
     from guamtune.errors import GuamtuneInputError
     from guamtune.trim.trim import MAX_AIRSPEED_FPS, MAX_TURN_RATE_RPS, MAX_VERTICAL_SPEED_FPS
 
-    max_turn_deg_s = math.degrees(MAX_TURN_RATE_RPS)
+    w_max, turn_max = MAX_VERTICAL_SPEED_FPS, math.degrees(MAX_TURN_RATE_RPS)
     bad = [text for ok, text in (
         (0.0 <= u_fps <= MAX_AIRSPEED_FPS, f"--u {u_fps:g} ft/s (0 to {MAX_AIRSPEED_FPS:.1f} ft/s)"),
-        (abs(w_fps) <= MAX_VERTICAL_SPEED_FPS, f"--w {w_fps:g} ft/s (-{MAX_VERTICAL_SPEED_FPS:g} to {MAX_VERTICAL_SPEED_FPS:g} ft/s)"),
-        (abs(turn_rate_deg_s) <= max_turn_deg_s, f"--turn-rate {turn_rate_deg_s:g} deg/s (-{max_turn_deg_s:.1f} to {max_turn_deg_s:.1f} deg/s)"),
+        (abs(w_fps) <= w_max, f"--w {w_fps:g} ft/s (-{w_max:g} to {w_max:g} ft/s)"),
+        (abs(turn_rate_deg_s) <= turn_max, f"--turn-rate {turn_rate_deg_s:g} deg/s (-{turn_max:.1f} to {turn_max:.1f} deg/s)"),
     ) if not ok]
     if bad:
         raise GuamtuneInputError(f"guamtune trim: outside the trim envelope: {'; '.join(bad)}.")

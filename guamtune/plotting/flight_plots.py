@@ -60,8 +60,8 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     for f, c in zip(flights, colors):
         t, pos = _finite(f)
         err = np.linalg.norm(pos - trajectory.evaluate(t).position_ned_ft, axis=1)
-        axes[1].plot(t, err, color=c, lw=1.0,
-                     label=f"{f.controller}: {metric_label('rms_position_error_ft')} {f.metrics['rms_position_error_ft']:.2f}")
+        rms = f.metrics["rms_position_error_ft"]
+        axes[1].plot(t, err, color=c, lw=1.0, label=f"{f.controller}: {metric_label('rms_position_error_ft')} {rms:.2f}")
     axes[1].set_ylabel(metric_label("position_error_ft"))
     axes[1].set_title("distance to the reference's position at the same time (being early or late counts)", fontsize=9)
     axes[1].set_xlabel("time [s]")
@@ -151,9 +151,10 @@ def _deviation_panel(ax, flights: Sequence[FlightResult], trajectory, colors) ->
     """Each flight's distance to the nearest point of the reference path over time, its maximum dotted."""
     for f, c in zip(flights, colors):
         t, pos = _finite(f)
+        worst = f.metrics["max_path_deviation_ft"]
         ax.plot(t, path_distance(trajectory).distance(pos), color=c, lw=1.0,
-                label=f"{f.controller}: {metric_label('max_path_deviation_ft')} {f.metrics['max_path_deviation_ft']:.2f}")
-        ax.axhline(f.metrics["max_path_deviation_ft"], color=c, lw=0.8, ls=":")
+                label=f"{f.controller}: {metric_label('max_path_deviation_ft')} {worst:.2f}")
+        ax.axhline(worst, color=c, lw=0.8, ls=":")
     ax.set_ylim(bottom=0.0)
     ax.set_ylabel(metric_label("path_deviation_ft"))
     ax.set_xlabel("time [s]")

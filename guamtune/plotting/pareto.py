@@ -1,7 +1,7 @@
 """Figures of a search: Pareto fronts in 2D and 3D, a parallel-coordinates view of the front's variables, and
 the hypervolume per generation.
 
-Every figure is in the objectives' metric units, labelled from ``guamtune.metrics.METRIC_LABELS``.  All finished evaluations are
+Every figure is in the objectives' metric units (labels: ``METRIC_LABELS``).  All finished evaluations are
 drawn faint (feasible grey, constraint-violating red crosses), the front (non-dominated in *all*
 objectives) bold, and the chosen controllers (knee, best of each objective) marked and labelled.  The
 figures read ``history.csv`` as it is, so they work on a running search.

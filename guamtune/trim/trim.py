@@ -263,7 +263,8 @@ def trim(
     that does not converge is returned with ``success=False``, the reason and the residual reached.
     """
     speed = math.hypot(u_fps, w_fps)
-    if not (0.0 <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS or abs(turn_rate_rps) > MAX_TURN_RATE_RPS:
+    if (not (0.0 <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS
+            or abs(turn_rate_rps) > MAX_TURN_RATE_RPS):
         raise GuamtuneInputError(
             f"trim request u={u_fps} ft/s, w={w_fps} ft/s, turn rate={turn_rate_rps} rad/s is outside the envelope "
             f"(0 <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= {MAX_VERTICAL_SPEED_FPS:g} ft/s, "
