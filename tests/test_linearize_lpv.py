@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from guamtune.simulation.plant import Plant
 from guamtune.trim import trim
 from guamtune.trim.linearize import INPUT_SCALE, STATE_SCALE, discretize, linearize, state_derivative8
-from guamtune.trim.lpv import MODEL_MODULES, LPVGrid, build_lpv, load_or_build_lpv, lpv_key
+from guamtune.trim.lpv import MODEL_MODULES, LPVGrid, LPVModel, build_lpv, load_or_build_lpv, lpv_key
 
 UPPER = np.r_[np.full(8, INPUT_SCALE[0]), INPUT_SCALE[8], 0.0, np.full(3, np.radians(30.0))]
 
@@ -111,6 +111,44 @@ def test_lpv_key_follows_the_trim_cost_and_the_code_of_the_model():
     for name in set(MODEL_MODULES) - {"guamtune.trim.trim"}:
         assert lpv_key(vehicle, grid, schedule, "central", dict(sources, **{name: sources[name] + "#"})) != key
     assert lpv_key(vehicle, grid, replace(schedule, w_spread=11.0), "central") != key
+    # the plant's kernels, the envelope (scale factors, rotor floor and stop) and the units make the model too
+    assert {"guamtune.simulation.plant_kernels", "guamtune.vehicle.envelope", "guamtune.units"} <= set(MODEL_MODULES)
+
+
+def _random_lpv(grid: LPVGrid, seed: int = 0) -> LPVModel:
+    rng = np.random.default_rng(seed)
+    shape = grid.shape
+    arrays = {k: rng.normal(size=shape + tail) for k, tail in
+              (("A", (8, 8)), ("B", (8, 13)), ("C", (8, 8)), ("D", (8, 13)), ("x_trim", (8,)), ("u_trim", (13,)))}
+    return LPVModel(grid=grid, residual=np.zeros(shape), success=np.ones(shape, bool), key="random", **arrays)
+
+
+@pytest.mark.parametrize("grid", [LPVGrid(), LPVGrid(turn_rate_rps=(-0.1, 0.0, 0.2))], ids=["default", "turning"])
+def test_schedule_weights_interpolate_multilinearly_and_clamp_at_the_edges(grid):
+    """``LPVModel.weights`` against scipy's multilinear interpolation of the point clipped into the grid, at random
+    points inside and outside it, for every array of the model; grid points exactly."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    model = _random_lpv(grid)
+    axes = (grid.u_fps, grid.w_fps, grid.turn_rate_rps)
+    live = [i for i, ax in enumerate(axes) if len(ax) > 1]
+    rng = np.random.default_rng(1)
+    lo, hi = np.array([-10.0, -10.0, -0.3]), np.array([230.0, 15.0, 0.3])
+    for p in rng.uniform(lo, hi, size=(200, 3)):
+        wts = model.weights(*p)
+        assert sum(wts.weights) == pytest.approx(1.0, abs=1e-14) and min(wts.weights) > 0.0
+        clipped = [min(max(v, ax[0]), ax[-1]) for v, ax in zip(p, axes)]
+        for name in ("A", "B", "C", "D", "x_trim", "u_trim"):
+            arr = getattr(model, name)
+            flat = arr[tuple(slice(None) if i in live else 0 for i in range(3))]
+            oracle = RegularGridInterpolator([axes[i] for i in live], flat)([clipped[i] for i in live])[0]
+            np.testing.assert_allclose(wts.interpolate(arr), oracle, rtol=0.0, atol=1e-12)
+        at = model.at(*p)
+        np.testing.assert_array_equal(at.B, wts.interpolate(model.B))
+    for idx in [(0, 0, 0), (7, 2, 0), (len(grid.u_fps) - 1, 4, len(grid.turn_rate_rps) - 1)]:
+        wts = model.weights(*(ax[i] for ax, i in zip(axes, idx)))
+        assert wts.indices == (idx,) and wts.weights == (1.0,)
+        np.testing.assert_array_equal(wts.interpolate(model.A), model.A[idx])
 
 
 def test_lpv_reproduces_grid_points_and_interpolates(small_lpv):
