@@ -40,7 +40,8 @@ def trim_command(
             ("p, q, r", f"{math.degrees(p):.4f}, {math.degrees(q):.4f}, {math.degrees(rr):.4f}", "deg/s"),
             ("phi", f"{math.degrees(r.phi_rad):.4f}", "deg"), ("theta", f"{math.degrees(r.theta_rad):.4f}", "deg")]
     names = [f"N{k}" for k in range(1, 9)] + ["N9 (pusher)"]
-    rows += [(n, f"{r.effectors[k] * RAD_S_TO_RPM:.1f}  ({r.effectors[k]:.3f} rad/s)", "RPM") for k, n in enumerate(names)]
+    rows += [(n, f"{r.effectors[k] * RAD_S_TO_RPM:.1f}  ({r.effectors[k]:.3f} rad/s)", "RPM")
+             for k, n in enumerate(names)]
     rows += [(n, f"{math.degrees(r.effectors[9 + k]):.4f}", "deg") for k, n in enumerate(["flap", "aileron", "elevator", "rudder"])]
     rows += [("residual (max |acceleration|)", f"{r.residual:.2e}", "ft/s^2, rad/s^2"),
              ("effectors at a limit", ", ".join(r.at_limit) or "none", ""), ("status", r.message, "")]

@@ -27,7 +27,8 @@ OWNERS = {
     2000.0: {"vehicle/envelope.py", "scenario/designs.py", "scenario/scenario.py", "plotting/flight_plots.py"},
 }
 #: ``pi / 30``, ``2 pi / 60``, ``60 / (2 pi)``, ``pi / 180``, ``180 / pi``: unit conversions written out.
-CONVERSION = re.compile(r"pi\s*/\s*(30|60|180)(\.0)?\b|\b(30|60|180)(\.0)?\s*/\s*\(?\s*(2(\.0)?\s*\*\s*)?(math|np)\s*\.\s*pi")
+CONVERSION = re.compile(r"pi\s*/\s*(30|60|180)(\.0)?\b"
+                        r"|\b(30|60|180)(\.0)?\s*/\s*\(?\s*(2(\.0)?\s*\*\s*)?(math|np)\s*\.\s*pi")
 
 
 def _code_tokens(path: Path) -> list[tokenize.TokenInfo]:

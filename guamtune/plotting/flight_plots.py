@@ -126,7 +126,8 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
         for ax, n in zip(axes, rotors):
             for f, c in zip(flights, colors):
-                ax.plot(f.log.time_s, f.log.effectors[:, n - 1] * RAD_S_TO_RPM, color=c, lw=0.9, label=f"{f.controller} (actual)")
+                ax.plot(f.log.time_s, f.log.effectors[:, n - 1] * RAD_S_TO_RPM, color=c, lw=0.9,
+                        label=f"{f.controller} (actual)")
                 ax.plot(f.log.time_s, f.log.commands[:, n - 1] * RAD_S_TO_RPM, color=c, lw=0.6, ls=":", alpha=0.8,
                         label=f"{f.controller} (command)")
             ax.set_ylabel(f"N{n} [RPM]")

@@ -432,7 +432,8 @@ def _check_reference(sec: Section, trajectory: Trajectory, abort: AbortLimits) -
 # ------------------------------------------------------------------------------------------------ faults, wind
 
 
-_ROTOR_RANGE_RPM = {name: ROTOR_SPEED_RANGE_RPM for name in PAPER_ROTOR_NAMES[:-1]} | {PAPER_ROTOR_NAMES[-1]: PUSHER_SPEED_RANGE_RPM}
+_ROTOR_RANGE_RPM = {name: ROTOR_SPEED_RANGE_RPM for name in PAPER_ROTOR_NAMES[:-1]} | \
+    {PAPER_ROTOR_NAMES[-1]: PUSHER_SPEED_RANGE_RPM}
 
 
 def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:

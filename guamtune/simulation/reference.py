@@ -1,7 +1,7 @@
 """The plant's state derivative in plain numpy, written apart from the kernels so that tests can check them.
 
-Same equations and conventions as ``plant.py`` (see its docstring), from the vehicle's configuration and its
-Python ``forces_moments``, not from the kernels' packed tables.
+Same equations and conventions as ``plant_kernels.py`` (see its docstring), from the vehicle's configuration
+and its Python ``forces_moments``, not from the kernels' packed tables.
 """
 
 from __future__ import annotations

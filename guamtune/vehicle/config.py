@@ -8,7 +8,13 @@ from typing import Any, Mapping
 import numpy as np
 
 from guamtune.units import G_FT_S2, RPM_TO_RAD_S
-from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM, SURFACE_RANGE_DEG
+from guamtune.vehicle.envelope import (
+    PUSHER_SPEED_RANGE_RAD_S,
+    PUSHER_SPEED_RANGE_RPM,
+    ROTOR_SPEED_RANGE_RAD_S,
+    ROTOR_SPEED_RANGE_RPM,
+    SURFACE_RANGE_DEG,
+)
 from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER
 
 #: The sense of the polynomial model's rotor angular momentum (a vehicle option, ``vehicle.rotor_spin``): "guam",
@@ -41,6 +47,11 @@ def hub_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarra
     )
 
 
+def _rad_s(range_rpm) -> tuple[float, float]:
+    """A speed range in RPM, in rad/s."""
+    return tuple((np.asarray(range_rpm, float) * RPM_TO_RAD_S).tolist())
+
+
 @dataclass(frozen=True)
 class ActuatorConfig:
     """Effector dynamics and limits as GUAM models them."""
@@ -51,8 +62,8 @@ class ActuatorConfig:
     rotor_natural_frequency_rad_s: float = 4.0 * np.pi
     rotor_damping: float = 0.7
     rotor_accel_limit_rad_s2: float = 100.0
-    rotor_speed_limit_rad_s: tuple[float, float] = (ROTOR_SPEED_RANGE_RPM[0] * RPM_TO_RAD_S, ROTOR_SPEED_RANGE_RPM[1] * RPM_TO_RAD_S)
-    pusher_speed_limit_rad_s: tuple[float, float] = (PUSHER_SPEED_RANGE_RPM[0] * RPM_TO_RAD_S, PUSHER_SPEED_RANGE_RPM[1] * RPM_TO_RAD_S)
+    rotor_speed_limit_rad_s: tuple[float, float] = ROTOR_SPEED_RANGE_RAD_S
+    pusher_speed_limit_rad_s: tuple[float, float] = PUSHER_SPEED_RANGE_RAD_S
 
 
 @dataclass(frozen=True)
@@ -96,8 +107,8 @@ class VehicleConfig:
             rotor_natural_frequency_rad_s=float(rot.get("natural_frequency_rad_s", defaults.rotor_natural_frequency_rad_s)),
             rotor_damping=float(rot.get("damping", defaults.rotor_damping)),
             rotor_accel_limit_rad_s2=float(rot.get("rate_limit_rad_s_per_s", defaults.rotor_accel_limit_rad_s2)),
-            rotor_speed_limit_rad_s=tuple((np.asarray(rot.get("rotor_speed_limit_rpm", ROTOR_SPEED_RANGE_RPM), float) * RPM_TO_RAD_S).tolist()),
-            pusher_speed_limit_rad_s=tuple((np.asarray(rot.get("pusher_speed_limit_rpm", PUSHER_SPEED_RANGE_RPM), float) * RPM_TO_RAD_S).tolist()),
+            rotor_speed_limit_rad_s=_rad_s(rot.get("rotor_speed_limit_rpm", ROTOR_SPEED_RANGE_RPM)),
+            pusher_speed_limit_rad_s=_rad_s(rot.get("pusher_speed_limit_rpm", PUSHER_SPEED_RANGE_RPM)),
         )
         g = vehicle.get("constants", {}).get("g_ft_s2", G_FT_S2)
         return cls(
