@@ -35,8 +35,6 @@ from guamtune.simulation.plant_kernels import (
     STATUS_SPEED,
     STOP_REASONS,
     VELOCITY,
-    _ACT0,
-    _RATE0,
     bind_kernels,
     effector_positions_at,
     plant_constants,
@@ -144,8 +142,9 @@ class Plant:
         x[QUATERNION] = quaternion_from_euler(*_vector(euler_rad, 3, "euler_rad"))
         if effectors13 is not None:
             e = _vector(effectors13, N_COMMANDS, "effectors13")
-            x[_ACT0 : _ACT0 + N_ROTORS] = e[:N_ROTORS]
-            x[_ACT0 + N_ROTORS : _RATE0] = gang_surfaces(e[N_ROTORS:])
+            actuators = x[ACTUATORS]  # a view
+            actuators[:N_ROTORS] = e[:N_ROTORS]
+            actuators[N_ROTORS:] = gang_surfaces(e[N_ROTORS:])
         return x
 
     @staticmethod
