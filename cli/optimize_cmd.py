@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import signal
+import time
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Iterator, Optional
 
 import typer
 from rich.table import Table
 
 from guamtune.cli.common import console, progress_bar
+
 
 def _make_evaluator(bounds):
     """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios)``, ``scenarios``
@@ -50,15 +54,23 @@ def optimize_command(
     initial: Annotated[Optional[list[Path]], typer.Option(
         "--initial", help="Controller YAML (e.g. a search's controllers/knee.yaml) to put in the first generation "
                           "(repeat for several; a resumed search needs the same).")] = None,
+    retries: Annotated[int, typer.Option(
+        "--retries", help="Runs again of an evaluation lost to the infrastructure (a dead worker process, a lost "
+                          "Dask task) before the search stops as interrupted; it is never scored as infeasible.")] = 3,
+    worker_timeout: Annotated[float, typer.Option(
+        "--worker-timeout", metavar="SECONDS", help="How long to wait when the Dask cluster has no worker left, "
+                                                    "before the search stops as interrupted.")] = 300.0,
 ) -> None:
     """Tune the MPC by NSGA-II: every candidate flies the scenarios; write the Pareto front and chosen controllers.
 
     Objectives and constraints name scenarios by their 'name'; --scenario replaces the bounds' scenarios, --add-scenario adds.
     Every finished evaluation is in OUT/history.csv at once: continue an interrupted search with the same command and --resume.
+    Progress: a live bar on a terminal, one line per generation otherwise (CI, a pipe, nohup).
     """
     from guamtune.errors import GuamtuneInputError
-    from guamtune.tuning import RunOptions, TuningCallback, TuningError, load_bounds, optimize
+    from guamtune.tuning import RunOptions, TuningError, load_bounds, optimize
     from guamtune.tuning.bounds import with_initial_controllers
+    from guamtune.tuning.evaluation import InfrastructureError
 
     if scheduler and jobs != 1:
         raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
@@ -74,37 +86,77 @@ def optimize_command(
               f"{bounds.generations} generations (seed {bounds.seed})"
               + (f"; {len(bounds.initial)} initial candidates" if bounds.initial else ""))
 
-    class Progress(TuningCallback):
-        def __init__(self, bar, task) -> None:
-            self.bar, self.task, self.failed, self.note = bar, task, 0, ""
-
-        def evaluation_finished(self, record, replayed) -> None:
-            self.failed += record.status != "ok"
-            self.bar.update(self.task, advance=1, note=f"{self.note}failed {self.failed}")
-
-        def generation_finished(self, stats) -> None:
-            best = (" ".join(f"{o.name} {o.metric_value(stats.best[o.name]):.4g}" for o in bounds.objectives)
-                    if stats.best else "no feasible run yet")
-            self.note = f"HV {stats.hypervolume:.4g} | best {best} | "
-            self.bar.update(self.task, description=f"generation {stats.generation + 1}/{stats.generations}",
-                            completed=stats.evaluations_done, note=f"{self.note}failed {self.failed}")
-
     total = searches * bounds.population * bounds.generations
-    options = RunOptions(out, searches=searches, jobs=jobs, scheduler=scheduler, resume=resume, overwrite=overwrite)
+    options = RunOptions(out, searches=searches, jobs=jobs, scheduler=scheduler, resume=resume, overwrite=overwrite,
+                         retries=retries, worker_timeout_s=worker_timeout)
+    resumable = f"the finished evaluations are in {out / 'history.csv'}; continue with --resume."
+    live = err.is_terminal
     try:
-        with progress_bar("evaluations") as bar:
-            task = bar.add_task(f"generation 1/{bounds.generations}", total=total, note="")
-            result = optimize(bounds, evaluator, options, callbacks=[Progress(bar, task)])
+        with _sigterm_as_ctrl_c() as signals, (progress_bar("evaluations") if live else nullcontext()) as bar:
+            task = bar.add_task(f"generation 1/{bounds.generations}", total=total, note="") if live else None
+            result = optimize(bounds, evaluator, options, callbacks=[_progress(bounds, err, bar, task)])
     except TuningError as exc:
         err.print(f"error: the search failed: {exc}")
         raise typer.Exit(1)
+    except InfrastructureError as exc:
+        err.print(f"interrupted: {exc}; {resumable}")
+        raise typer.Exit(1)
     except KeyboardInterrupt:
-        err.print(f"interrupted: the finished evaluations are in {out / 'history.csv'}; continue with --resume.")
-        raise typer.Exit(130)
+        err.print(f"interrupted: {resumable}")
+        raise typer.Exit(128 + (signals[0] if signals else signal.SIGINT))
     _report(result, bounds)
     if not result.controllers:
         err.print("error: no feasible controller was found (every run failed or violated a constraint).")
         raise typer.Exit(1)
+
+
+@contextmanager
+def _sigterm_as_ctrl_c() -> Iterator[list[int]]:
+    """SIGTERM (``kill``, a batch system's stop) stops the search as Ctrl-C does; yields the signals received."""
+    received: list[int] = []
+
+    def stop(signum, frame) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _progress(bounds, err, bar, task):
+    """The search's progress: the live ``bar`` on a terminal, showing the generation being flown; without one
+    (``bar`` None: CI, a pipe, nohup) one line per generation on ``err``."""
+    from guamtune.tuning import TuningCallback
+
+    class Progress(TuningCallback):
+        def __init__(self) -> None:
+            self.failed, self.note, self.start = 0, "", time.monotonic()
+
+        def evaluation_finished(self, record, replayed) -> None:
+            self.failed += record.status != "ok"
+            if bar is not None:
+                bar.update(task, advance=1, note=f"{self.note}failed {self.failed}")
+
+        def generation_finished(self, stats) -> None:
+            best = (" ".join(f"{o.name} {o.metric_value(stats.best[o.name]):.4g}" for o in bounds.objectives)
+                    if stats.best else "no feasible run yet")
+            if bar is None:
+                err.print(f"generation {stats.generation + 1}/{stats.generations}: {stats.evaluations_done}/"
+                          f"{stats.evaluations_total} evaluations done, {self.failed} failed; best {best}; "
+                          f"hypervolume {stats.hypervolume:.4g}; {time.monotonic() - self.start:.1f} s elapsed")
+                return
+            self.note = f"HV {stats.hypervolume:.4g} | best {best} | "
+            flying = min(stats.generation + 2, stats.generations)
+            bar.update(task, description=f"generation {flying}/{stats.generations}", completed=stats.evaluations_done,
+                       note=f"{self.note}failed {self.failed}")
+
+        def waiting_for_workers(self, timeout_s: float) -> None:
+            (err if bar is None else bar.console).print(f"no Dask workers: waiting (timeout {timeout_s:g} s)")
+
+    return Progress()
 
 
 def _report(result, bounds) -> None:

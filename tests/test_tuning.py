@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -32,12 +33,14 @@ from tuning_fakes import BOUNDS, HOVER, AnalyticEvaluator, write_bounds
 
 ROOT = Path(__file__).resolve().parents[1]
 GUAMTUNE = Path(sys.executable).with_name("guamtune")
+FAKES = Path(__file__).with_name("tuning_fakes.py")
 FRONT_COLUMNS = ["eval_id", "param_hash", "obj.tracking", "obj.effort"]
 
 
 def run(tmp_path: Path, name: str = "run", bounds_text: str = BOUNDS, **kw):
     bounds = load_bounds(write_bounds(tmp_path, bounds_text))
-    evaluator_kw = {k: kw.pop(k) for k in ("raise_above", "diverge_above", "crash_above", "sleep_s") if k in kw}
+    evaluator_kw = {k: kw.pop(k) for k in ("raise_above", "diverge_above", "crash_above", "crash_once", "sleep_s")
+                    if k in kw}
     options = RunOptions(tmp_path / name, **{"figures": False, **kw})
     return bounds, optimize(bounds, AnalyticEvaluator.for_bounds(bounds, **evaluator_kw), options)
 
@@ -280,13 +283,27 @@ def test_failures_are_infeasible_and_the_search_goes_on(tmp_path):
     assert result.failed == len(failed)
 
 
-def test_a_dead_worker_is_an_error_not_the_end(tmp_path):
-    bounds, result = run(tmp_path, jobs=2, crash_above=("kx", 0.49))
+def test_a_worker_killed_once_is_run_again_not_infeasible(tmp_path):
+    bounds, result = run(tmp_path, jobs=2, crash_once=str(tmp_path / "crashed"))
+    assert (tmp_path / "crashed").exists()  # a worker process died under an evaluation
     h = history_frame(tmp_path / "run", RunSpec.from_bounds(bounds))
-    dead = h[h["param.kx"] > 0.49]
-    assert len(h) == 8 * 4 and len(dead)
-    assert (dead["status"] == "error").all() and dead["error"].str.contains("worker process died").all()
-    assert (h[h["param.kx"] <= 0.49]["status"] == "ok").all()
+    assert len(h) == 8 * 4 and (h["status"] == "ok").all() and result.failed == 0
+    _, reference = run(tmp_path, "reference")
+    pd.testing.assert_frame_equal(result.front[FRONT_COLUMNS], reference.front[FRONT_COLUMNS])
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["evaluations"]["lost_to_infrastructure"] >= 1
+
+
+def test_a_worker_that_keeps_dying_stops_the_search_as_interrupted(tmp_path):
+    from guamtune.tuning.evaluation import InfrastructureError
+
+    with pytest.raises(InfrastructureError, match=r"evaluation s0-g\d{3}-i\d{3}: the worker process died evaluating "
+                                                  r"it alone \(TerminatedWorkerError\), 2 times \(--retries 1\)"):
+        run(tmp_path, jobs=2, retries=1, crash_above=("kx", 0.49))
+    bounds = load_bounds(write_bounds(tmp_path))
+    h = history_frame(tmp_path / "run", RunSpec.from_bounds(bounds))
+    assert len(h) and (h["status"] == "ok").all() and (h["param.kx"] <= 0.49).all()  # nothing recorded infeasible
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["state"] == "interrupted" and "2 times" in summary["sessions"][-1]["reason"]
 
 
 def test_all_failed_first_generation_stops_the_search(tmp_path):
@@ -431,36 +448,21 @@ def test_three_objectives_give_a_3d_figure(tmp_path):
     assert "best_comfort" in result.controllers
 
 
-#: ``guamtune`` with ``guamtune.tuning.evaluate.make_evaluator`` standing in for the closed-loop evaluator.
-CLI_WITH_ANALYTIC_EVALUATOR = f"""
-import sys, types
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from tuning_fakes import AnalyticEvaluator
-
-def make_evaluator(bounds, scenarios):
-    assert [s.name for s in scenarios] == list(bounds.scenario_names)
-    return AnalyticEvaluator.for_bounds(bounds)
-
-module = types.ModuleType("guamtune.tuning.evaluate")
-module.make_evaluator = make_evaluator
-sys.modules[module.__name__] = module
-sys.argv = ["guamtune"] + sys.argv[1:]
-from guamtune.cli.main import main
-main()
-"""
-
-
 def test_cli_optimize_end_to_end(tmp_path):
     bounds, out = write_bounds(tmp_path), tmp_path / "run"
 
     def cli(*args):
         env = {**os.environ, "COLUMNS": "250"}
-        return subprocess.run([sys.executable, "-c", CLI_WITH_ANALYTIC_EVALUATOR, "optimize", "--bounds", str(bounds),
+        return subprocess.run([sys.executable, str(FAKES), "guamtune", "optimize", "--bounds", str(bounds),
                                "--out", str(out), *args], capture_output=True, text=True, env=env, timeout=120)
 
     res = cli("--jobs", "2", "--generations", "3")
     assert res.returncode == 0, res.stderr
-    assert "generation 3/3" in res.stderr and "24/24" in res.stderr and "HV" in res.stderr
+    # not a terminal: one line per generation, no bar
+    line = (r"^generation (\d)/3: (\d+)/24 evaluations done, 0 failed; best tracking [\d.]+ effort [\d.]+; "
+            r"hypervolume [\d.]+; [\d.]+ s elapsed$")
+    assert re.findall(line, res.stderr, re.M) == [("1", "8"), ("2", "16"), ("3", "24")], res.stderr
+    assert "━" not in res.stderr
     assert "chosen controllers" in res.stdout and "best_tracking" in res.stdout and "24 evaluated" in res.stdout
     assert (out / "controllers" / "knee.yaml").is_file()
     res = cli()

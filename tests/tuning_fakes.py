@@ -2,9 +2,11 @@
 
 The metrics are ZDT1 of the decision variables (each scaled to [0, 1] in its search coordinates): the
 tracking metric grows with the first variable, the effort metric is ZDT1's second objective, so the true
-front is known.  Options make it sleep, raise, diverge or kill its own process above a parameter value.
+front is known.  Options make it sleep, raise, diverge or kill its own process above a parameter value, or
+kill its process once (a worker lost to the infrastructure, not to the candidate).
 
     python tests/tuning_fakes.py BOUNDS OUT [--sleep S] [--jobs N] [--resume]
+    python tests/tuning_fakes.py guamtune optimize ...   # the CLI, flying this evaluator ($FAKE_SLEEP_S per run)
 """
 
 from __future__ import annotations
@@ -50,11 +52,12 @@ class AnalyticEvaluator:
 
     def __init__(self, variables: Sequence[tuple[str, float, float, str]], sleep_s: float = 0.0,
                  raise_above: Threshold = None, diverge_above: Threshold = None, crash_above: Threshold = None,
-                 aero: str = "analytic") -> None:
+                 aero: str = "analytic", crash_once: str | None = None) -> None:
         self.variables = [tuple(v) for v in variables]
         self.sleep_s = sleep_s
         self.raise_above, self.diverge_above, self.crash_above = raise_above, diverge_above, crash_above
         self.aero = aero
+        self.crash_once = crash_once  # a file: the first run that creates it kills its process
 
     @classmethod
     def for_bounds(cls, bounds, **kw) -> "AnalyticEvaluator":
@@ -76,6 +79,13 @@ class AnalyticEvaluator:
             time.sleep(self.sleep_s)
         if self._above(params, self.crash_above):
             os._exit(3)
+        if self.crash_once:
+            try:
+                os.close(os.open(self.crash_once, os.O_CREAT | os.O_EXCL))
+            except FileExistsError:
+                pass
+            else:
+                os._exit(3)
         if self._above(params, self.raise_above):
             raise ValueError(f"analytic evaluator refuses {self.raise_above[0]} = {params[self.raise_above[0]]}")
         u = self._unit(params)
@@ -115,5 +125,24 @@ def main(argv: Sequence[str]) -> None:
              RunOptions(Path(a.out), searches=a.searches, jobs=a.jobs, resume=a.resume, figures=False))
 
 
+def cli(argv: Sequence[str]) -> None:
+    """``guamtune ARGS`` with ``guamtune.tuning.evaluate.make_evaluator`` giving this evaluator."""
+    import types
+
+    from tuning_fakes import AnalyticEvaluator as Importable
+
+    def make_evaluator(bounds, scenarios):
+        assert [s.name for s in scenarios] == list(bounds.scenario_names)
+        return Importable.for_bounds(bounds, sleep_s=float(os.environ.get("FAKE_SLEEP_S", "0")))
+
+    module = types.ModuleType("guamtune.tuning.evaluate")
+    module.make_evaluator = make_evaluator
+    sys.modules[module.__name__] = module
+    sys.argv = ["guamtune", *argv]
+    from guamtune.cli.main import main as guamtune
+
+    guamtune()
+
+
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    cli(sys.argv[2:]) if sys.argv[1:2] == ["guamtune"] else main(sys.argv[1:])

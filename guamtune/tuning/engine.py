@@ -9,6 +9,10 @@ searches beside it, or interruptions.
 Resuming re-runs the searches from their seeds: a candidate whose (search, generation, index) is in the
 history, with the same parameters (hash), takes its recorded result instead of being flown again; only the
 missing ones are evaluated.  Since the algorithm is deterministic, it asks for the same candidates.
+
+A search stopped by Ctrl-C (or SIGTERM, which the command line turns into one) or by the infrastructure
+(``InfrastructureError``: workers that keep dying, no Dask worker within the timeout) leaves ``summary.json``
+in state ``interrupted``; one that cannot go on (``TuningError``) in state ``failed``.
 """
 
 from __future__ import annotations
@@ -31,8 +35,9 @@ from pymoo.core.population import Population
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import TuningBounds
-from guamtune.tuning.evaluation import Evaluator, make_backend
-from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, param_hash, read_history_rows, record_from_row
+from guamtune.tuning.evaluation import RETRIES, WORKER_TIMEOUT_S, Evaluator, InfrastructureError, make_backend
+from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, eval_id, param_hash, read_history_rows, \
+    record_from_row
 from guamtune.tuning.problem import IntegerRepair, Score, StartingSampling, TuningProblem, score, score_outcome
 from guamtune.tuning.results import choose, history_frame, hypervolume, nondominated, pareto_front, write_controller, \
     write_pareto
@@ -47,7 +52,11 @@ class TuningError(RuntimeError):
 
 @dataclass(frozen=True)
 class RunOptions:
-    """Where a search writes and how it runs: searches side by side, jobs or a Dask scheduler, resume."""
+    """Where a search writes and how it runs: searches side by side, jobs or a Dask scheduler, resume.
+
+    ``retries``: runs of an evaluation lost to the infrastructure before the search stops;
+    ``worker_timeout_s``: how long a Dask cluster without workers is waited for.
+    """
 
     out_dir: Path
     searches: int = 1
@@ -56,6 +65,8 @@ class RunOptions:
     resume: bool = False
     overwrite: bool = False
     figures: bool = True
+    retries: int = RETRIES
+    worker_timeout_s: float = WORKER_TIMEOUT_S
 
 
 @dataclass(frozen=True)
@@ -89,6 +100,9 @@ class TuningCallback:
 
     def generation_finished(self, stats: GenerationStats) -> None:
         """Every search finished a generation; the history, pareto.csv and summary.json are up to date."""
+
+    def waiting_for_workers(self, timeout_s: float) -> None:
+        """The Dask cluster has no worker: the search waits for one, up to ``timeout_s``."""
 
 
 @dataclass(frozen=True)
@@ -132,7 +146,8 @@ class _Run:
         self.spec = RunSpec.from_bounds(bounds)
         self.objective_names = [o.name for o in bounds.objectives]
         self.variable_names = [v.name for v in bounds.variables]
-        self.backend = make_backend(evaluator, options.jobs, options.scheduler)
+        self.backend = make_backend(evaluator, options.jobs, options.scheduler, options.retries, options.worker_timeout_s,
+                                    on_wait=self._waiting)
         self.started, self.clock = _now(), time.perf_counter()
         self.evaluated = self.replayed = 0
         self.feasible_F: list[list[np.ndarray]] = [[] for _ in range(options.searches)]
@@ -144,6 +159,10 @@ class _Run:
         self.writer: HistoryWriter | None = None
 
     # ------------------------------------------------------------------ evaluation of a batch
+
+    def _waiting(self, timeout_s: float) -> None:
+        for cb in self.callbacks:
+            cb.waiting_for_workers(timeout_s)
 
     def _load_previous(self) -> dict[Key, EvaluationRecord]:
         rows = read_history_rows(self.out / HISTORY_FILE)
@@ -183,16 +202,21 @@ class _Run:
             self.replayed += 1
             self._finished(old, s, replayed=True)
         names = self.bounds.scenario_names
-        for i, outcome in self.backend.run([(p, names) for *_, p in todo]):
-            pos, key, variables, h, _ = todo[i]
-            s = score_outcome(self.bounds, outcome)
-            record = EvaluationRecord(*key, h, variables, s.status, s.error, s.objectives, s.constraints,
-                                      s.feasible, outcome.metrics, outcome.wall_time_s, outcome.worker,
-                                      outcome.aero, _now())
-            self.writer.append(record)
-            scores[pos] = s
-            self.evaluated += 1
-            self._finished(record, s, replayed=False)
+        try:
+            for i, outcome in self.backend.run([(p, names) for *_, p in todo]):
+                pos, key, variables, h, _ = todo[i]
+                s = score_outcome(self.bounds, outcome)
+                record = EvaluationRecord(*key, h, variables, s.status, s.error, s.objectives, s.constraints,
+                                          s.feasible, outcome.metrics, outcome.wall_time_s, outcome.worker,
+                                          outcome.aero, _now())
+                self.writer.append(record)
+                scores[pos] = s
+                self.evaluated += 1
+                self._finished(record, s, replayed=False)
+        except InfrastructureError as exc:
+            if exc.index is None:
+                raise
+            raise InfrastructureError(f"evaluation {eval_id(todo[exc.index][1])}: {exc}") from None
         return scores  # type: ignore[return-value]
 
     # ------------------------------------------------------------------ the search
@@ -208,6 +232,12 @@ class _Run:
                 try:
                     self._generations()
                     return self._finish()
+                except (KeyboardInterrupt, InfrastructureError) as exc:
+                    write_json_atomic(self.out / SUMMARY_FILE, self._summary("interrupted", reason=_reason(exc)))
+                    raise
+                except TuningError as exc:
+                    write_json_atomic(self.out / SUMMARY_FILE, self._summary("failed", reason=str(exc)))
+                    raise
                 finally:
                     self.writer.close()
             finally:
@@ -267,7 +297,7 @@ class _Run:
         df = history_frame(self.out, self.spec)
         return df[(df["search"] < self.options.searches) & (df["generation"] <= last_generation)]
 
-    def _summary(self, state: str, chosen: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    def _summary(self, state: str, chosen: Mapping[str, Any] | None = None, reason: str = "") -> dict[str, Any]:
         b, o = self.bounds, self.options
         old = {}
         if (self.out / SUMMARY_FILE).is_file():
@@ -278,7 +308,7 @@ class _Run:
         sessions = [s for s in old.get("sessions", []) if s.get("started") != self.started]
         sessions.append({"started": self.started, "updated": _now(), "state": state, "backend": self.backend.description,
                          "evaluated": self.evaluated, "replayed": self.replayed,
-                         "wall_time_s": time.perf_counter() - self.clock})
+                         "wall_time_s": time.perf_counter() - self.clock, "reason": reason})
         return {
             "name": b.name,
             "state": state,
@@ -295,7 +325,7 @@ class _Run:
             "hypervolume_reference": b.hypervolume_reference,
             "evaluations": {"finished": sum(s.evaluated + s.replayed for s in self.stats),
                             "evaluated_this_session": self.evaluated, "replayed": self.replayed,
-                            "failed": self.failed_total},
+                            "failed": self.failed_total, "lost_to_infrastructure": self.backend.lost},
             "per_generation": [s.as_dict() for s in self.stats],
             "chosen": dict(chosen or {}),
             "sessions": sessions,
@@ -331,12 +361,17 @@ class _Run:
                             time.perf_counter() - self.clock, tuple(sorted(self.aero)), self.backend.description)
 
 
+def _reason(exc: BaseException) -> str:
+    return str(exc) if isinstance(exc, InfrastructureError) else "interrupted (Ctrl-C or SIGTERM)"
+
+
 def optimize(bounds: TuningBounds, evaluator: Evaluator, options: RunOptions,
              callbacks: Sequence[TuningCallback] = ()) -> TuningResult:
     """Run (or resume) the search of ``bounds`` with ``evaluator``; every output goes to ``options.out_dir``.
 
     Raises ``GuamtuneInputError`` for bad input (an existing directory without resume/overwrite, a resume
-    whose inputs changed, an unreachable scheduler) and ``TuningError`` when the search cannot go on.
+    whose inputs changed, an unreachable scheduler), ``TuningError`` when the search cannot go on, and
+    ``InfrastructureError`` when its evaluations cannot run (resumable).
     """
     if options.searches < 1:
         raise GuamtuneInputError(f"--searches must be at least 1, got {options.searches}.")

@@ -9,18 +9,25 @@ to fly; ``result`` is a mapping::
      "error": "text, when not ok",
      "aero": "the aero model flown (optional)"}
 
-An evaluator that raises, returns something else, or whose worker dies gives an ``error`` outcome: the
-candidate is infeasible and the search goes on.  Backends yield outcomes as they finish, tagged with their
-task's index, so that the caller records each at once and orders them by index, not by completion.
+An evaluator that raises or returns something else gives an ``error`` outcome: the candidate is infeasible
+and the search goes on.  A failure of the infrastructure instead (a worker process killed, a Dask task lost
+with its worker, cancelled, or cut off from the scheduler) says nothing of the candidate: the backend runs it
+again, up to ``retries`` times, and then raises ``InfrastructureError`` (the search stops, resumable).  A Dask
+cluster left without workers is waited for, up to ``worker_timeout_s``.  Backends yield outcomes as they
+finish, tagged with their task's index, so that the caller records each at once and orders them by index,
+not by completion.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+import queue
 import socket
+import threading
 import time
 import uuid
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator, Mapping, Protocol, Sequence
 
@@ -28,6 +35,19 @@ from guamtune.errors import GuamtuneInputError
 
 STATUSES = ("ok", "diverged", "error")
 Evaluator = Callable[[Mapping[str, Any], Sequence[str]], Mapping[str, Any]]
+RETRIES = 3
+WORKER_TIMEOUT_S = 300.0
+
+
+class InfrastructureError(RuntimeError):
+    """Evaluations cannot run (workers keep dying, no Dask worker came back in time): the search stops, resumable.
+
+    ``index`` is the task that ran out of retries (None when the cluster is gone).
+    """
+
+    def __init__(self, message: str, index: int | None = None) -> None:
+        super().__init__(message)
+        self.index = index
 
 
 @dataclass(frozen=True)
@@ -127,9 +147,13 @@ Task = tuple[Mapping[str, Any], Sequence[str]]
 
 
 class Backend(Protocol):
-    """Where evaluations run: ``run`` yields ``(task index, outcome)`` as each finishes."""
+    """Where evaluations run: ``run`` yields ``(task index, outcome)`` as each finishes.
+
+    ``lost`` counts the evaluations lost to the infrastructure (and run again) so far.
+    """
 
     description: str
+    lost: int
 
     def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]: ...
 
@@ -140,6 +164,7 @@ class SerialBackend:
     """In this process, one after the other (``--jobs 1``)."""
 
     description = "serial"
+    lost = 0
 
     def __init__(self, evaluator: Evaluator) -> None:
         self.evaluator = evaluator
@@ -152,85 +177,165 @@ class SerialBackend:
         pass
 
 
+def _exit_with_parent(interval_s: float = 0.5) -> None:
+    """Make this (local worker) process exit soon after the process that started it dies, even by SIGKILL."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(interval_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="guamtune-exit-with-parent", daemon=True).start()
+
+
+_WATCHING_PID: int | None = None
+
+
+def run_local_task(shipped: ShippedEvaluator, index: int, params: Mapping[str, Any],
+                   scenario_names: Sequence[str]) -> tuple[int, Outcome]:
+    """``run_task`` in a process of this machine's pool, which it makes exit with the search's process."""
+    global _WATCHING_PID
+    if _WATCHING_PID != os.getpid():
+        _WATCHING_PID = os.getpid()
+        _exit_with_parent()
+    return run_task(shipped, index, params, scenario_names)
+
+
+def _retry_or_raise(attempts: dict[int, int], index: int, retries: int, what: str) -> None:
+    """Count a failure of the infrastructure on task ``index``; ``InfrastructureError`` past ``retries``."""
+    attempts[index] = attempts.get(index, 0) + 1
+    if attempts[index] > retries:
+        raise InfrastructureError(f"{what}, {attempts[index]} times (--retries {retries})", index)
+
+
 class JoblibBackend:
     """joblib's loky process pool on this machine (``--jobs N``).
 
-    A worker process that dies breaks the whole batch: the candidates not yet finished then run one per call,
-    so that the one that kills its worker is recorded as an error and the others are evaluated.
+    A worker process that dies breaks the whole batch, and who killed it is unknown: the candidates not yet
+    finished then run one per call, and one whose worker dies under it alone is run again, ``retries`` times.
     """
 
-    def __init__(self, evaluator: Evaluator, jobs: int) -> None:
+    def __init__(self, evaluator: Evaluator, jobs: int, retries: int = RETRIES) -> None:
         self.shipped = ShippedEvaluator(evaluator)
-        self.jobs = jobs
+        self.jobs, self.retries, self.lost = jobs, retries, 0
         self.description = f"joblib (loky), {jobs} processes"
 
     def _parallel(self, indexed: Sequence[tuple[int, Task]]) -> Iterator[tuple[int, Outcome]]:
         from joblib import Parallel, delayed
 
         parallel = Parallel(n_jobs=self.jobs, backend="loky", return_as="generator_unordered")
-        return parallel(delayed(run_task)(self.shipped, i, p, n) for i, (p, n) in indexed)
+        return parallel(delayed(run_local_task)(self.shipped, i, p, n) for i, (p, n) in indexed)
 
     def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]:
-        from joblib.externals.loky.process_executor import TerminatedWorkerError
-
         pending = dict(enumerate(tasks))
         try:
             for i, outcome in self._parallel(list(pending.items())):
                 del pending[i]
                 yield i, outcome
-        except TerminatedWorkerError:
+        except BrokenProcessPool:
+            self.lost += 1
+            attempts: dict[int, int] = {}
             for i, task in list(pending.items()):
-                try:
-                    for j, outcome in self._parallel([(i, task)]):
-                        yield j, outcome
-                except TerminatedWorkerError as exc:
-                    yield i, Outcome("error", f"the worker process died evaluating this candidate ({type(exc).__name__})")
+                while True:
+                    try:
+                        yield from self._parallel([(i, task)])
+                        break
+                    except BrokenProcessPool as exc:
+                        self.lost += 1
+                        _retry_or_raise(attempts, i, self.retries,
+                                        f"the worker process died evaluating it alone ({type(exc).__name__})")
 
     def close(self) -> None:
         pass
 
 
 class DaskBackend:
-    """A Dask cluster (``--scheduler tcp://HOST:PORT``): the evaluator is scattered once to every worker."""
+    """A Dask cluster (``--scheduler tcp://HOST:PORT``).
 
-    def __init__(self, evaluator: Evaluator, address: str, timeout_s: float = 30.0) -> None:
+    The evaluator goes with every task (it is small, and a scattered copy would be lost with the last worker
+    that holds it, cancelling every task).  A task that fails is one the infrastructure lost (``run_task``
+    never raises): it is submitted again, ``retries`` times.  While the cluster has no worker the search
+    waits, ``on_wait(timeout_s)`` told once per wait, and stops after ``worker_timeout_s`` without one.
+    """
+
+    POLL_S = 0.5
+
+    def __init__(self, evaluator: Evaluator, address: str, timeout_s: float = 30.0, retries: int = RETRIES,
+                 worker_timeout_s: float = WORKER_TIMEOUT_S, on_wait: Callable[[float], None] | None = None) -> None:
         from distributed import Client
 
         try:
             self.client = Client(address, timeout=timeout_s)
         except (OSError, TimeoutError, ValueError) as exc:
             raise GuamtuneInputError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc}).") from None
-        self.shipped = self.client.scatter(ShippedEvaluator(evaluator), broadcast=True)
-        n = len(self.client.scheduler_info().get("workers", {}))
-        self.description = f"dask at {address}, {n} workers"
+        self.shipped = ShippedEvaluator(evaluator)
+        self.retries, self.worker_timeout_s, self.on_wait, self.lost = retries, worker_timeout_s, on_wait, 0
+        self.description = f"dask at {address}, {self._workers()} workers"
+
+    def _workers(self) -> int:
+        """The number of workers the scheduler has (0 when it cannot be asked)."""
+        try:
+            return len(self.client.nthreads())
+        except (OSError, TimeoutError):
+            return 0
+
+    def _submit(self, i: int, task: Task, finished: "queue.Queue[Any]"):
+        params, names = task
+        future = self.client.submit(run_task, self.shipped, i, params, names, pure=False)
+        future.add_done_callback(finished.put)  # finished, failed or cancelled
+        return future
 
     def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]:
-        from distributed import as_completed
-
-        futures = self.client.map(run_task, [self.shipped] * len(tasks), range(len(tasks)),
-                                  [p for p, _ in tasks], [n for _, n in tasks], pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
+        finished: queue.Queue[Any] = queue.Queue()
+        pending = {f.key: (f, i) for i, task in enumerate(tasks) for f in [self._submit(i, task, finished)]}
+        attempts: dict[int, int] = {}
+        waiting_since: float | None = None
         try:
-            for future in as_completed(futures):
+            while pending:
                 try:
-                    done = future.result()
-                except Exception as exc:  # a worker died (KilledWorker) or the task was lost
-                    done = index[future.key], Outcome("error", _one_line(f"the Dask task failed: "
-                                                                         f"{type(exc).__name__}: {exc}")[:500])
-                yield done
+                    future = finished.get(timeout=self.POLL_S)
+                except queue.Empty:
+                    future = None
+                if future is not None:
+                    waiting_since = None
+                    i = pending.pop(future.key)[1]
+                    try:
+                        done = future.result()
+                    except Exception as exc:  # lost with its worker, cancelled, or cut off: run it again
+                        self.lost += 1
+                        _retry_or_raise(attempts, i, self.retries, _one_line(
+                            f"the Dask task was lost: {type(exc).__name__}: {exc}")[:300])
+                        again = self._submit(i, tasks[i], finished)
+                        pending[again.key] = again, i
+                        continue
+                    yield done
+                elif self._workers():
+                    waiting_since = None
+                elif waiting_since is None:
+                    waiting_since = time.monotonic()
+                    if self.on_wait is not None:
+                        self.on_wait(self.worker_timeout_s)
+                elif time.monotonic() - waiting_since > self.worker_timeout_s:
+                    raise InfrastructureError(f"the Dask cluster had no worker for {self.worker_timeout_s:g} s")
         finally:
-            self.client.cancel([f for f in futures if not f.done()])
+            self.client.cancel([f for f, _ in pending.values()])
 
     def close(self) -> None:
         self.client.close()
 
 
-def make_backend(evaluator: Evaluator, jobs: int = 1, scheduler: str | None = None) -> Backend:
+def make_backend(evaluator: Evaluator, jobs: int = 1, scheduler: str | None = None, retries: int = RETRIES,
+                 worker_timeout_s: float = WORKER_TIMEOUT_S, on_wait: Callable[[float], None] | None = None) -> Backend:
     """The backend of ``--jobs`` / ``--scheduler`` (a scheduler wins; one job runs in this process)."""
     if jobs < 1:
         raise GuamtuneInputError(f"--jobs must be at least 1, got {jobs}.")
+    if retries < 0:
+        raise GuamtuneInputError(f"--retries must be at least 0, got {retries}.")
+    if not worker_timeout_s > 0:
+        raise GuamtuneInputError(f"--worker-timeout must be above 0 s, got {worker_timeout_s:g}.")
     if scheduler:
-        return DaskBackend(evaluator, scheduler)
+        return DaskBackend(evaluator, scheduler, retries=retries, worker_timeout_s=worker_timeout_s, on_wait=on_wait)
     if jobs == 1:
         return SerialBackend(evaluator)
-    return JoblibBackend(evaluator, jobs)
+    return JoblibBackend(evaluator, jobs, retries)

@@ -5,6 +5,10 @@ finished_at, param_hash``, then ``param.<variable>``, ``obj.<objective>`` (blank
 ``con.<constraint>`` (G, feasible when <= 0) and ``metrics`` (JSON: scenario -> metric -> value).  A row is
 one physical line (error text is made single-line), so a row torn by a killed process is the last line
 without its newline: readers ignore it and a resumed search cuts it off before appending.
+
+A failure of the infrastructure is no result and is not recorded; rows that earlier versions recorded for one
+(``INFRASTRUCTURE_ERRORS``: a lost Dask task, a dead worker process) are left out by the readers, so that a
+resumed search evaluates those candidates again.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ from typing import Any, Mapping, Sequence
 from guamtune.errors import GuamtuneInputError
 
 Key = tuple[int, int, int]
+#: How the error text begins of a row that earlier versions recorded for a failure of the infrastructure.
+INFRASTRUCTURE_ERRORS = ("the Dask task failed: ", "the worker process died evaluating this candidate")
 FIXED_COLUMNS = ("eval_id", "search", "generation", "index", "status", "feasible", "error", "wall_time_s", "worker",
                  "aero", "finished_at", "param_hash")
 
@@ -127,13 +133,14 @@ def _cut_torn_tail(path: Path) -> None:
 
 
 def read_history_rows(path: Path) -> list[dict[str, str]]:
-    """The complete rows of a history file as text (a torn last line left out); [] when there is none."""
+    """The results in a history file as text (a torn last line and infrastructure failures left out); [] if none."""
     if not path.exists():
         return []
     text = path.read_text(encoding="utf-8")
     if not text.endswith("\n"):
         text = text[: text.rfind("\n") + 1]
-    return list(csv.DictReader(io.StringIO(text)))
+    return [row for row in csv.DictReader(io.StringIO(text))
+            if not (row["status"] == "error" and row["error"].startswith(INFRASTRUCTURE_ERRORS))]
 
 
 def _floats(row: Mapping[str, str], columns: Sequence[str]) -> tuple[float, ...] | None:

@@ -3,7 +3,7 @@
 The problem knows nothing of the algorithm.  Its decision vector is in search coordinates (``log10`` of the
 value for a log-scaled variable); ``IntegerRepair`` keeps integer variables on whole values, so that a vector
 and the parameters it decodes to are one and the same candidate.  A candidate that failed (diverged, raised,
-lost its worker, or gave a non-finite objective) is infeasible: every objective ``FAIL_F``, every constraint
+or gave a non-finite objective) is infeasible: every objective ``FAIL_F``, every constraint
 ``FAIL_G``; pymoo's constraint domination ranks it below every run that finished.
 """
 

@@ -1,0 +1,216 @@
+"""Failures of the infrastructure are not the candidates': Dask workers killed mid-search and brought back, a
+cluster left without workers past the timeout, SIGTERM, and histories of earlier versions that recorded such
+failures as infeasible candidates."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pandas as pd
+import psutil
+import pytest
+from distributed import Client, LocalCluster
+
+from guamtune.tuning import RunOptions, RunSpec, TuningCallback, history_frame, load_bounds, optimize
+from tuning_fakes import HOVER, AnalyticEvaluator, write_bounds
+
+TESTS = Path(__file__).parent
+FAKES = TESTS / "tuning_fakes.py"
+DASK = Path(sys.executable).with_name("dask")
+ROOT = TESTS.parent
+FRONT_COLUMNS = ["eval_id", "param_hash", "obj.tracking", "obj.effort"]
+TOTAL = 8 * 4  # the fake bounds' population x generations
+
+
+def start_worker(address: str) -> subprocess.Popen:
+    """A one-thread Dask worker process on loopback without a nanny (killed, it stays dead); tests/ on its path."""
+    return subprocess.Popen([str(DASK), "worker", address, "--no-nanny", "--nthreads", "1", "--no-dashboard",
+                             "--host", "127.0.0.1"], env={**os.environ, "PYTHONPATH": str(TESTS)},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def wait_for_workers(address: str, n: int) -> None:
+    with Client(address, timeout=30) as client:
+        client.wait_for_workers(n, timeout=60)
+
+
+def rows(history: Path) -> int:
+    return history.read_text().count("\n") - 1 if history.exists() else 0
+
+
+def wait_for_rows(history: Path, n: int, proc: subprocess.Popen | None = None) -> None:
+    deadline = time.monotonic() + 60.0
+    while rows(history) < n:
+        assert proc is None or proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline, "the search did not get going"
+        time.sleep(0.02)
+
+
+@pytest.fixture
+def scheduler():
+    """A Dask scheduler on loopback (in this process, no workers) whose tasks fail at their worker's first death."""
+    with LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None,
+                      scheduler_kwargs={"allowed_failures": 0}) as cluster:
+        yield cluster.scheduler_address
+
+
+def test_dask_workers_all_killed_mid_search_then_one_back(tmp_path, scheduler):
+    bounds = load_bounds(write_bounds(tmp_path))
+    evaluator = AnalyticEvaluator.for_bounds(bounds, sleep_s=0.15)
+    workers = [start_worker(scheduler) for _ in range(2)]
+    wait_for_workers(scheduler, 2)
+    waits = []
+
+    class Waits(TuningCallback):
+        def waiting_for_workers(self, timeout_s):
+            waits.append((time.monotonic(), timeout_s))
+
+    out, history = tmp_path / "run", tmp_path / "run" / "history.csv"
+    with ThreadPoolExecutor(1) as pool:
+        search = pool.submit(optimize, bounds, evaluator, RunOptions(out, scheduler=scheduler, worker_timeout_s=60.0,
+                                                                     figures=False), [Waits()])
+        wait_for_rows(history, 10)
+        for w in workers:
+            w.kill()  # SIGKILL, while they evaluate
+        killed = time.monotonic()
+        while not waits and time.monotonic() - killed < 10:
+            time.sleep(0.02)
+        assert waits and waits[0][0] - killed < 5.0 and waits[0][1] == 60.0
+        n = rows(history)
+        time.sleep(1.0)
+        assert not search.done() and rows(history) == n  # waiting, neither finishing nor recording failures
+        back = start_worker(scheduler)
+        try:
+            result = search.result(timeout=60)
+        finally:
+            back.kill()
+    raw = pd.read_csv(history)
+    assert len(raw) == TOTAL and raw["eval_id"].is_unique and (raw["status"] == "ok").all() and result.failed == 0
+    reference = optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "serial", figures=False))
+    pd.testing.assert_frame_equal(result.front[FRONT_COLUMNS], reference.front[FRONT_COLUMNS])
+    summary = json.loads((out / "summary.json").read_text())
+    # the evaluations killed with their workers failed at once on this scheduler, and were run again
+    assert summary["state"] == "finished" and summary["evaluations"]["lost_to_infrastructure"] >= 1
+
+
+def test_cli_no_dask_worker_within_the_timeout_stops_interrupted_then_resumes(tmp_path, scheduler):
+    bounds_path, out = write_bounds(tmp_path), tmp_path / "run"
+    history = out / "history.csv"
+    worker = start_worker(scheduler)
+    wait_for_workers(scheduler, 1)
+    proc = subprocess.Popen([sys.executable, str(FAKES), "guamtune", "optimize", "--bounds", str(bounds_path), "--out",
+                             str(out), "--scheduler", scheduler, "--worker-timeout", "2"],
+                            env={**os.environ, "FAKE_SLEEP_S": "0.1"}, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    wait_for_rows(history, 4, proc)
+    worker.kill()
+    killed = time.monotonic()
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 1, stderr
+    assert 2.0 < time.monotonic() - killed < 15.0
+    assert "no Dask workers: waiting (timeout 2 s)" in stderr
+    assert (f"interrupted: the Dask cluster had no worker for 2 s; the finished evaluations are in {history}; "
+            "continue with --resume.") in stderr and "Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["state"] == "interrupted" and "no worker for 2 s" in summary["sessions"][-1]["reason"]
+    raw = pd.read_csv(history)
+    assert 4 <= len(raw) < TOTAL and (raw["status"] == "ok").all()
+
+    bounds = load_bounds(bounds_path)
+    back = start_worker(scheduler)
+    try:
+        resumed = optimize(bounds, AnalyticEvaluator.for_bounds(bounds),
+                           RunOptions(out, scheduler=scheduler, resume=True, figures=False))
+    finally:
+        back.kill()
+    assert (resumed.replayed, resumed.evaluated) == (len(raw), TOTAL - len(raw))
+    raw = pd.read_csv(history)
+    assert len(raw) == TOTAL and raw["eval_id"].is_unique and (raw["status"] == "ok").all()
+    assert json.loads((out / "summary.json").read_text())["state"] == "finished"
+
+
+def test_flight_evaluator_on_a_local_cluster_whose_worker_is_killed_mid_flight(tmp_path, guam_data_dir):
+    from guamtune.tuning.evaluate import make_evaluator
+
+    text = (ROOT / "configs" / "bounds" / "quick.yaml").read_text()
+    for old, new in (("../scenarios/hover_to_60.yaml", str(HOVER)), ("population: 16", "population: 4"),
+                     ("generations: 10", "generations: 1")):
+        assert old in text
+        text = text.replace(old, new)
+    bounds = load_bounds(write_bounds(tmp_path, text, "quick.yaml"))
+    evaluator = make_evaluator(bounds)
+    evaluator.prepare()  # the LPV model cached before the worker starts
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client, ThreadPoolExecutor(1) as pool:
+        search = pool.submit(optimize, bounds, evaluator, RunOptions(tmp_path / "run", scheduler=cluster.scheduler_address,
+                                                                     figures=False))
+        deadline = time.monotonic() + 60.0
+        while not any(client.processing().values()):
+            assert time.monotonic() < deadline and not search.done()
+            time.sleep(0.05)
+        time.sleep(0.5)
+        (pid,) = client.run(os.getpid).values()
+        os.kill(pid, signal.SIGKILL)  # mid-flight (the first takes seconds); the nanny starts another worker
+        result = search.result(timeout=120)
+    h = history_frame(tmp_path / "run", RunSpec.from_bounds(bounds))
+    assert len(h) == 4 and (h["status"] == "ok").all() and result.failed == 0
+    assert not h["worker"].str.endswith(f":{pid}").any() and result.aero == ("polynomial",)
+
+
+def test_resume_runs_again_what_earlier_versions_recorded_as_infrastructure_failures(tmp_path):
+    bounds = load_bounds(write_bounds(tmp_path))
+    evaluator = AnalyticEvaluator.for_bounds(bounds)
+    out = tmp_path / "run"
+    first = optimize(bounds, evaluator, RunOptions(out, figures=False))
+    history = out / "history.csv"
+    with history.open(newline="") as f:
+        reader = csv.DictReader(f)
+        columns, table = reader.fieldnames, list(reader)
+    old_errors = {  # as guamtune recorded them before
+        "s0-g001-i002": "the Dask task failed: FutureCancelledError: run_task-5e04-6 cancelled for reason: already "
+                        "forgotten",
+        "s0-g001-i005": "the Dask task failed: KilledWorker: Attempted to run task 'run_task-5e04-1' on 4 different "
+                        "workers",
+        "s0-g002-i000": "the worker process died evaluating this candidate (TerminatedWorkerError)",
+    }
+    for row in table:
+        if row["eval_id"] in old_errors:
+            row.update({c: "" for c in columns if c.startswith(("obj.", "con."))},
+                       status="error", feasible="False", error=old_errors[row["eval_id"]])
+    with history.open("w", newline="") as f:
+        writer = csv.DictWriter(f, columns, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(table)
+
+    resumed = optimize(bounds, evaluator, RunOptions(out, resume=True, figures=False))
+    assert (resumed.evaluated, resumed.replayed, resumed.failed) == (3, TOTAL - 3, 0)
+    h = history_frame(out, RunSpec.from_bounds(bounds))
+    assert len(h) == TOTAL and (h["status"] == "ok").all()
+    pd.testing.assert_frame_equal(resumed.front[FRONT_COLUMNS], first.front[FRONT_COLUMNS])
+
+
+def test_sigterm_stops_the_search_as_ctrl_c_does_and_its_workers_with_it(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, str(FAKES), "guamtune", "optimize", "--bounds", str(write_bounds(tmp_path)),
+                             "--out", str(out), "--jobs", "2"], env={**os.environ, "FAKE_SLEEP_S": "0.3"},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_rows(out / "history.csv", 3, proc)
+    children = psutil.Process(proc.pid).children(recursive=True)
+    assert len(children) >= 2  # the loky workers
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert (f"interrupted: the finished evaluations are in {out / 'history.csv'}; continue with --resume."
+            in stderr) and "Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["state"] == "interrupted" and summary["sessions"][-1]["state"] == "interrupted"
+    _, alive = psutil.wait_procs(children, timeout=5.0)
+    assert not alive, [p.cmdline() for p in alive]
