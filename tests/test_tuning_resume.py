@@ -1,5 +1,5 @@
-"""A search killed with SIGKILL mid-generation resumes without repeating or losing an evaluation; a Dask
-cluster on loopback runs a search end to end."""
+"""A search killed with SIGKILL mid-generation resumes without repeating or losing an evaluation, and its
+worker processes do not outlive it; a Dask cluster on loopback runs a search end to end."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import psutil
 import pytest
 
 from guamtune.tuning import RunOptions, RunSpec, history_frame, load_bounds, optimize
@@ -39,8 +40,12 @@ def test_kill_9_mid_generation_then_resume(tmp_path):
         assert proc.poll() is None, proc.stderr.read().decode()
         assert time.monotonic() < deadline, "the search did not get going"
         time.sleep(0.01)
-    os.killpg(proc.pid, signal.SIGKILL)  # the search and its workers, as a crashed node would lose them
+    workers = psutil.Process(proc.pid).children(recursive=True)
+    assert len(workers) >= 2
+    os.kill(proc.pid, signal.SIGKILL)  # the search's process only: its workers must not outlive it
     proc.wait(timeout=10)
+    _, alive = psutil.wait_procs(workers, timeout=5.0)
+    assert not alive, [w.cmdline() for w in alive]
     proc.stderr.close()
     before = history.read_text()
     n_before = _rows(history)
