@@ -23,10 +23,16 @@ def _make_evaluator(bounds):
     evaluator = make_evaluator(bounds, tuple(load_scenario(s.path) for s in bounds.scenarios))
     prepare = getattr(evaluator, "prepare", None)
     if callable(prepare):
-        with progress_bar("vehicle and LPV model") as bar:
-            bar.add_task("loading (the LPV model is built and cached the first time)", total=None, note="")
+        err = console(stderr=True)
+        loading = "loading (the LPV model is built and cached the first time)"
+        if err.is_terminal:
+            with progress_bar("vehicle and LPV model") as bar:
+                bar.add_task(loading, total=None, note="")
+                aero = prepare()
+        else:
+            err.print(f"vehicle and LPV model: {loading}")
             aero = prepare()
-        console(stderr=True).print("vehicle: " + ", ".join(f"aero model '{a}' on {n}" for n, a in aero.items()))
+        err.print("vehicle: " + ", ".join(f"aero model '{a}' on {n}" for n, a in aero.items()))
     return evaluator
 
 

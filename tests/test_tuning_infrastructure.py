@@ -214,3 +214,14 @@ def test_sigterm_stops_the_search_as_ctrl_c_does_and_its_workers_with_it(tmp_pat
     assert summary["state"] == "interrupted" and summary["sessions"][-1]["state"] == "interrupted"
     _, alive = psutil.wait_procs(children, timeout=5.0)
     assert not alive, [p.cmdline() for p in alive]
+
+
+@pytest.mark.parametrize("option, expected", [({"retries": -1}, "--retries must be at least 0, got -1"),
+                                              ({"worker_timeout_s": 0.0}, "--worker-timeout must be above 0 s, got 0")])
+def test_bad_retry_options_are_bad_input(tmp_path, option, expected):
+    from guamtune.errors import GuamtuneInputError
+
+    bounds = load_bounds(write_bounds(tmp_path))
+    with pytest.raises(GuamtuneInputError, match=expected):
+        optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", **option))
+    assert not (tmp_path / "run").exists()
