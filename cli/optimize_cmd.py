@@ -61,8 +61,9 @@ def optimize_command(
         "--initial", help="Controller YAML (e.g. a search's controllers/knee.yaml) to put in the first generation "
                           "(repeat for several; a resumed search needs the same).")] = None,
     retries: Annotated[int, typer.Option(
-        "--retries", help="Runs again of an evaluation lost to the infrastructure (a dead worker process, a lost "
-                          "Dask task) before the search stops as interrupted; it is never scored as infeasible.")] = 3,
+        "--retries", help="How many times an evaluation lost to the infrastructure (a dead worker process, a lost "
+                          "Dask task) is run again before the search stops as interrupted; such a loss is never "
+                          "scored as infeasible.")] = 3,
     worker_timeout: Annotated[float, typer.Option(
         "--worker-timeout", metavar="SECONDS", help="How long to wait when the Dask cluster has no worker left, "
                                                     "before the search stops as interrupted.")] = 300.0,
