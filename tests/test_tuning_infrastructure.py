@@ -1,6 +1,6 @@
 """Failures of the infrastructure are not the candidates': Dask workers killed mid-search and brought back, a
-cluster left without workers past the timeout, SIGTERM, and histories of earlier versions that recorded such
-failures as infeasible candidates."""
+cluster left without workers past the timeout, a lost scheduler, SIGTERM, and histories of earlier versions
+that recorded such failures as infeasible candidates."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import csv
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -225,3 +226,32 @@ def test_bad_retry_options_are_bad_input(tmp_path, option, expected):
     with pytest.raises(GuamtuneInputError, match=expected):
         optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", **option))
     assert not (tmp_path / "run").exists()
+
+
+def test_a_lost_dask_scheduler_stops_the_evaluations_as_infrastructure(tmp_path):
+    from guamtune.tuning.evaluation import DaskBackend, InfrastructureError
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = start_worker(address)
+    try:
+        wait_for_workers(address, 1)
+        bounds = load_bounds(write_bounds(tmp_path))
+        # timeout_s: also how long the client tries to reconnect to a lost scheduler before it closes
+        backend = DaskBackend(AnalyticEvaluator.for_bounds(bounds, sleep_s=0.2), address, timeout_s=2.0)
+        tasks = [(bounds.decode([1.0, 0.1 + 0.01 * i, 50]), bounds.scenario_names) for i in range(20)]
+        finished = []
+        with pytest.raises(InfrastructureError, match=f"lost the Dask scheduler at {address}"):
+            for i, outcome in backend.run(tasks):
+                finished.append(outcome.status)
+                if len(finished) == 2:
+                    scheduler.kill()
+        assert finished[:2] == ["ok", "ok"] and len(finished) < len(tasks)
+        backend.close()
+    finally:
+        scheduler.kill()
+        worker.kill()

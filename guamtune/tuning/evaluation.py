@@ -255,8 +255,9 @@ class DaskBackend:
 
     The evaluator goes with every task (it is small, and a scattered copy would be lost with the last worker
     that holds it, cancelling every task).  A task that fails is one the infrastructure lost (``run_task``
-    never raises): it is submitted again, ``retries`` times.  While the cluster has no worker the search
-    waits, ``on_wait(timeout_s)`` told once per wait, and stops after ``worker_timeout_s`` without one.
+    never raises): it is submitted again, ``retries`` times.  While the cluster has no worker (or the
+    scheduler is being reconnected to) the search waits, ``on_wait(timeout_s)`` told once per wait, and stops
+    after ``worker_timeout_s`` without one, or when the client gives the scheduler up.
     """
 
     POLL_S = 0.5
@@ -269,16 +270,21 @@ class DaskBackend:
             self.client = Client(address, timeout=timeout_s)
         except (OSError, TimeoutError, ValueError) as exc:
             raise GuamtuneInputError(f"--scheduler {address}: cannot connect to a Dask scheduler there ({exc}).") from None
-        self.shipped = ShippedEvaluator(evaluator)
+        self.shipped, self.address = ShippedEvaluator(evaluator), address
         self.retries, self.worker_timeout_s, self.on_wait, self.lost = retries, worker_timeout_s, on_wait, 0
         self.description = f"dask at {address}, {self._workers()} workers"
 
     def _workers(self) -> int:
-        """The number of workers the scheduler has (0 when it cannot be asked)."""
+        """The number of workers the scheduler has (0 while it cannot be asked)."""
+        if self.client.status != "running":
+            return 0
         try:
             return len(self.client.nthreads())
         except (OSError, TimeoutError):
             return 0
+
+    def _scheduler_lost(self) -> bool:
+        return self.client.status in ("closing", "closed")
 
     def _submit(self, i: int, task: Task, finished: "queue.Queue[Any]"):
         params, names = task
@@ -293,6 +299,8 @@ class DaskBackend:
         waiting_since: float | None = None
         try:
             while pending:
+                if self._scheduler_lost():
+                    raise InfrastructureError(f"lost the Dask scheduler at {self.address}")
                 try:
                     future = finished.get(timeout=self.POLL_S)
                 except queue.Empty:
@@ -318,8 +326,13 @@ class DaskBackend:
                         self.on_wait(self.worker_timeout_s)
                 elif time.monotonic() - waiting_since > self.worker_timeout_s:
                     raise InfrastructureError(f"the Dask cluster had no worker for {self.worker_timeout_s:g} s")
+        except Exception as exc:
+            if not isinstance(exc, InfrastructureError) and self._scheduler_lost():  # e.g. submitting as it closed
+                raise InfrastructureError(f"lost the Dask scheduler at {self.address} ({type(exc).__name__})") from None
+            raise
         finally:
-            self.client.cancel([f for f, _ in pending.values()])
+            if self.client.status == "running":
+                self.client.cancel([f for f, _ in pending.values()])
 
     def close(self) -> None:
         self.client.close()
