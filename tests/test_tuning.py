@@ -33,7 +33,6 @@ from tuning_fakes import BOUNDS, HOVER, AnalyticEvaluator, write_bounds
 
 ROOT = Path(__file__).resolve().parents[1]
 GUAMTUNE = Path(sys.executable).with_name("guamtune")
-FAKES = Path(__file__).with_name("tuning_fakes.py")
 FRONT_COLUMNS = ["eval_id", "param_hash", "obj.tracking", "obj.effort"]
 
 
@@ -448,12 +447,31 @@ def test_three_objectives_give_a_3d_figure(tmp_path):
     assert "best_comfort" in result.controllers
 
 
+#: ``guamtune`` with ``guamtune.tuning.evaluate.make_evaluator`` standing in for the closed-loop evaluator.
+CLI_WITH_ANALYTIC_EVALUATOR = f"""
+import sys, types
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from tuning_fakes import AnalyticEvaluator
+
+def make_evaluator(bounds, scenarios):
+    assert [s.name for s in scenarios] == list(bounds.scenario_names)
+    return AnalyticEvaluator.for_bounds(bounds)
+
+module = types.ModuleType("guamtune.tuning.evaluate")
+module.make_evaluator = make_evaluator
+sys.modules[module.__name__] = module
+sys.argv = ["guamtune"] + sys.argv[1:]
+from guamtune.cli.main import main
+main()
+"""
+
+
 def test_cli_optimize_end_to_end(tmp_path):
     bounds, out = write_bounds(tmp_path), tmp_path / "run"
 
     def cli(*args):
         env = {**os.environ, "COLUMNS": "250"}
-        return subprocess.run([sys.executable, str(FAKES), "guamtune", "optimize", "--bounds", str(bounds),
+        return subprocess.run([sys.executable, "-c", CLI_WITH_ANALYTIC_EVALUATOR, "optimize", "--bounds", str(bounds),
                                "--out", str(out), *args], capture_output=True, text=True, env=env, timeout=120)
 
     res = cli("--jobs", "2", "--generations", "3")
@@ -473,29 +491,3 @@ def test_cli_optimize_end_to_end(tmp_path):
     res = cli("--overwrite", "--population", "1")
     assert res.returncode == 2 and "--population must be at least 2" in res.stderr
 
-
-def test_cli_optimize_on_a_terminal_shows_the_generation_being_flown(tmp_path):
-    import pty
-
-    master, terminal = pty.openpty()
-    env = {k: v for k, v in os.environ.items() if k not in ("TTY_COMPATIBLE", "FORCE_COLOR")}
-    proc = subprocess.Popen([sys.executable, str(FAKES), "guamtune", "optimize", "--bounds", str(write_bounds(tmp_path)),
-                             "--out", str(tmp_path / "run")], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=terminal, env={**env, "FAKE_SLEEP_S": "0.05", "COLUMNS": "200"})
-    os.close(terminal)
-    chunks = []
-    while True:
-        try:
-            chunk = os.read(master, 65536)
-        except OSError:  # EIO: the other end is closed
-            break
-        if not chunk:
-            break
-        chunks.append(chunk)
-    os.close(master)
-    assert proc.wait(timeout=60) == 0
-    text = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", b"".join(chunks).decode(errors="replace"))  # colours, cursor
-    frames = [f.strip() for f in re.split(r"[\r\n]+", text)]
-    flying = [f for f in frames if re.search(r"━ +(9|1[0-5])/32 ", f)]  # the live bar, 9..15 of 32 done
-    assert flying and all(f.startswith("generation 2/4 ") for f in flying), text
-    assert not [f for f in frames if re.match(r"generation \d/4: ", f)]  # no progress lines besides the bar

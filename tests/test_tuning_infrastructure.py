@@ -1,12 +1,13 @@
 """Failures of the infrastructure are not the candidates': Dask workers killed mid-search and brought back, a
 cluster left without workers past the timeout, a lost scheduler, SIGTERM, and histories of earlier versions
-that recorded such failures as infeasible candidates."""
+that recorded such failures as infeasible candidates.  And what a long search shows on a terminal."""
 
 from __future__ import annotations
 
 import csv
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -255,3 +256,30 @@ def test_a_lost_dask_scheduler_stops_the_evaluations_as_infrastructure(tmp_path)
     finally:
         scheduler.kill()
         worker.kill()
+
+
+def test_cli_optimize_on_a_terminal_shows_the_generation_being_flown(tmp_path):
+    import pty
+
+    master, terminal = pty.openpty()
+    env = {k: v for k, v in os.environ.items() if k not in ("TTY_COMPATIBLE", "FORCE_COLOR")}
+    proc = subprocess.Popen([sys.executable, str(FAKES), "guamtune", "optimize", "--bounds", str(write_bounds(tmp_path)),
+                             "--out", str(tmp_path / "run")], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=terminal, env={**env, "FAKE_SLEEP_S": "0.05", "COLUMNS": "200"})
+    os.close(terminal)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(master, 65536)
+        except OSError:  # EIO: the other end is closed
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    os.close(master)
+    assert proc.wait(timeout=60) == 0
+    text = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", b"".join(chunks).decode(errors="replace"))  # colours, cursor
+    frames = [f.strip() for f in re.split(r"[\r\n]+", text)]
+    flying = [f for f in frames if re.search(r"━ +(9|1[0-5])/32 ", f)]  # the live bar, 9..15 of 32 done
+    assert flying and all(f.startswith("generation 2/4 ") for f in flying), text
+    assert not [f for f in frames if re.match(r"generation \d/4: ", f)]  # no progress lines besides the bar

@@ -131,7 +131,7 @@ def cli(argv: Sequence[str]) -> None:
 
     from tuning_fakes import AnalyticEvaluator as Importable
 
-    def make_evaluator(bounds, scenarios):
+    def make_evaluator(bounds, scenarios, **_):
         assert [s.name for s in scenarios] == list(bounds.scenario_names)
         return Importable.for_bounds(bounds, sleep_s=float(os.environ.get("FAKE_SLEEP_S", "0")))
 
