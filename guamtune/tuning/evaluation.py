@@ -286,15 +286,18 @@ class DaskBackend:
     def _scheduler_lost(self) -> bool:
         return self.client.status in ("closing", "closed")
 
-    def _submit(self, i: int, task: Task, finished: "queue.Queue[Any]"):
+    def _submit(self, i: int, task: Task, finished: "queue.Queue[Any]", pending: dict[Any, tuple[Any, int]]) -> None:
+        """Submit task ``i``: into ``pending`` by key, and into ``finished`` when it finishes, fails or is cancelled."""
         params, names = task
         future = self.client.submit(run_task, self.shipped, i, params, names, pure=False)
-        future.add_done_callback(finished.put)  # finished, failed or cancelled
-        return future
+        pending[future.key] = future, i
+        future.add_done_callback(finished.put)
 
     def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]:
         finished: queue.Queue[Any] = queue.Queue()
-        pending = {f.key: (f, i) for i, task in enumerate(tasks) for f in [self._submit(i, task, finished)]}
+        pending: dict[Any, tuple[Any, int]] = {}
+        for i, task in enumerate(tasks):
+            self._submit(i, task, finished, pending)
         attempts: dict[int, int] = {}
         waiting_since: float | None = None
         try:
@@ -314,8 +317,7 @@ class DaskBackend:
                         self.lost += 1
                         _retry_or_raise(attempts, i, self.retries, _one_line(
                             f"the Dask task was lost: {type(exc).__name__}: {exc}")[:300])
-                        again = self._submit(i, tasks[i], finished)
-                        pending[again.key] = again, i
+                        self._submit(i, tasks[i], finished, pending)
                         continue
                     yield done
                 elif self._workers():
