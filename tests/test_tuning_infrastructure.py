@@ -140,6 +140,7 @@ def test_cli_no_dask_worker_within_the_timeout_stops_interrupted_then_resumes(tm
 
 
 def test_flight_evaluator_on_a_local_cluster_whose_worker_is_killed_mid_flight(tmp_path, guam_data_dir):
+    from guamtune.scenario import load_scenario
     from guamtune.tuning.evaluate import make_evaluator
 
     text = (ROOT / "configs" / "bounds" / "quick.yaml").read_text()
@@ -148,7 +149,7 @@ def test_flight_evaluator_on_a_local_cluster_whose_worker_is_killed_mid_flight(t
         assert old in text
         text = text.replace(old, new)
     bounds = load_bounds(write_bounds(tmp_path, text, "quick.yaml"))
-    evaluator = make_evaluator(bounds)
+    evaluator = make_evaluator(bounds, [load_scenario(s.path) for s in bounds.scenarios], guam_data=guam_data_dir)
     evaluator.prepare()  # the LPV model cached before the worker starts
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, protocol="tcp", host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client, ThreadPoolExecutor(1) as pool:
