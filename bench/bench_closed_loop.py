@@ -13,6 +13,7 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"
 
 
 def _timed_flight(scenario, spec, vehicle, lpv) -> dict:
+    from guamtune.control.mpc import MPCController
     from guamtune.simulation import closed_loop
     from guamtune.simulation.plant import Plant
 
@@ -54,14 +55,14 @@ def _timed_flight(scenario, spec, vehicle, lpv) -> dict:
            "simulated_s": m["simulated_time_s"], "plant_s": timers["plant_s"], "controller_s": timers["controller_s"],
            "max_path_deviation_ft": m["max_path_deviation_ft"], "completed": m["completed"]}
     ctrl = timers["controller"]
-    if hasattr(ctrl, "stats"):
-        st = ctrl.stats
+    if isinstance(ctrl, MPCController):
+        st = ctrl.statistics
         out["mpc_model_update_s"] = sum(st.build_time_s)
         out["mpc_solve_s"] = sum(st.solve_time_s)
         out["mpc_other_s"] = timers["controller_s"] - out["mpc_model_update_s"] - out["mpc_solve_s"]
         out["mpc_model_updates"] = st.model_updates
         out["mpc_mean_solve_ms"] = 1e3 * out["mpc_solve_s"] / max(len(st.solve_time_s), 1)
-        out["mpc_mean_iterations"] = st.summary()["mean_iterations"]
+        out["mpc_mean_iterations"] = ctrl.stats()["mean_iterations"]
     return out
 
 

@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from guamtune.cli.controllers_cmd import controllers_command
 from guamtune.cli.guam import guam_app
 from guamtune.cli.evaluate_cmd import evaluate_command
 from guamtune.cli.optimize_cmd import optimize_command, plot_pareto_command
@@ -30,6 +31,7 @@ app.add_typer(guam_app, name="guam")
 app.add_typer(lpv_app, name="lpv")
 app.command("trim")(trim_command)
 app.command("evaluate")(evaluate_command)
+app.command("controllers")(controllers_command)
 app.command("optimize")(optimize_command)
 app.command("plot-pareto")(plot_pareto_command)
 

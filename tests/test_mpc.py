@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from guamtune.control.mpc import N_U, N_X, SOLVERS, CondensedQP, MPCConfig
+from guamtune.control.condensed import N_U, N_X, CondensedQP
+from guamtune.control.mpc import MPCConfig
+from guamtune.control.qp import SOLVERS, QPResult
 from guamtune.trim.linearize import discretize
 
 
@@ -79,8 +81,9 @@ def test_solver_without_active_constraints_matches_the_unconstrained_optimum(kin
     A, l, u = _constraints(qp, m, cfg, u_prev, np.full(N_U, -1e6), np.full(N_U, 1e6), np.zeros(2 * cfg.hp), 1e6)
     s = _solver(cfg, kind=kind)
     s.update_matrices(m["H"], A)
-    x, ok, _, _ = s.solve(q, l, u, None)
-    assert ok
+    res = s.solve(q, l, u, None)
+    assert res.solved
+    x = res.x
     exact = -np.linalg.solve(m["H"], q)
     np.testing.assert_allclose(x[:N_U], exact[:N_U], rtol=1e-3, atol=1e-6 * np.abs(exact).max())
 
@@ -105,9 +108,9 @@ def test_active_constraints_are_never_violated(kind):
     assert np.any((A @ best < l - 1e-9) | (A @ best > u + 1e-9))  # the unconstrained optimum violates them
     s = _solver(cfg, kind=kind)
     s.update_matrices(m["H"], A)
-    x, ok, _, _ = s.solve(q, l, u, None)
-    assert ok
-    ax = A @ x
+    res = s.solve(q, l, u, None)
+    assert res.solved
+    ax = A @ res.x
     tol = 1e-6 * np.maximum(1.0, np.abs(u))
     assert np.all(ax >= l - tol) and np.all(ax <= u + tol)
     assert np.sum(np.isclose(ax, l, rtol=1e-4) | np.isclose(ax, u, rtol=1e-4)) >= 3  # some bounds are active
@@ -129,9 +132,9 @@ def _drifting_sequence(warm: bool, kind: str = "osqp") -> float:
         A, l, u = _constraints(qp, m, cfg, u_prev, lo, hi, qp.attitudes(free), 0.5)
         if k == 0:
             s.update_matrices(m["H"], A)
-        x, ok, it, _ = s.solve(qp.linear_term(m, free, u_prev), l, u, np.r_[plan[N_U:], np.zeros(N_U)])
-        iters.append(it)
-        plan = x
+        res = s.solve(qp.linear_term(m, free, u_prev), l, u, np.r_[plan[N_U:], np.zeros(N_U)])
+        iters.append(res.iterations)
+        plan = res.x
     return float(np.mean(iters[1:]))
 
 
@@ -160,14 +163,15 @@ def test_matrices_updated_in_place_give_the_new_problems_solution(kind):
     reused.update_matrices(*problems[0][:2])
     reused.solve(*problems[0][2:], None)
     reused.update_matrices(*problems[1][:2])
-    x_reused, ok, _, _ = reused.solve(*problems[1][2:], None)
+    reused_res = reused.solve(*problems[1][2:], None)
     fresh = _solver(cfg, kind=kind, eps=1e-7)
     fresh.update_matrices(*problems[1][:2])
-    x_fresh, ok2, _, _ = fresh.solve(*problems[1][2:], None)
+    fresh_res = fresh.solve(*problems[1][2:], None)
     first = _solver(cfg, kind=kind, eps=1e-7)
     first.update_matrices(*problems[0][:2])
-    x_first, _, _, _ = first.solve(*problems[0][2:], None)
-    assert ok and ok2
+    x_first = first.solve(*problems[0][2:], None).x
+    assert reused_res.solved and fresh_res.solved
+    x_reused, x_fresh = reused_res.x, fresh_res.x
     np.testing.assert_allclose(x_reused, x_fresh, atol=1e-4 * np.abs(x_fresh).max())
     assert np.abs(x_first - x_fresh).max() > 1e-2 * np.abs(x_fresh).max()  # the two problems differ
 
@@ -182,7 +186,7 @@ class _FailingSolver:
         self.inner.update_matrices(H, A)
 
     def solve(self, q, lo, hi, warm):
-        return None, False, 0, "forced failure"
+        return QPResult(None, False, 0, "forced failure")
 
 
 @pytest.fixture(scope="module")
@@ -199,6 +203,9 @@ def hover(polynomial_vehicle):
         def sample(self, t):
             return ReferencePoint(np.array([0.0, 0.0, -50.0]), np.zeros(3), 0.0, 0.0)
 
+        def preview(self, t, n):
+            return np.zeros((n, 3)), np.zeros(n), np.zeros(n)
+
     plant = Plant(polynomial_vehicle)
     r = trim(polynomial_vehicle, 0.0, plant=plant)
     x0 = plant.initial_state(position_ned_ft=(0, 0, -50), euler_rad=(r.phi_rad, r.theta_rad, 0.0), effectors13=r.effectors)
@@ -213,7 +220,8 @@ def test_forced_solver_failure_falls_back_to_the_shifted_plan(hover):
     ctrl = MPCController(lpv, MPCConfig(), Hover())
     ctrl.solver = _FailingSolver(ctrl.solver)
     res = simulate(plant, ctrl, x0, 1.0)
-    assert ctrl.stats.fallbacks == len(ctrl.stats.iterations) == 20
+    assert ctrl.statistics.fallbacks == len(ctrl.statistics.iterations) == 20
+    assert ctrl.stats()["fallbacks"] == ctrl.stats()["solves"] == 20
     assert not res.diverged
     # the plan was empty, so the shifted plan holds the first commands: the effectors never move
     np.testing.assert_allclose(res.commands[-1], res.commands[0], atol=1e-12)

@@ -16,7 +16,7 @@ from guamtune.scenario import (
     bezier_trajectory,
     series_trajectory,
 )
-from guamtune.scenario._yaml import FieldError
+from guamtune.io.strict_yaml import FieldError
 from guamtune.scenario.designs import MAX_ACCEL_FT_S2
 
 G = 9.80665 / 0.3048

@@ -85,8 +85,9 @@ def test_bad_controller_file_same_message_from_evaluate_and_initial(tmp_path, mo
 
 
 def test_candidate_parameters_are_checked_as_strictly():
-    from guamtune.control.mpc import mpc_config_from_mapping
+    from guamtune.control.registry import CONTROLLER_KINDS
 
+    mpc_config_from_mapping = CONTROLLER_KINDS["mpc"].config_from_mapping
     with pytest.raises(GuamtuneInputError, match=r"^candidate parameters: key 'kx': must be a finite number, got nan"):
         mpc_config_from_mapping({"kx": float("nan")}, "candidate parameters")
     with pytest.raises(GuamtuneInputError, match=r"key 'w_uu': unknown key"):

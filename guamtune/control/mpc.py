@@ -17,9 +17,9 @@ offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_t
 position error, is this project's extension, 0 by default).  While the lift rotors turn they are
 held at or above the polynomial models' 550 RPM floor, as in trim.
 
-The QP is condensed (130 variables, 230 constraints at the defaults).  Two solvers, both set up once and
-updated in place: DAQP (dense active set, in a persistent workspace; the default, being the faster in
-``bench/``) and OSQP.  Their vectors (and the trim the model deviates from) change every step, their matrices
+The QP is condensed (``guamtune.control.condensed``; 130 variables, 230 constraints at the defaults).  Two
+solvers (``guamtune.control.qp``), both set up once and updated in place: DAQP (dense active set, in a
+persistent workspace; the default, being the faster in ``bench/``) and OSQP.  Their vectors (and the trim the model deviates from) change every step, their matrices
 only when the scheduling parameter has moved by more than ``model_update_fps`` (or by a tenth of that over
 ``model_update_max_steps`` steps) and when a declared fault begins, which spares the factorisations on most
 steps.  Every solve is warm-started: DAQP from the previous active set, OSQP from the previous plan, shifted.
@@ -33,22 +33,22 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 
+from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
 from guamtune.control.limits import effector_bounds
 from guamtune.control.outer_loop import G_FT_S2, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, outer_loop, \
     outer_loop_values
+from guamtune.control.parameters import Parameter, parameter_table, read_parameters
+from guamtune.control.qp import SOLVERS
 from guamtune.control.tracking import lpv_state, turn_reference_states
+from guamtune.io.strict_yaml import Section
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
-from guamtune.scenario._yaml import Document, KeySpec, Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel, _weights, interpolate
 
-N_X, N_U = 8, 13
-THETA, PHI = 3, 7
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
 
 
@@ -84,26 +84,44 @@ class MPCConfig:
 
 WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  # the order of output_weights
 OUTER_GAIN_NAMES = ("kx", "kp", "ki")
+_DEFAULT = MPCConfig()
+_OUTPUT_NAMES = ("forward velocity u", "vertical velocity w", "pitch rate q", "pitch theta", "lateral velocity v",
+                 "roll rate p", "yaw rate r", "bank phi")
+_MAGNITUDE_RATE = {"k_a": "surface magnitude", "k_ra": "surface rate", "k_r": "propulsor magnitude",
+                   "k_rr": "propulsor rate"}
 
 #: Every key of a controller file's ``mpc:`` mapping but ``outer_loop`` (and so every parameter a search may
-#: vary or fix): its type and valid range.
-MPC_PARAMETERS: dict[str, KeySpec] = {
-    "sample_time_s": KeySpec("number", 0.005, 1.0),
-    "hp": KeySpec("integer", 1, 400),
-    "hc": KeySpec("integer", 1, 100),
-    **{name: KeySpec("number", 0.0) for name in WEIGHT_NAMES},
-    **{name: KeySpec("number", 0.0, 1e6) for name in ("k_a", "k_ra", "k_r", "k_rr")},
-    **{name: OUTER_LOOP_PARAMETERS[name] for name in OUTER_GAIN_NAMES},
-    "output_scale": KeySpec("vector", 0.0, lo_open=True, length=N_X),
-    "input_scale": KeySpec("vector", 0.0, lo_open=True, length=N_U),
-    "attitude_limit_deg": KeySpec("number", 1.0, 90.0),
-    "model_update_fps": KeySpec("number", 0.0, 1e3),
-    "model_update_max_steps": KeySpec("integer", 1, 100000),
-    "disturbance_filter": KeySpec("number", 0.0, 0.999),
-    "solver": KeySpec("choice", choices=("daqp", "osqp")),
-    "solver_max_iter": KeySpec("integer", 1, 100000),
-    "solver_eps": KeySpec("number", 1e-9, 1e-1),
-}
+#: vary or fix): its type, valid range, default, unit and meaning.
+MPC_PARAMETERS: dict[str, Parameter] = parameter_table([
+    Parameter("sample_time_s", "number", 0.005, 1.0, default=_DEFAULT.sample_time_s, unit="s",
+              doc="control period (and of the prediction model)"),
+    Parameter("hp", "integer", 1, 400, default=_DEFAULT.hp, unit="steps", doc="prediction horizon"),
+    Parameter("hc", "integer", 1, 100, default=_DEFAULT.hc, unit="steps",
+              doc="control horizon (at most hp; inputs held after it)"),
+    *(Parameter(name, "number", 0.0, default=PAPER_OUTPUT_WEIGHTS[i],
+                doc=f"weight of the {what} error (normalised)")
+      for i, (name, what) in enumerate(zip(WEIGHT_NAMES, _OUTPUT_NAMES))),
+    *(Parameter(name, "number", 0.0, 1e6, default=getattr(_DEFAULT, name), doc=f"weight of the {what} (normalised)")
+      for name, what in _MAGNITUDE_RATE.items()),
+    *(OUTER_LOOP_PARAMETERS[name] for name in OUTER_GAIN_NAMES),
+    Parameter("output_scale", "vector", 0.0, default=_DEFAULT.output_scale,
+              unit="[ft/s, ft/s, rad/s, rad, ft/s, rad/s, rad/s, rad]", lower_open=True, length=N_X,
+              doc="normalisation of u, w, q, theta, v, p, r, phi (the paper's table)"),
+    Parameter("input_scale", "vector", 0.0, default=_DEFAULT.input_scale, unit="[rad/s x 9, rad x 4]",
+              lower_open=True, length=N_U, doc="normalisation of N1..N9, flap, aileron, elevator, rudder (spans)"),
+    Parameter("attitude_limit_deg", "number", 1.0, 90.0, default=_DEFAULT.attitude_limit_deg, unit="deg",
+              doc="bound of |theta| and |phi| over the horizon"),
+    Parameter("model_update_fps", "number", 0.0, 1e3, default=_DEFAULT.model_update_fps, unit="ft/s",
+              doc="move of the scheduling velocity that refreshes the prediction model"),
+    Parameter("model_update_max_steps", "integer", 1, 100000, default=_DEFAULT.model_update_max_steps,
+              unit="steps", doc="age after which a tenth of that move refreshes it"),
+    Parameter("disturbance_filter", "number", 0.0, 0.999, default=_DEFAULT.disturbance_filter,
+              doc="filter constant of the one-step model-error estimate"),
+    Parameter("solver", "choice", default=_DEFAULT.solver, choices=tuple(sorted(SOLVERS)), doc="QP solver"),
+    Parameter("solver_max_iter", "integer", 1, 100000, default=_DEFAULT.solver_max_iter,
+              doc="iteration limit of a solve"),
+    Parameter("solver_eps", "number", 1e-9, 1e-1, default=_DEFAULT.solver_eps, doc="OSQP's tolerance"),
+])
 
 
 def mpc_config_from_section(sec: Section) -> MPCConfig:
@@ -112,10 +130,7 @@ def mpc_config_from_section(sec: Section) -> MPCConfig:
     kw: dict[str, Any] = {}
     weights = list(PAPER_OUTPUT_WEIGHTS)
     outer = outer_loop_values(sec.section("outer_loop"))
-    for name in sec.mapping:
-        if name not in MPC_PARAMETERS:
-            continue
-        value = MPC_PARAMETERS[name].read(sec, name)
+    for name, value in read_parameters(sec, MPC_PARAMETERS).items():
         if name in WEIGHT_NAMES:
             weights[WEIGHT_NAMES.index(name)] = value
         elif name in OUTER_GAIN_NAMES:
@@ -131,11 +146,6 @@ def mpc_config_from_section(sec: Section) -> MPCConfig:
     return MPCConfig(**kw, output_weights=tuple(weights), outer_loop=OuterLoopGains(**outer))
 
 
-def mpc_config_from_mapping(data: Mapping[str, Any], source: str) -> MPCConfig:
-    """``mpc_config_from_section`` of a mapping that is no file (a search's candidate); errors name ``source``."""
-    return mpc_config_from_section(Document.in_memory(dict(data), source).root())
-
-
 @dataclass(frozen=True)
 class EffectorFaultModel:
     """What the controller knows of a fault: output = ``scale`` * command, or stuck (no authority)."""
@@ -146,136 +156,6 @@ class EffectorFaultModel:
     start_time_s: float = 0.0
 
 
-class CondensedQP:
-    """The condensed MPC quadratic program of one prediction model, in the decision variables ``du``."""
-
-    def __init__(self, cfg: MPCConfig):
-        self.cfg = cfg
-        hp, hc = cfg.hp, cfg.hc
-        sy = np.asarray(cfg.output_scale)
-        su = np.asarray(cfg.input_scale)
-        self.qy = np.tile(np.asarray(cfg.output_weights) / sy**2, hp)  # (hp*8,)
-        qu = cfg.input_weights() / su**2
-        qdu = cfg.rate_weights() / su**2
-        # input magnitude over the horizon: u(i) = u_prev + sum_{j <= min(i, hc-1)} du_j
-        counts = np.array([[hp - max(j, l) for l in range(hc)] for j in range(hc)], dtype=float)
-        self.h_u = np.kron(counts, np.diag(qu)) + np.kron(np.eye(hc), np.diag(qdu))
-        # linear term of the input magnitude: block j of T^T Qu (1 x du_prev) is (hp - j) Qu du_prev
-        self.tq = np.kron(np.array([hp - j for j in range(hc)], dtype=float)[:, None], np.diag(qu))  # (hc*13, 13)
-        self.lower_tri = np.kron(np.tril(np.ones((hc, hc))), np.eye(N_U))  # cumulative sums of du
-        self.step = np.array([[i + 1 - j for j in range(hc)] for i in range(hp)])  # block (i, j) uses Psi_{i+1-j}
-        self.attitude_index = np.r_[np.arange(hp) * N_X + THETA, np.arange(hp) * N_X + PHI]
-
-    def model(self, Ad: np.ndarray, Bd: np.ndarray) -> dict[str, np.ndarray]:
-        """Prediction matrices of ``x(i+1) = Ad x(i) + Bd u(i) + d``, i = 0..hp-1."""
-        hp, hc = self.cfg.hp, self.cfg.hc
-        powers = np.empty((hp + 1, N_X, N_X))
-        powers[0] = np.eye(N_X)
-        for i in range(1, hp + 1):
-            powers[i] = Ad @ powers[i - 1]
-        psi = np.zeros((hp + 1, N_X, N_U))  # psi[n] = sum_{t<n} A^t B
-        lam = np.zeros((hp + 1, N_X, N_X))
-        for n in range(1, hp + 1):
-            psi[n] = psi[n - 1] + powers[n - 1] @ Bd
-            lam[n] = lam[n - 1] + powers[n - 1]
-        blocks = psi[np.clip(self.step, 0, None)] * (self.step >= 1)[:, :, None, None]
-        M = blocks.transpose(0, 2, 1, 3).reshape(hp * N_X, hc * N_U)
-        H = M.T @ (self.qy[:, None] * M) + self.h_u
-        return {"Phi": powers[1:].reshape(hp * N_X, N_X), "Psi": psi[1:].reshape(hp * N_X, N_U),
-                "Lam": lam[1:].reshape(hp * N_X, N_X), "M": M, "H": 0.5 * (H + H.T)}
-
-    @staticmethod
-    def free_response(m: dict[str, np.ndarray], dx0: np.ndarray, du_prev: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Predicted state deviations ``x(1..hp)`` with the inputs held at ``du_prev`` (stacked)."""
-        return m["Phi"] @ dx0 + m["Psi"] @ du_prev + m["Lam"] @ d
-
-    def attitude_rows(self, m: dict[str, np.ndarray]) -> np.ndarray:
-        """(2 hp, hc 13) rows of ``M`` predicting theta (first hp) and phi (next hp) over the horizon."""
-        hp = self.cfg.hp
-        return m["M"].reshape(hp, N_X, -1)[:, [THETA, PHI], :].transpose(1, 0, 2).reshape(2 * hp, -1)
-
-    def attitudes(self, stacked: np.ndarray) -> np.ndarray:
-        """theta (first hp) then phi (next hp) of stacked predicted states, in the order of ``attitude_rows``."""
-        return stacked[self.attitude_index]
-
-    def linear_term(self, m: dict[str, np.ndarray], output_error: np.ndarray, du_prev: np.ndarray) -> np.ndarray:
-        """``q`` of ``0.5 du' H du + q' du``: ``output_error`` is the free response minus the reference (stacked)."""
-        return m["M"].T @ (self.qy * output_error) + self.tq @ du_prev
-
-
-class OSQPSolver:
-    """OSQP, set up once with fixed sparsity patterns and updated in place; warm-started."""
-
-    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
-        import osqp
-
-        self.warm = warm_start
-        self.n = n
-        iu = np.triu_indices(n)
-        order = np.lexsort((iu[0], iu[1]))  # CSC: by column, then row
-        self.p_rows, self.p_cols = iu[0][order], iu[1][order]
-        P = sp.csc_matrix((np.ones(self.p_rows.size), (self.p_rows, self.p_cols)), shape=(n, n))
-        rows, cols = np.nonzero(pattern_A)
-        A = sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=pattern_A.shape)
-        A.sort_indices()
-        self.a_rows = A.indices.copy()
-        self.a_cols = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
-        self.m = pattern_A.shape[0]
-        self.prob = osqp.OSQP()
-        self.prob.setup(P, np.zeros(n), A, -np.ones(self.m), np.ones(self.m), verbose=False, warm_starting=warm_start,
-                        polishing=False, max_iter=max_iter, eps_abs=eps, eps_rel=eps, adaptive_rho=True)
-
-    def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
-        self.prob.update(Px=H[self.p_rows, self.p_cols], Ax=A[self.a_rows, self.a_cols])
-
-    def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
-        self.prob.update(q=q, l=lo, u=hi)
-        if self.warm and warm is not None:
-            self.prob.warm_start(x=warm)
-        res = self.prob.solve(raise_error=False)
-        status = res.info.status_val
-        ok = status == 1  # solved
-        return res.x, ok, int(res.info.iter), str(res.info.status)
-
-
-class DAQPSolver:
-    """DAQP (dense active set) in a persistent workspace: matrices set when the model changes, vectors every
-    step; each solve starts from the previous solve's active set.  The faster alternative to OSQP here."""
-
-    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
-        import daqp
-
-        self.model = daqp.Model()
-        self.n, self.max_iter, self.warm = n, max_iter, warm_start
-        self.m = pattern_A.shape[0]
-        self._matrices: tuple[np.ndarray, np.ndarray] | None = None
-        self._set_up = False
-        self._cold = np.zeros(self.m, dtype=np.int32)  # no constraint active
-
-    def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
-        self._matrices = (np.ascontiguousarray(H), np.ascontiguousarray(A))
-        if self._set_up:
-            self.model.update(H=self._matrices[0], A=self._matrices[1])
-
-    def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None):
-        q, lo, hi = np.ascontiguousarray(q), np.ascontiguousarray(lo), np.ascontiguousarray(hi)
-        if not self._set_up:
-            H, A = self._matrices
-            flag = self.model.setup(H, q, A, hi, lo, self._cold.copy())[0]
-            if flag < 0:
-                raise RuntimeError(f"DAQP setup failed with exit flag {flag}")
-            self.model.settings = {"iter_limit": self.max_iter}
-            self._set_up = True
-        else:
-            self.model.update(f=q, bupper=hi, blower=lo, sense=None if self.warm else self._cold.copy())
-        x, _fval, flag, info = self.model.solve()
-        ok = flag == 1
-        return np.asarray(x), ok, int(info.get("iterations", 0)), "solved" if ok else f"daqp exit flag {flag}"
-
-
-SOLVERS = {"osqp": OSQPSolver, "daqp": DAQPSolver}
-
-
 @dataclass
 class MPCStatistics:
     """Per-step solver statistics (lists grow by one entry per control step)."""
@@ -283,7 +163,6 @@ class MPCStatistics:
     iterations: list[int] = field(default_factory=list)
     solve_time_s: list[float] = field(default_factory=list)
     build_time_s: list[float] = field(default_factory=list)
-    status: list[str] = field(default_factory=list)
     model_updates: int = 0
     fallbacks: int = 0
 
@@ -316,7 +195,7 @@ class MPCController:
         pattern[: self.n] = self.qp.lower_tri != 0
         pattern[self.n:] = True  # attitude rows: dense (their zeros stay structural)
         self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps)
-        self.stats = MPCStatistics()
+        self.statistics = MPCStatistics()
         self._model_p = None
         self._model_faults: list[EffectorFaultModel] = []
         self._model_age = 0
@@ -326,7 +205,6 @@ class MPCController:
         self.x_prev: np.ndarray | None = None
         self.d = np.zeros(N_X)
         self.position_integral = np.zeros(3)
-        self.last_command: np.ndarray | None = None
         self._nominal_bounds = {on: effector_bounds(on) for on in (False, True)}
 
     def reset(self, measurement) -> None:
@@ -334,6 +212,10 @@ class MPCController:
         self.plan[:] = 0.0
         self.d[:] = 0.0
         self.x_prev = None
+
+    def stats(self) -> dict[str, float]:
+        """The solver statistics of the flight (``MPCStatistics.summary``)."""
+        return self.statistics.summary()
 
     # -- the model at p, with the faults the controller knows of ---------------------------------------------
     def _interp(self, arr: np.ndarray, u: float, w: float) -> np.ndarray:
@@ -356,8 +238,8 @@ class MPCController:
         self._model_p = (u, w)
         self._model_faults = faults
         self._model_age = 0
-        self.stats.model_updates += 1
-        self.stats.build_time_s.append(time.perf_counter() - t0)
+        self.statistics.model_updates += 1
+        self.statistics.build_time_s.append(time.perf_counter() - t0)
 
     def _bounds(self, rotors_on: bool, faults: list[EffectorFaultModel], u_trim: np.ndarray):
         lo, hi = self._nominal_bounds[rotors_on]
@@ -374,17 +256,13 @@ class MPCController:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
 
         The position and heading corrections of the outer loop are held; the reference's own velocity, heading
-        and heading rate are previewed (when the reference can: ``preview``), else held.  Velocities are taken in
+        and heading rate are previewed (``Reference.preview``).  Velocities are taken in
         the heading frame the reference turns to over the horizon, then to body axes at the trim pitch and the
         coordinated-turn bank (``turn_reference_states``).
         """
         hp = self.cfg.hp
         gains = self.cfg.outer_loop
-        if hasattr(self.reference, "preview"):
-            vel, psi_ref, psi_dot_ref = self.reference.preview(t_s, hp)
-        else:
-            vel = np.tile(ref.velocity_ned_ft_s, (hp, 1))
-            psi_ref, psi_dot_ref = np.full(hp, ref.psi_rad), np.full(hp, ref.psi_dot_rad_s)
+        vel, psi_ref, psi_dot_ref = self.reference.preview(t_s, hp)
         c0, s0 = math.cos(psi), math.sin(psi)
         v_cmd = cmd.velocity_heading_ft_s
         corr_ned = np.array([c0 * v_cmd[0] - s0 * v_cmd[1], s0 * v_cmd[0] + c0 * v_cmd[1], v_cmd[2]])
@@ -448,18 +326,17 @@ class MPCController:
         np.subtract(lim, base_att, out=u_all[n_in:])
         warm = np.concatenate((self.plan[N_U:], np.zeros(N_U)))
         t0 = time.perf_counter()
-        sol, ok, iters, status = self.solver.solve(q, l_all, u_all, warm)
-        self.stats.solve_time_s.append(time.perf_counter() - t0)
-        self.stats.iterations.append(iters)
-        self.stats.status.append(status)
-        if not ok or sol is None or not np.all(np.isfinite(sol)):
-            self.stats.fallbacks += 1
+        res = self.solver.solve(q, l_all, u_all, warm)
+        self.statistics.solve_time_s.append(time.perf_counter() - t0)
+        self.statistics.iterations.append(res.iterations)
+        sol = res.x
+        if not res.solved or sol is None or not np.all(np.isfinite(sol)):
+            self.statistics.fallbacks += 1
             sol = warm
         self.plan = np.asarray(sol, dtype=float)
         u = np.clip(self.u_prev + self.plan[:N_U], lo, hi)
         self.x_prev = x_trim + self._Ad @ dx0 + self._Bd @ (u - u_trim)  # this step's prediction of the next state
         self.u_prev = u
-        self.last_command = u
         return u
 
 

@@ -15,15 +15,20 @@ from typing import Protocol
 
 import numpy as np
 
-from guamtune.scenario._yaml import KeySpec, Section
+from guamtune.control.parameters import Parameter, parameter_table, read_parameters
+from guamtune.io.strict_yaml import Section
 
 G_FT_S2 = 9.80665 / 0.3048
 
 
 class Reference(Protocol):
-    """What a reference trajectory gives the controllers at time ``t_s`` (NED, ft, ft/s, rad)."""
+    """What a reference trajectory gives the controllers (NED, ft, ft/s, rad): its point at time ``t_s``, and the
+    velocity (n, 3), heading (n,) and heading rate (n,) of its next ``n`` samples after ``t_s`` (the MPC's
+    horizon)."""
 
     def sample(self, t_s: float) -> "ReferencePoint": ...
+
+    def preview(self, t_s: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 
 
 @dataclass(frozen=True)
@@ -48,22 +53,30 @@ class OuterLoopGains:
     max_bank_rad: float = math.radians(25.0)
 
 
-#: The outer loop's keys in a controller file (``outer_loop:``; the MPC's ``kx``, ``kp``, ``ki`` also at its top).
-OUTER_LOOP_PARAMETERS = {
-    "kx": KeySpec("number", 0.0),
-    "kp": KeySpec("number", 0.0),
-    "ki": KeySpec("number", 0.0),
-    "max_integral_ft": KeySpec("number", 0.0),
-    "max_horizontal_correction_ft_s": KeySpec("number", 0.0),
-    "max_vertical_correction_ft_s": KeySpec("number", 0.0),
-    "max_heading_rate_rad_s": KeySpec("number", 0.0, math.pi),
-    "max_bank_rad": KeySpec("number", 0.0, math.radians(80.0)),
-}
+_GAINS = OuterLoopGains()
+#: The outer loop's keys in a controller file (``outer_loop:``; the MPC's ``kx``, ``kp``, ``ki`` also at its top),
+#: shared by every controller kind.
+OUTER_LOOP_PARAMETERS = parameter_table([
+    Parameter("kx", "number", 0.0, default=_GAINS.kx, unit="1/s", doc="position error to velocity command"),
+    Parameter("kp", "number", 0.0, default=_GAINS.kp, unit="1/s", doc="heading error to heading-rate command"),
+    Parameter("ki", "number", 0.0, default=_GAINS.ki, unit="1/s^2",
+              doc="integral of the position error to velocity command (0: the paper's proportional loop)"),
+    Parameter("max_integral_ft", "number", 0.0, default=_GAINS.max_integral_ft, unit="ft s",
+              doc="clamp of each axis of the position-error integral"),
+    Parameter("max_horizontal_correction_ft_s", "number", 0.0, default=_GAINS.max_horizontal_correction_ft_s,
+              unit="ft/s", doc="limit of the horizontal velocity correction"),
+    Parameter("max_vertical_correction_ft_s", "number", 0.0, default=_GAINS.max_vertical_correction_ft_s,
+              unit="ft/s", doc="limit of the vertical velocity correction"),
+    Parameter("max_heading_rate_rad_s", "number", 0.0, math.pi, default=_GAINS.max_heading_rate_rad_s,
+              unit="rad/s", doc="limit of the heading-rate command"),
+    Parameter("max_bank_rad", "number", 0.0, math.radians(80.0), default=_GAINS.max_bank_rad, unit="rad",
+              doc="limit of the coordinated-turn bank reference"),
+])
 
 
 def outer_loop_values(sec: Section) -> dict[str, float]:
     """The outer-loop gains a controller file's ``outer_loop:`` mapping gives, checked (unknown keys rejected)."""
-    out = {name: OUTER_LOOP_PARAMETERS[name].read(sec, name) for name in sec.mapping if name in OUTER_LOOP_PARAMETERS}
+    out = read_parameters(sec, OUTER_LOOP_PARAMETERS)
     sec.done(OUTER_LOOP_PARAMETERS)
     return out
 

@@ -19,16 +19,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from guamtune.control.limits import effector_bounds
 from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop, outer_loop_values
+from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
+from guamtune.io.strict_yaml import Section
 from guamtune.scaling import INPUT_SCALE, OUTPUT_SCALE
-from guamtune.scenario._yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel, _weights, interpolate
 
@@ -49,22 +50,30 @@ class RSLQRDesign:
 
     @classmethod
     def from_section(cls, sec: Section) -> "RSLQRDesign":
-        """The design of a controller file's ``rslqr:`` mapping: unknown keys, non-finite or negative values are
-        errors (input weights must be positive: the LQR's R must be invertible)."""
-        kw: dict[str, Any] = {}
-        ts = sec.number("sample_time_s", None, lo=0.005, hi=0.2)
-        if ts is not None:
-            kw["sample_time_s"] = ts
-        lengths = {"integral_weights": 4, "state_weights": 8, "input_weights": 13, "integral_limit": 4}
-        for key, n in lengths.items():
-            value = sec.vector(key, n, None, lo=0.0, lo_open=key == "input_weights")
-            if value is not None:
-                kw[key] = value
+        """The design of a controller file's ``rslqr:`` mapping: every key declared (``RSLQR_PARAMETERS``), every
+        value finite, of its type and within its range."""
+        kw = read_parameters(sec, RSLQR_PARAMETERS)
         outer = outer_loop_values(sec.section("outer_loop"))
         if outer:
             kw["outer_loop"] = OuterLoopGains(**outer)
-        sec.done(["sample_time_s", *lengths, "outer_loop"])
+        sec.done([*RSLQR_PARAMETERS, "outer_loop"])
         return cls(**kw)
+
+
+_DESIGN = RSLQRDesign()
+#: Every key of a controller file's ``rslqr:`` mapping but ``outer_loop``.
+RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
+    Parameter("sample_time_s", "number", 0.005, 0.2, default=_DESIGN.sample_time_s, unit="s",
+              doc="control period (and of the discretised design)"),
+    Parameter("integral_weights", "vector", 0.0, default=_DESIGN.integral_weights, length=4,
+              doc="LQR weights of the Vx, Vz, Vy, psi_dot error integrals (normalised)"),
+    Parameter("state_weights", "vector", 0.0, default=_DESIGN.state_weights, length=8,
+              doc="LQR weights of u, w, q, theta, v, p, r, phi (normalised)"),
+    Parameter("input_weights", "vector", 0.0, default=_DESIGN.input_weights, lower_open=True, length=13,
+              doc="LQR weights of N1..N9, flap, aileron, elevator, rudder (normalised; R must be invertible)"),
+    Parameter("integral_limit", "vector", 0.0, default=_DESIGN.integral_limit, unit="[ft, ft, ft, rad]",
+              length=4, doc="clamp of the error integrals (anti-windup)"),
+])
 
 
 @dataclass(frozen=True)
@@ -103,7 +112,7 @@ class RSLQRController:
         self.sample_time_s = gains.design.sample_time_s
         self.rotor_stop_fps = rotor_stop_fps
         self.xi = np.zeros(4)
-        self.last_command = None
+        self.last_command: np.ndarray | None = None  # for the rotor monitor
         self.effectiveness = np.ones(9)
         self.position_integral = np.zeros(3)
         self._bounds = {on: effector_bounds(on) for on in (False, True)}
@@ -115,6 +124,10 @@ class RSLQRController:
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
         self.effectiveness[:] = 1.0
+
+    def stats(self) -> dict[str, float]:
+        """No solver, no statistics."""
+        return {}
 
     def _monitor_rotors(self, measured: np.ndarray) -> None:
         """Update each rotor's effectiveness from its last command and its measured speed."""
@@ -149,3 +162,16 @@ class RSLQRController:
         self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
         self.last_command = u
         return u
+
+
+_GAINS: dict[Any, RSLQRGains] = {}
+
+
+def rslqr_controller(design: RSLQRDesign, lpv: LPVModel, reference: Reference,
+                     faults: Sequence[Any] = ()) -> RSLQRController:
+    """The RSLQR of ``design`` on ``lpv`` (gains designed once per LPV model and design in a process); like the
+    paper's baseline it is not told of ``faults``."""
+    key = (lpv.key, design)
+    if key not in _GAINS:
+        _GAINS[key] = design_rslqr(lpv, design)
+    return RSLQRController(lpv, _GAINS[key], reference)

@@ -5,10 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from guamtune.control.mpc import MPCConfig, mpc_config_from_section
+from guamtune.control.mpc import MPCConfig
+from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.rslqr import RSLQRDesign
 from guamtune.errors import GuamtuneInputError
-from guamtune.scenario._yaml import Document
+from guamtune.io.strict_yaml import Document
 
 CONTROLLER_ALIASES = {"mpc": "mpc_paper"}  # ``mpc``: the paper's default weights
 
@@ -25,23 +26,24 @@ def shipped_controllers() -> dict[str, Path]:
 class ControllerSpec:
     """A controller by kind and parameters; ``name`` labels it in tables and figures."""
 
-    kind: str  # "rslqr" | "mpc"
+    kind: str  # a key of CONTROLLER_KINDS: "rslqr" | "mpc"
     name: str
     config: RSLQRDesign | MPCConfig
     source: str
 
 
-CONTROLLER_KEYS = ("name", "description", "origin", "rslqr", "mpc")
+CONTROLLER_KEYS = ("name", "description", "origin", *CONTROLLER_KINDS)
 
 
 def controller_from_document(doc: Document, name: str) -> ControllerSpec:
-    """A controller file: exactly one of the keys ``rslqr:`` or ``mpc:``, optionally ``name``, ``description``
-    and ``origin`` (where a search's controller came from), every value checked.  ``guamtune evaluate`` and
-    ``guamtune optimize --initial`` both read controller files here."""
+    """A controller file: exactly one key naming a kind (``rslqr:`` or ``mpc:``), optionally ``name``,
+    ``description`` and ``origin`` (where a search's controller came from), every value checked.  ``guamtune
+    evaluate`` and ``guamtune optimize --initial`` both read controller files here."""
     root = doc.root()
-    kinds = [k for k in ("rslqr", "mpc") if k in root.mapping]
+    kinds = [k for k in CONTROLLER_KINDS if k in root.mapping]
     if len(kinds) != 1:
-        raise GuamtuneInputError(f"{doc.file}: a controller file has exactly one of the keys 'rslqr' or 'mpc' "
+        names = " or ".join(f"'{k}'" for k in CONTROLLER_KINDS)
+        raise GuamtuneInputError(f"{doc.file}: a controller file has exactly one of the keys {names} "
                                  f"(and optionally 'name', 'description', 'origin'); found "
                                  f"{', '.join(map(str, root.mapping)) or 'no key'}.")
     label = root.text("name", name)
@@ -49,9 +51,7 @@ def controller_from_document(doc: Document, name: str) -> ControllerSpec:
     root.section("origin")
     body = root.section(kinds[0])
     root.done(CONTROLLER_KEYS)
-    if kinds[0] == "rslqr":
-        return ControllerSpec("rslqr", label, RSLQRDesign.from_section(body), doc.file)
-    return ControllerSpec("mpc", label, mpc_config_from_section(body), doc.file)
+    return ControllerSpec(kinds[0], label, CONTROLLER_KINDS[kinds[0]].read(body), doc.file)
 
 
 def load_controller(name_or_path: str | Path) -> ControllerSpec:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from guamtune.scenario._yaml import FieldError
+from guamtune.io.strict_yaml import FieldError
 from guamtune.scenario.profile import Profile, Ramps, profile_trajectory
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.trim.trim import MAX_AIRSPEED_FPS

@@ -35,7 +35,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.scenario._yaml import REQUIRED, Document, FieldError, Section
+from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section
 from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
 from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault

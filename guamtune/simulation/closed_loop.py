@@ -14,9 +14,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from guamtune.control.mpc import EffectorFaultModel, MPCController
+from guamtune.control.mpc import EffectorFaultModel
 from guamtune.control.outer_loop import ReferencePoint
-from guamtune.control.rslqr import RSLQRController, design_rslqr
+from guamtune.control.registry import CONTROLLER_KINDS, Controller
 from guamtune.control.specs import ControllerSpec
 from guamtune.metrics import FlightLog, compute_metrics, path_distance
 from guamtune.scenario.scenario import Scenario
@@ -85,17 +85,10 @@ def controller_faults(scenario: Scenario) -> tuple[EffectorFaultModel, ...]:
     return tuple(out)
 
 
-_GAINS: dict[Any, Any] = {}
-
-
-def build_controller(spec: ControllerSpec, lpv: LPVModel, reference: SampledReference, scenario: Scenario):
-    """The controller of ``spec`` on ``lpv`` (RSLQR gains are designed once per LPV model and design)."""
-    if spec.kind == "rslqr":
-        key = (lpv.key, spec.config)
-        if key not in _GAINS:
-            _GAINS[key] = design_rslqr(lpv, spec.config)
-        return RSLQRController(lpv, _GAINS[key], reference)
-    return MPCController(lpv, spec.config, reference, faults=controller_faults(scenario))
+def build_controller(spec: ControllerSpec, lpv: LPVModel, reference: SampledReference, scenario: Scenario
+                     ) -> Controller:
+    """The controller of ``spec`` on ``lpv``, told of the scenario's rotor faults (``controller_faults``)."""
+    return CONTROLLER_KINDS[spec.kind].build(spec.config, lpv, reference, controller_faults(scenario))
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,7 +126,7 @@ def fly(
     monitor = PathMonitor(scenario.trajectory, scenario.abort.max_path_deviation_ft, scenario.abort.min_altitude_ft)
     result = simulate(plant, controller, x0, scenario.duration_s, scenario.dt_s, scenario.abort.stop_limits(),
                       progress=progress, monitor=monitor)
-    stats = controller.stats.summary() if hasattr(controller, "stats") else {}
+    stats = controller.stats()
     log = FlightLog.from_simulation(result, command_sample_time_s=sample_s, solver_stats=stats)
     metrics = compute_metrics(log, scenario.trajectory)
     metrics["wall_time_s"] = time.perf_counter() - t0

@@ -40,10 +40,6 @@ class LinearModel:
     x_trim: np.ndarray  # (8,)
     u_trim: np.ndarray  # (13,)
 
-    def discretize(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """Zero-order-hold ``(A_d, B_d)`` at sample time ``dt_s``."""
-        return discretize(self.A, self.B, dt_s)
-
 
 def discretize(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation through the matrix exponential of ``[[A, B], [0, 0]] dt``."""

@@ -3,6 +3,7 @@
 Keys (see ``configs/bounds/*.yaml`` for commented examples)::
 
     name, description
+    controller:  the kind of controller tuned: mpc (default) or rslqr
     scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
     variables:   {param: {lower, upper, scale: linear|log (default linear), integer: bool (default false)}}
     fixed:       {param: value}   (each checked as a controller file's value of that parameter)
@@ -17,10 +18,10 @@ comparable numbers near 1 at the reference.  A constraint ``metric <= max`` is s
 ``(metric - max) / scale <= 0`` (``min`` likewise); ``scenario: all`` makes one constraint per scenario.
 The built-in constraint ``no_divergence`` makes every run that diverged or failed infeasible.
 
-Parameter names are the MPC's (``guamtune.control.mpc.MPC_PARAMETERS``: the paper's w_u..w_phi, k_a, k_ra, k_r,
-k_rr, kx, kp, hp, hc, and the others): a name the MPC does not have, a fixed value or a bound outside the
-parameter's valid range is an error of the file, found before anything flies.  The engine does not interpret
-them further.
+Parameter names are those the kind declares (``guamtune.control.registry.CONTROLLER_KINDS``; the MPC's: the
+paper's w_u..w_phi, k_a, k_ra, k_r, k_rr, kx, kp, hp, hc, and the others): a name the kind does not have, a fixed
+value or a bound outside the parameter's valid range is an error of the file, found before anything flies.  The
+engine does not interpret them further.
 """
 
 from __future__ import annotations
@@ -32,10 +33,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from guamtune.control.mpc import MPC_PARAMETERS
+from guamtune.control.parameters import Parameter
+from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.specs import controller_from_document
 from guamtune.errors import GuamtuneInputError
-from guamtune.scenario._yaml import REQUIRED, Document, KeySpec, Section, describe
+from guamtune.io.strict_yaml import REQUIRED, Document, Section, describe
 
 SCALES = ("linear", "log")
 SENSES = {"minimise": 1.0, "minimize": 1.0, "maximise": -1.0, "maximize": -1.0}
@@ -43,7 +45,7 @@ ALL_SCENARIOS = "all"
 #: The constraint every search has: a run that diverged or failed is infeasible.
 NO_DIVERGENCE = "no_divergence"
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-TOP_KEYS = ("name", "description", "scenarios", "variables", "fixed", "objectives", "constraints", "initial",
+TOP_KEYS = ("name", "description", "controller", "scenarios", "variables", "fixed", "objectives", "constraints", "initial",
             "population", "generations", "seed", "hypervolume_reference")
 
 #: The numeric metrics of ``guamtune.metrics.compute_metrics`` a search may use (booleans count 0/1);
@@ -172,6 +174,7 @@ class TuningBounds:
     hypervolume_reference: float = 2.0
     initial: tuple[tuple[float, ...], ...] = ()  # first-generation candidates, in the variables' order
     initial_files: tuple[Path, ...] = ()  # controller files some of them came from (``with_initial_controllers``)
+    controller: str = "mpc"  # the kind tuned: a key of CONTROLLER_KINDS
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
@@ -246,9 +249,11 @@ def load_bounds(
     root = doc.root()
     name = root.text("name", Path(path).stem)
     description = root.text("description", "")
+    controller = root.choice("controller", tuple(CONTROLLER_KINDS), "mpc")
     files = _scenario_files(root, scenarios, add_scenarios)
-    variables = _variables(root)
-    fixed = _fixed(root, {v.name for v in variables})
+    parameters = CONTROLLER_KINDS[controller].parameters
+    variables = _variables(root, controller, parameters)
+    fixed = _fixed(root, {v.name for v in variables}, controller, parameters)
     known = {f.name for f in files}
     replaced = " (--scenario replaced the file's list)" if scenarios is not None else ""
     objectives = _objectives(root, known, replaced)
@@ -260,19 +265,12 @@ def load_bounds(
     hv_ref = root.number("hypervolume_reference", 2.0, lo=0.0, lo_open=True)
     root.done(TOP_KEYS)
     return TuningBounds(Path(path), name, description, variables, fixed, objectives, constraints, files, population,
-                        generations, seed, hv_ref, initial)
+                        generations, seed, hv_ref, initial, controller=controller)
 
 
 def _identifier(sec: Section, key: str, value: Any) -> str:
     if not isinstance(value, str) or not NAME.match(value):
         sec.fail(key, f"must be a name of letters, digits and underscores, got {describe(value)}")
-    return value
-
-
-def _boolean(sec: Section, key: str, default: bool) -> bool:
-    given, value = sec._get(key, default)
-    if given and not isinstance(value, bool):
-        sec.fail(key, f"must be true or false, got {describe(value)}")
     return value
 
 
@@ -282,7 +280,7 @@ def _scenario_files(root: Section, override: Sequence[str | Path] | None,
 
     doc = root.doc
     if override is None:
-        _, entries = root._get("scenarios", REQUIRED)
+        entries = root.raw("scenarios")
         if not isinstance(entries, list) or not entries:
             root.fail("scenarios", f"must be a non-empty list of scenario files, got {describe(entries)}")
         paths = []
@@ -294,7 +292,7 @@ def _scenario_files(root: Section, override: Sequence[str | Path] | None,
                 root.fail(f"scenarios[{i}]", f"no such scenario file {p}")
             paths.append(p)
     else:
-        root._get("scenarios", None)  # replaced: not read
+        root.raw("scenarios", None)  # replaced: not read
         paths = [Path(p) for p in override]
     paths += [Path(p) for p in extra]
     if not paths:
@@ -312,24 +310,24 @@ def _scenario_files(root: Section, override: Sequence[str | Path] | None,
     return tuple(out)
 
 
-def _variables(root: Section) -> tuple[Variable, ...]:
+def _variables(root: Section, kind: str, parameters: Mapping[str, Parameter]) -> tuple[Variable, ...]:
     sec = root.section("variables", required=True)
     if not sec.mapping:
         root.fail("variables", "must name at least one variable")
     out = []
     for name in list(sec.mapping):
         _identifier(sec, str(name), name)
-        param = _parameter(sec, name)
+        param = _parameter(sec, name, kind, parameters)
         if not param.numeric:
             sec.fail(name, f"is not a number (a {param.kind}): it cannot be searched, only fixed")
         v = sec.section(name, required=True)
-        integer = _boolean(v, "integer", False)
+        integer = v.boolean("integer", False)
         if param.kind == "integer" and not integer:
             sec.fail(name, "is a whole number: the variable needs 'integer: true'")
         scale = v.choice("scale", SCALES, "linear")
         lower, upper = v.number("lower"), v.number("upper")
         for key, value in (("lower", lower), ("upper", upper)):
-            v.check_number(key, value, lo=param.lo, hi=param.hi, lo_open=param.lo_open)
+            v.check_number(key, value, lo=param.lower, hi=param.upper, lo_open=param.lower_open)
         if integer:
             for key, value in (("lower", lower), ("upper", upper)):
                 if value != int(value):
@@ -366,13 +364,13 @@ def _candidate(sec: Section, variables: Sequence[Variable]) -> tuple[float, ...]
 
 
 def with_initial_controllers(bounds: TuningBounds, paths: Sequence[str | Path]) -> TuningBounds:
-    """``bounds`` with the controllers of ``paths`` (YAML with an ``mpc:`` mapping, as the search writes them)
-    added to the first generation: each must give every variable, within its bounds."""
+    """``bounds`` with the controllers of ``paths`` (YAML with a mapping of the tuned kind, ``mpc:``, as the search
+    writes them) added to the first generation: each must give every variable, within its bounds."""
     rows = []
     for path in paths:
         doc = Document(path, "controller")
         controller_from_document(doc, Path(path).stem)  # every check of `guamtune evaluate`
-        rows.append(_candidate(doc.root().section("mpc", required=True), bounds.variables))
+        rows.append(_candidate(doc.root().section(bounds.controller, required=True), bounds.variables))
     initial = bounds.initial + tuple(rows)
     if len(initial) > bounds.population:
         raise GuamtuneInputError(f"--initial: {len(initial)} initial candidates (with the bounds file's) are more "
@@ -380,24 +378,24 @@ def with_initial_controllers(bounds: TuningBounds, paths: Sequence[str | Path]) 
     return replace(bounds, initial=initial, initial_files=bounds.initial_files + tuple(Path(p) for p in paths))
 
 
-def _fixed(root: Section, variables: set[str]) -> dict[str, Any]:
+def _fixed(root: Section, variables: set[str], kind: str, parameters: Mapping[str, Parameter]) -> dict[str, Any]:
     sec = root.section("fixed")
     out: dict[str, Any] = {}
     for name in list(sec.mapping):
         _identifier(sec, str(name), name)
         if name in variables:
             sec.fail(name, "is also a variable: a parameter is either searched or fixed")
-        value = _parameter(sec, name).read(sec, name)
+        value = _parameter(sec, name, kind, parameters).read(sec)
         out[name] = list(value) if isinstance(value, tuple) else value
     sec.done()
     return out
 
 
-def _parameter(sec: Section, name: str) -> KeySpec:
-    """The MPC parameter ``name`` (a key of ``sec``, the variables or the fixed values)."""
-    if name not in MPC_PARAMETERS:
-        sec.fail(name, f"the MPC has no parameter '{name}' (parameters: {', '.join(MPC_PARAMETERS)})")
-    return MPC_PARAMETERS[name]
+def _parameter(sec: Section, name: str, kind: str, parameters: Mapping[str, Parameter]) -> Parameter:
+    """The parameter ``name`` of the tuned kind (a key of ``sec``, the variables or the fixed values)."""
+    if name not in parameters:
+        sec.fail(name, f"the {kind.upper()} has no parameter '{name}' (parameters: {', '.join(parameters)})")
+    return parameters[name]
 
 
 def _metric(sec: Section, key: str = "metric") -> str:

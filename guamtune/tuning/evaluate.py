@@ -6,8 +6,9 @@ so that every worker, joblib process or Dask worker, flies the same one whatever
 worker process it loads the scenarios, the vehicle and the LPV model once (the LPV model from the disk cache,
 which ``prepare`` fills in the main process before any worker starts) and keeps them for the next candidates.
 Parameters are the paper's names (``w_u``..``w_phi``, ``k_a``, ``k_ra``, ``k_r``, ``k_rr``, ``kx``, ``kp``,
-``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.MPC_PARAMETERS``), checked as a controller
-file's are: a value the MPC does not accept is an error of that candidate.
+``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.MPC_PARAMETERS``; another kind's: its
+declarations in ``guamtune.control.registry``), checked as a controller file's are: a value the controller does
+not accept is an error of that candidate.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import traceback
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
-from guamtune.control.mpc import mpc_config_from_mapping
+from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.specs import ControllerSpec
 
 _WORKER: dict[Any, Any] = {}
@@ -28,10 +29,11 @@ class FlightEvaluator:
     """Fly candidates' MPC parameters on scenarios: ``scenarios`` holds ``(name, path, aero, guam_data)``.
 
     ``aero`` is "polynomial" or "buildup" (never "auto"), ``guam_data`` the absolute database directory of the
-    polynomial model (``None`` for buildup).
+    polynomial model (``None`` for buildup); ``controller`` the kind of controller the parameters are of.
     """
 
     scenarios: tuple[tuple[str, str, str, str | None], ...]
+    controller: str = "mpc"
 
     def _state(self) -> dict[str, Any]:
         """Scenarios, vehicles and LPV models of this process, loaded on first use."""
@@ -69,10 +71,10 @@ class FlightEvaluator:
         from guamtune.simulation.closed_loop import fly
 
         try:
-            config = mpc_config_from_mapping(dict(params), "candidate parameters")
+            config = CONTROLLER_KINDS[self.controller].config_from_mapping(params, "candidate parameters")
         except GuamtuneInputError as exc:
             return {"metrics": {}, "status": "error", "error": str(exc)}
-        spec = ControllerSpec(kind="mpc", name="candidate", config=config, source="search")
+        spec = ControllerSpec(kind=self.controller, name="candidate", config=config, source="search")
         flights = self._state()["flights"]
         metrics, status, errors, aero = {}, "ok", [], ""
         for name in scenario_names:
@@ -106,4 +108,4 @@ def make_evaluator(bounds, scenarios: Sequence[Any], aero: str | None = None,
             name, database = choose_model(*request)
             chosen[request] = (name, str(database.path.absolute()) if database is not None else None)
         entries.append((s.name, str(s.path), *chosen[request]))
-    return FlightEvaluator(scenarios=tuple(entries))
+    return FlightEvaluator(scenarios=tuple(entries), controller=bounds.controller)

@@ -1,5 +1,7 @@
 """Strict reading of a YAML document: every key known, every value of the right type and range.
 
+The one reader of the project's YAML files (scenarios, controllers, bounds); it knows files, not their content.
+
 A mistake raises ``GuamtuneInputError`` with one paragraph that names the file, the key path and its line,
 e.g. ``configs/scenarios/x.yaml: key 'faults[0].factor': must be between 0 and 1, got 1.5 (line 12).``
 Code that does not know the file (a parameter dataclass checking itself) raises ``FieldError`` with a key
@@ -9,7 +11,6 @@ relative to its section; the section that called it adds the file, the full path
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, NoReturn, Sequence
 
@@ -170,6 +171,17 @@ class Section:
             raise GuamtuneInputError(f"{self.doc.file}: key '{self.key(name)}' is missing: {where} needs it{line}.")
         return False, default
 
+    def raw(self, name: str, default: Any = REQUIRED) -> Any:
+        """The value of ``name`` as written (unchecked: the caller checks it); ``default`` when absent."""
+        return self._get(name, default)[1]
+
+    def boolean(self, name: str, default: Any = REQUIRED) -> Any:
+        """``true`` or ``false``; ``default`` when absent."""
+        given, value = self._get(name, default)
+        if given and not isinstance(value, bool):
+            self.fail(name, f"must be true or false, got {describe(value)}")
+        return value
+
     def number(
         self,
         name: str,
@@ -301,30 +313,3 @@ def _range_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool
     if lo is not None:
         return f"must be {'above' if lo_open else 'at least'} {fmt(lo)}"
     return f"must be {'below' if hi_open else 'at most'} {fmt(hi)}"
-
-
-@dataclass(frozen=True)
-class KeySpec:
-    """A key's declared type and valid range: one declaration checks a controller file, a search's fixed values
-    and its variables' bounds alike."""
-
-    kind: str  # "number" | "integer" | "choice" | "vector"
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    choices: tuple[str, ...] = ()
-    length: int = 0
-
-    @property
-    def numeric(self) -> bool:
-        return self.kind in ("number", "integer")
-
-    def read(self, sec: Section, name: str) -> Any:
-        """The checked value of key ``name`` of ``sec``."""
-        if self.kind == "number":
-            return sec.number(name, lo=self.lo, hi=self.hi, lo_open=self.lo_open)
-        if self.kind == "integer":
-            return sec.integer(name, lo=self.lo, hi=self.hi)
-        if self.kind == "choice":
-            return sec.choice(name, self.choices)
-        return sec.vector(name, self.length, lo=self.lo, hi=self.hi, lo_open=self.lo_open)

@@ -1,0 +1,34 @@
+"""``guamtune controllers``: the controller kinds and their parameters."""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+from rich.markup import escape
+from rich.table import Table
+
+from guamtune.cli.common import console
+
+
+def controllers_command(
+    kind: Annotated[Optional[str], typer.Argument(help="Show this kind only (rslqr, mpc).", show_default=False)] = None,
+) -> None:
+    """List the controller kinds and the parameters of each (the keys of its mapping in a controller file, and
+    the names a bounds file tunes or fixes): type, valid range, default, unit and meaning."""
+    from guamtune.control.registry import CONTROLLER_KINDS
+    from guamtune.errors import GuamtuneInputError
+
+    if kind is not None and kind not in CONTROLLER_KINDS:
+        raise GuamtuneInputError(f"controllers: no controller kind '{kind}' (kinds: {', '.join(CONTROLLER_KINDS)}).")
+    con = console()
+    for entry in CONTROLLER_KINDS.values():
+        if kind is not None and entry.name != kind:
+            continue
+        table = Table(title=escape(f"{entry.name}: {entry.doc}"))
+        table.add_column("name", no_wrap=True)
+        for column in ("type", "range", "default", "unit", "doc"):
+            table.add_column(column)
+        for name, p in entry.all_parameters():
+            table.add_row(*(escape(text) for text in (name, p.type_text, p.range_text, p.default_text, p.unit, p.doc)))
+        con.print(table)
