@@ -26,9 +26,8 @@ def controllers_command(
         if kind is not None and entry.name != kind:
             continue
         table = Table(title=escape(f"{entry.name}: {entry.doc}"))
-        table.add_column("name", no_wrap=True)
-        for column in ("type", "range", "default", "unit", "doc"):
-            table.add_column(column)
+        for column in ("name", "type", "range", "default", "unit", "doc"):
+            table.add_column(column, no_wrap=column not in ("default", "doc"))
         for name, p in entry.all_parameters():
             table.add_row(*(escape(text) for text in (name, p.type_text, p.range_text, p.default_text, p.unit, p.doc)))
         con.print(table)
