@@ -33,6 +33,9 @@ def test_controllers_fly_the_short_scenario(polynomial_vehicle, lpv, short, cont
     assert m["constraints_satisfied"]
     assert m["max_abs_roll_deg"] <= 30.0 and m["max_abs_pitch_deg"] <= 30.0
     assert m["max_path_deviation_ft"] < 50.0
+    # the controller's stats(): the MPC's solver statistics, none for the RSLQR
+    assert (m.get("solver_solves") == round(short.duration_s / 0.05)) == (controller == "mpc")
+    assert any(k.startswith("solver_") for k in m) == (controller == "mpc")
     # the log ends where the scenario does and the reference was followed to its end point
     assert flight.log.time_s[-1] == pytest.approx(short.duration_s)
     end_ref = short.trajectory.evaluate(short.duration_s).position_ned_ft

@@ -141,6 +141,9 @@ class HoverHold:
         self.trim_u = trim_u
         self.altitude_ft = altitude_ft
 
+    def reset(self, measurement):
+        pass
+
     def update(self, t_s, m):
         phi, theta, _ = m.euler_rad
         p, q, _ = m.rates_rad_s

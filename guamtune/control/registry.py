@@ -10,25 +10,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Mapping, Protocol, Sequence
 
-import numpy as np
-
 from guamtune.control.mpc import MPC_PARAMETERS, EffectorFaultModel, MPCController, mpc_config_from_section
 from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, Reference
 from guamtune.control.parameters import Parameter
 from guamtune.control.rslqr import RSLQR_PARAMETERS, RSLQRDesign, rslqr_controller
 from guamtune.io.strict_yaml import Document, Section
+from guamtune.simulation.simulate import Controller as SampledController
 from guamtune.trim.lpv import LPVModel
 
 
-class Controller(Protocol):
-    """A sampled controller: ``reset`` at the start of a flight, ``update`` every ``sample_time_s`` (13
-    commands), ``stats()`` at the end (solver statistics, reported as ``solver_*`` metrics; may be empty)."""
-
-    sample_time_s: float
-
-    def reset(self, measurement: Any) -> None: ...
-
-    def update(self, t_s: float, measurement: Any) -> np.ndarray: ...
+class Controller(SampledController, Protocol):
+    """What a flight flies: a sampled controller (``sample_time_s``, ``reset`` at the start, ``update`` every
+    sample) with ``stats()`` at the end (solver statistics, reported as ``solver_*`` metrics; may be empty)."""
 
     def stats(self) -> dict[str, float]: ...
 

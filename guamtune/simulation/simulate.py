@@ -71,9 +71,12 @@ class Measurement:
 
 
 class Controller(Protocol):
-    """A sample time and ``update(t_s, measurement) -> 13 commands``; an optional ``reset(measurement)`` runs first."""
+    """A sample time, ``reset(measurement)`` at the start of a run and ``update(t_s, measurement) -> 13
+    commands`` every sample."""
 
     sample_time_s: float
+
+    def reset(self, measurement: Measurement) -> None: ...
 
     def update(self, t_s: float, measurement: Measurement) -> np.ndarray: ...
 
@@ -160,9 +163,7 @@ def simulate(
     x_log[0] = x0
     eff_log[0] = plant.effector_positions(x0, 0.0, memory)
 
-    reset = getattr(controller, "reset", None)
-    if callable(reset):
-        reset(_measurement(0.0, x_log[0], eff_log[0]))
+    controller.reset(_measurement(0.0, x_log[0], eff_log[0]))
 
     i, status, abort = 0, STATUS_OK, None
     while i < n_total:
