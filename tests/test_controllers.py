@@ -79,13 +79,16 @@ def test_declared_ranges_are_enforced_by_the_kinds_reader(kind):
     assert checked >= 1
 
 
+#: The small search of ``tuning_fakes`` tuning the RSLQR's sample time.
+RSLQR_BOUNDS = BOUNDS.replace("name: small\n", "name: small\ncontroller: rslqr\n").replace(
+    "  w_u: {lower: 1.0, upper: 100.0, scale: log}\n  kx: {lower: 0.02, upper: 0.5}\n"
+    "  hp: {lower: 20, upper: 80, integer: true}\nfixed: {hc: 10, solver: daqp}",
+    "  sample_time_s: {lower: 0.02, upper: 0.1}\nfixed: {state_weights: [1, 1, 1, 2, 1, 1, 1, 1]}")
+
+
 def test_a_bounds_file_tunes_the_kind_it_names_and_the_evaluator_reads_that_kind(tmp_path):
-    text = BOUNDS.replace("name: small\n", "name: small\ncontroller: rslqr\n").replace(
-        "  w_u: {lower: 1.0, upper: 100.0, scale: log}\n  kx: {lower: 0.02, upper: 0.5}\n"
-        "  hp: {lower: 20, upper: 80, integer: true}\nfixed: {hc: 10, solver: daqp}",
-        "  sample_time_s: {lower: 0.02, upper: 0.1}\nfixed: {state_weights: [1, 1, 1, 2, 1, 1, 1, 1]}")
-    assert "controller: rslqr" in text and "sample_time_s" in text
-    bounds = load_bounds(write_bounds(tmp_path, text))
+    assert "controller: rslqr" in RSLQR_BOUNDS and "sample_time_s" in RSLQR_BOUNDS
+    bounds = load_bounds(write_bounds(tmp_path, RSLQR_BOUNDS))
     assert bounds.controller == "rslqr" and [v.name for v in bounds.variables] == ["sample_time_s"]
     assert load_bounds(write_bounds(tmp_path)).controller == "mpc"  # the default
     # a candidate is checked as a controller file of the evaluator's kind (no scenario: nothing flies)
@@ -93,6 +96,23 @@ def test_a_bounds_file_tunes_the_kind_it_names_and_the_evaluator_reads_that_kind
     out = FlightEvaluator((), "rslqr")({"sample_time_s": 0.05, "w_u": 1.0}, [])
     assert out["status"] == "error" and "key 'w_u': unknown key" in out["error"]
     assert FlightEvaluator((), "mpc")({"w_u": 1.0}, [])["status"] == "ok"
+
+
+
+def test_a_search_of_another_kind_writes_controllers_of_that_kind(tmp_path):
+    from guamtune.control.specs import load_controller
+    from guamtune.tuning import RunOptions, optimize
+    from guamtune.tuning.rundir import RunSpec
+    from tuning_fakes import AnalyticEvaluator
+
+    bounds = load_bounds(write_bounds(tmp_path, RSLQR_BOUNDS))
+    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", figures=False))
+    knee = load_controller(tmp_path / "run" / "controllers" / "knee.yaml")
+    assert knee.kind == "rslqr" and knee.config.state_weights == (1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 1.0, 1.0)
+    assert 0.02 <= knee.config.sample_time_s <= 0.1
+    assert RunSpec.load(tmp_path / "run").controller == "rslqr"
+    assert bounds.fingerprint()["controller"] == "rslqr" and "controller" not in load_bounds(
+        write_bounds(tmp_path)).fingerprint()  # an MPC search's fingerprint is that of searches before kinds
 
 
 def test_controllers_command_lists_parameters_with_their_units():

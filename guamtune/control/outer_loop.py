@@ -53,23 +53,23 @@ class OuterLoopGains:
     max_bank_rad: float = math.radians(25.0)
 
 
-_GAINS = OuterLoopGains()
+_DEFAULT_GAINS = OuterLoopGains()
 #: The outer loop's keys in a controller file (``outer_loop:``; the MPC's ``kx``, ``kp``, ``ki`` also at its top),
 #: shared by every controller kind.
 OUTER_LOOP_PARAMETERS = parameter_table([
-    Parameter("kx", "number", 0.0, default=_GAINS.kx, unit="1/s", doc="position error to velocity command"),
-    Parameter("kp", "number", 0.0, default=_GAINS.kp, unit="1/s", doc="heading error to heading-rate command"),
-    Parameter("ki", "number", 0.0, default=_GAINS.ki, unit="1/s^2",
+    Parameter("kx", "number", 0.0, default=_DEFAULT_GAINS.kx, unit="1/s", doc="position error to velocity command"),
+    Parameter("kp", "number", 0.0, default=_DEFAULT_GAINS.kp, unit="1/s", doc="heading error to heading-rate command"),
+    Parameter("ki", "number", 0.0, default=_DEFAULT_GAINS.ki, unit="1/s^2",
               doc="integral of the position error to velocity command (0: the paper's proportional loop)"),
-    Parameter("max_integral_ft", "number", 0.0, default=_GAINS.max_integral_ft, unit="ft s",
+    Parameter("max_integral_ft", "number", 0.0, default=_DEFAULT_GAINS.max_integral_ft, unit="ft s",
               doc="clamp of each axis of the position-error integral"),
-    Parameter("max_horizontal_correction_ft_s", "number", 0.0, default=_GAINS.max_horizontal_correction_ft_s,
+    Parameter("max_horizontal_correction_ft_s", "number", 0.0, default=_DEFAULT_GAINS.max_horizontal_correction_ft_s,
               unit="ft/s", doc="limit of the horizontal velocity correction"),
-    Parameter("max_vertical_correction_ft_s", "number", 0.0, default=_GAINS.max_vertical_correction_ft_s,
+    Parameter("max_vertical_correction_ft_s", "number", 0.0, default=_DEFAULT_GAINS.max_vertical_correction_ft_s,
               unit="ft/s", doc="limit of the vertical velocity correction"),
-    Parameter("max_heading_rate_rad_s", "number", 0.0, math.pi, default=_GAINS.max_heading_rate_rad_s,
+    Parameter("max_heading_rate_rad_s", "number", 0.0, math.pi, default=_DEFAULT_GAINS.max_heading_rate_rad_s,
               unit="rad/s", doc="limit of the heading-rate command"),
-    Parameter("max_bank_rad", "number", 0.0, math.radians(80.0), default=_GAINS.max_bank_rad, unit="rad",
+    Parameter("max_bank_rad", "number", 0.0, math.radians(80.0), default=_DEFAULT_GAINS.max_bank_rad, unit="rad",
               doc="limit of the coordinated-turn bank reference"),
 ])
 

@@ -219,8 +219,11 @@ class TuningBounds:
                        seed=self.seed if seed is None else seed)
 
     def fingerprint(self) -> dict[str, Any]:
-        """What makes a search what it is (all but its length): a resumed search must have the same."""
+        """What makes a search what it is (all but its length): a resumed search must have the same.  The kind
+        tuned is recorded when it is not the MPC (so that searches from before kinds were named resume)."""
+        kind = {} if self.controller == "mpc" else {"controller": self.controller}
         return {
+            **kind,
             "variables": [vars(v) for v in self.variables],
             "fixed": dict(self.fixed),
             "objectives": [vars(o) for o in self.objectives],

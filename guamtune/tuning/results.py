@@ -19,6 +19,7 @@ import yaml
 from pymoo.indicators.hv import HV
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
+from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.tuning.history import read_history_rows
 from guamtune.tuning.rundir import HISTORY_FILE, RunSpec
 
@@ -110,24 +111,20 @@ def write_pareto(front: pd.DataFrame, spec: RunSpec, chosen: Mapping[str, int], 
     tmp.replace(path)
 
 
-#: The order of the paper's MPC parameters in a controller file (others follow in the bounds' order).
-PARAMETER_ORDER = ("sample_time_s", "hp", "hc", "w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi",
-                   "k_a", "k_ra", "k_r", "k_rr", "kx", "kp")
-
-
 def controller_parameters(row: pd.Series, spec: RunSpec) -> dict[str, Any]:
-    """The full parameter set of a front point (fixed values and variables; integers as int), paper order first."""
+    """The full parameter set of a front point (fixed values and variables; integers as int), in the order the
+    controller kind declares them (the paper's, for the MPC)."""
     params = dict(spec.fixed)
     for v in spec.variables:
         value = row[f"param.{v.name}"]
         params[v.name] = int(round(value)) if v.integer else float(value)
-    rank = {k: i for i, k in enumerate(PARAMETER_ORDER)}
+    rank = {k: i for i, k in enumerate(CONTROLLER_KINDS[spec.controller].parameters)}
     return dict(sorted(params.items(), key=lambda kv: rank.get(kv[0], len(rank))))
 
 
 def write_controller(path: Path, label: str, row: pd.Series, spec: RunSpec, out_dir: Path) -> None:
-    """A controller file (``guamtune evaluate`` takes it): ``name``, ``description``, ``origin`` and the ``mpc:``
-    parameters, under a comment header saying where it came from."""
+    """A controller file (``guamtune evaluate`` takes it): ``name``, ``description``, ``origin`` and the
+    parameters under the kind's key (``mpc:``), under a comment header saying where it came from."""
     what = "the knee of the Pareto front" if label == KNEE else f"the front's best {label[len('best_'):]}"
     objectives = {o.name: float(row[f"obj.{o.name}"]) for o in spec.objectives}
     lines = [
@@ -146,7 +143,7 @@ def write_controller(path: Path, label: str, row: pd.Series, spec: RunSpec, out_
         "description": f"{spec.name}: {what} (eval_id {row['eval_id']}).",
         "origin": {"search_dir": str(out_dir.resolve()), "bounds": spec.bounds_path, "eval_id": str(row["eval_id"]),
                    "search": int(row["search"]), "generation": int(row["generation"]), "objectives": objectives},
-        "mpc": controller_parameters(row, spec),
+        spec.controller: controller_parameters(row, spec),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n" + yaml.safe_dump(data, sort_keys=False), encoding="utf-8")

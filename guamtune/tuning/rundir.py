@@ -40,11 +40,12 @@ class RunSpec:
     scenario_names: tuple[str, ...]
     bounds_path: str
     hypervolume_reference: float
+    controller: str = "mpc"  # the kind tuned
 
     @classmethod
     def from_bounds(cls, bounds: TuningBounds) -> "RunSpec":
         return cls(bounds.name, bounds.variables, bounds.objectives, bounds.constraint_labels, dict(bounds.fixed),
-                   bounds.scenario_names, str(bounds.path.resolve()), bounds.hypervolume_reference)
+                   bounds.scenario_names, str(bounds.path.resolve()), bounds.hypervolume_reference, bounds.controller)
 
     @classmethod
     def load(cls, out_dir: Path) -> "RunSpec":
@@ -53,7 +54,7 @@ class RunSpec:
         fp = data["fingerprint"]
         return cls(data["name"], tuple(Variable(**v) for v in fp["variables"]),
                    tuple(Objective(**o) for o in fp["objectives"]), tuple(data["constraint_labels"]), fp["fixed"],
-                   tuple(fp["scenarios"]), data["bounds"], data["hypervolume_reference"])
+                   tuple(fp["scenarios"]), data["bounds"], data["hypervolume_reference"], fp.get("controller", "mpc"))
 
 
 def read_run_file(out_dir: Path) -> dict[str, Any]:
