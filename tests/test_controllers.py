@@ -73,7 +73,8 @@ def test_declared_ranges_are_enforced_by_the_kinds_reader(kind):
     for name, p in entry.parameters.items():
         if p.numeric and p.upper is not None:
             bad = p.upper * 2 + 1
-            with pytest.raises(GuamtuneInputError, match=rf"^candidate: key '{name}': must be .*got {re.escape(f'{bad:g}')}"):
+            message = rf"^candidate: key '{name}': must be .*got {re.escape(f'{bad:g}')}"
+            with pytest.raises(GuamtuneInputError, match=message):
                 entry.config_from_mapping({name: int(bad) if p.kind == "integer" else bad}, "candidate")
             checked += 1
     assert checked >= 1

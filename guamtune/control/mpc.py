@@ -19,13 +19,13 @@ held at or above the polynomial models' 550 RPM floor, as in trim.
 
 The QP is condensed (``guamtune.control.condensed``; 130 variables, 230 constraints at the defaults).  Two
 solvers (``guamtune.control.qp``), both set up once and updated in place: DAQP (dense active set, in a
-persistent workspace; the default, being the faster in ``bench/``) and OSQP.  Their vectors (and the trim the model deviates from) change every step, their matrices
-only when the scheduling parameter has moved by more than ``model_update_fps`` (or by a tenth of that over
-``model_update_max_steps`` steps) and when a declared fault begins, which spares the factorisations on most
-steps.  Every solve is warm-started: DAQP from the previous active set, OSQP from the previous plan, shifted.
-A failed or inaccurate solve falls back to that shifted plan and is counted.  A declared fault reconfigures the
-controller: a loss of authority scales its effector's column of ``B`` and maps its bounds and trim to command
-space; a stuck effector is removed.
+persistent workspace; the default, being the faster in ``bench/``) and OSQP.  Their vectors (and the trim the
+model deviates from) change every step, their matrices only when the scheduling parameter has moved by more
+than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps`` steps) and when a declared
+fault begins, which spares the factorisations on most steps.  Every solve is warm-started: DAQP from the
+previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back to that
+shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales its
+effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed.
 """
 
 from __future__ import annotations

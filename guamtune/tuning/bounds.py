@@ -45,8 +45,8 @@ ALL_SCENARIOS = "all"
 #: The constraint every search has: a run that diverged or failed is infeasible.
 NO_DIVERGENCE = "no_divergence"
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-TOP_KEYS = ("name", "description", "controller", "scenarios", "variables", "fixed", "objectives", "constraints", "initial",
-            "population", "generations", "seed", "hypervolume_reference")
+TOP_KEYS = ("name", "description", "controller", "scenarios", "variables", "fixed", "objectives", "constraints",
+            "initial", "population", "generations", "seed", "hypervolume_reference")
 
 #: The numeric metrics of ``guamtune.metrics.compute_metrics`` a search may use (booleans count 0/1);
 #: ``solver_*`` statistics are accepted too (their keys depend on the controller).
@@ -254,9 +254,8 @@ def load_bounds(
     description = root.text("description", "")
     controller = root.choice("controller", tuple(CONTROLLER_KINDS), "mpc")
     files = _scenario_files(root, scenarios, add_scenarios)
-    parameters = CONTROLLER_KINDS[controller].parameters
-    variables = _variables(root, controller, parameters)
-    fixed = _fixed(root, {v.name for v in variables}, controller, parameters)
+    variables = _variables(root, controller)
+    fixed = _fixed(root, {v.name for v in variables}, controller)
     known = {f.name for f in files}
     replaced = " (--scenario replaced the file's list)" if scenarios is not None else ""
     objectives = _objectives(root, known, replaced)
@@ -313,14 +312,14 @@ def _scenario_files(root: Section, override: Sequence[str | Path] | None,
     return tuple(out)
 
 
-def _variables(root: Section, kind: str, parameters: Mapping[str, Parameter]) -> tuple[Variable, ...]:
+def _variables(root: Section, kind: str) -> tuple[Variable, ...]:
     sec = root.section("variables", required=True)
     if not sec.mapping:
         root.fail("variables", "must name at least one variable")
     out = []
     for name in list(sec.mapping):
         _identifier(sec, str(name), name)
-        param = _parameter(sec, name, kind, parameters)
+        param = _parameter(sec, name, kind)
         if not param.numeric:
             sec.fail(name, f"is not a number (a {param.kind}): it cannot be searched, only fixed")
         v = sec.section(name, required=True)
@@ -381,21 +380,22 @@ def with_initial_controllers(bounds: TuningBounds, paths: Sequence[str | Path]) 
     return replace(bounds, initial=initial, initial_files=bounds.initial_files + tuple(Path(p) for p in paths))
 
 
-def _fixed(root: Section, variables: set[str], kind: str, parameters: Mapping[str, Parameter]) -> dict[str, Any]:
+def _fixed(root: Section, variables: set[str], kind: str) -> dict[str, Any]:
     sec = root.section("fixed")
     out: dict[str, Any] = {}
     for name in list(sec.mapping):
         _identifier(sec, str(name), name)
         if name in variables:
             sec.fail(name, "is also a variable: a parameter is either searched or fixed")
-        value = _parameter(sec, name, kind, parameters).read(sec)
+        value = _parameter(sec, name, kind).read(sec)
         out[name] = list(value) if isinstance(value, tuple) else value
     sec.done()
     return out
 
 
-def _parameter(sec: Section, name: str, kind: str, parameters: Mapping[str, Parameter]) -> Parameter:
+def _parameter(sec: Section, name: str, kind: str) -> Parameter:
     """The parameter ``name`` of the tuned kind (a key of ``sec``, the variables or the fixed values)."""
+    parameters = CONTROLLER_KINDS[kind].parameters
     if name not in parameters:
         sec.fail(name, f"the {kind.upper()} has no parameter '{name}' (parameters: {', '.join(parameters)})")
     return parameters[name]
