@@ -31,10 +31,14 @@ ScenarioGuamDataOption = Annotated[
 
 
 def console(stderr: bool = False) -> Console:
-    """A rich console; when the output is not a terminal (a file, a pipe, CI), wide enough for the tables."""
+    """A rich console; when the output is not a terminal (a file, a pipe, CI), wide enough for the tables.
+
+    Without markup: what guamtune prints is plain text, so units such as ``[ft]`` and names or paths with
+    brackets in table cells, titles and messages are printed as they are.
+    """
     stream = sys.stderr if stderr else sys.stdout
     width = None if stream.isatty() else 200
-    return Console(highlight=False, soft_wrap=True, stderr=stderr, width=width)
+    return Console(highlight=False, soft_wrap=True, stderr=stderr, width=width, markup=False)
 
 
 def load_vehicle_announced(aero: str, guam_data: Optional[Path]):
@@ -81,7 +85,8 @@ def check_writable(path: Path, option: str, directory: bool) -> None:
 @contextmanager
 def progress_bar(description: str) -> Iterator[Progress]:
     """A rich progress bar on stderr (so that stdout stays clean for tables and paths)."""
-    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   TimeRemainingColumn(), TextColumn("{task.fields[note]}"), console=console(stderr=True), transient=False)
+    bar = Progress(TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
+                   TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[note]}", markup=False),
+                   console=console(stderr=True), transient=False)
     with bar:
         yield bar
