@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Annotated, Optional
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from guamtune.cli.common import console
@@ -25,9 +24,9 @@ def controllers_command(
     for entry in CONTROLLER_KINDS.values():
         if kind is not None and entry.name != kind:
             continue
-        table = Table(title=escape(f"{entry.name}: {entry.doc}"))
+        table = Table(title=f"{entry.name}: {entry.doc}")  # printed as is: console() has no markup
         for column in ("name", "type", "range", "default", "unit", "doc"):
             table.add_column(column, no_wrap=column not in ("default", "doc"))
         for name, p in entry.all_parameters():
-            table.add_row(*(escape(text) for text in (name, p.type_text, p.range_text, p.default_text, p.unit, p.doc)))
+            table.add_row(name, p.type_text, p.range_text, p.default_text, p.unit, p.doc)
         con.print(table)
