@@ -85,8 +85,9 @@ def test_bad_controller_file_same_message_from_evaluate_and_initial(tmp_path, mo
 
 
 def test_candidate_parameters_are_checked_as_strictly():
-    from guamtune.control.mpc import mpc_config_from_mapping
+    from guamtune.control.registry import CONTROLLER_KINDS
 
+    mpc_config_from_mapping = CONTROLLER_KINDS["mpc"].config_from_mapping
     with pytest.raises(GuamtuneInputError, match=r"^candidate parameters: key 'kx': must be a finite number, got nan"):
         mpc_config_from_mapping({"kx": float("nan")}, "candidate parameters")
     with pytest.raises(GuamtuneInputError, match=r"key 'w_uu': unknown key"):
@@ -129,6 +130,10 @@ BAD_BOUNDS = [
      "must be between 1 and 100, got 500"),
     ("fixed value nan", _replace(BOUNDS, "hc: 10,", "hc: 10, kp: .nan,"), "fixed.kp", "fixed:",
      "must be a finite number"),
+    ("parameter of another kind", _replace(BOUNDS, "name: small\n", "name: small\ncontroller: rslqr\n"),
+     "variables.w_u", "  w_u: {", "the RSLQR has no parameter 'w_u' (parameters: sample_time_s, integral_weights"),
+    ("unknown controller kind", _replace(BOUNDS, "name: small\n", "name: small\ncontroller: lqg\n"), "controller",
+     "controller: lqg", "must be one of rslqr, mpc, got 'lqg'"),
 ]
 
 
