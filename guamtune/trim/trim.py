@@ -34,10 +34,9 @@ from guamtune.simulation.atmosphere import standard_atmosphere
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
 from guamtune.vehicle.base import Vehicle
-from guamtune.vehicle.config import RPM_TO_RAD_S
+from guamtune.vehicle.config import KNOT_FT_S, RPM_TO_RAD_S
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
-KNOT_FT_S = 1.68780985710119
 DEG = math.pi / 180.0
 #: Trim requests beyond this airspeed leave the polynomial models' identified envelope (132.6 kt).
 MAX_AIRSPEED_FPS = 132.6 * KNOT_FT_S

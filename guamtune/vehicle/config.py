@@ -10,6 +10,7 @@ import numpy as np
 from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER
 
 RPM_TO_RAD_S = 2.0 * np.pi / 60.0
+KNOT_FT_S = 1.68780985710119
 
 #: The sense of the polynomial model's rotor angular momentum (a vehicle option, ``vehicle.rotor_spin``): "guam",
 #: as GUAM's equations of motion (STARS) take it from the spin labels (+1 CW from below, so along the thrust
