@@ -16,6 +16,7 @@ from guamtune.errors import GuamtuneInputError
 from guamtune.scenario import InitialCondition, load_scenario
 from guamtune.scenario.trajectory import series_trajectory
 from guamtune.simulation.effectors import Fault
+from guamtune.simulation.weather import DiscreteGust, DrydenSpec
 from guamtune.trim.trim import TrimResult, trim
 from guamtune.vehicle.config import RPM_TO_RAD_S
 
@@ -421,3 +422,56 @@ wind:
     assert pusher.rate_limit == pytest.approx(300.0 * RPM_TO_RAD_S) and pusher.lower is None
     assert s.plant_options().wind_ned_ft_s == (5.0, -3.0, 0.0)
     assert s.wind.turbulence.seed == 7 and s.wind.turbulence.wind_speed_20ft_kt == 30.0
+
+
+def test_wind_gusts_and_turbulence_keys(tmp_path):
+    text = BASE + """\
+wind:
+  steady_ned_ft_s: [0.0, 5.0, 0.0]
+  gusts:
+    - {start_time_s: 2.0, duration_s: 4.0, amplitude_ned_ft_s: [0.0, 0.0, -8.0]}
+  turbulence: {intensity: severe, seed: 3, specification: mil-f-8785c, span_ft: 40.0}
+"""
+    s = load_scenario(write(tmp_path, text))
+    assert s.wind.gusts == (DiscreteGust(2.0, 4.0, (0.0, 0.0, -8.0)),)
+    np.testing.assert_allclose(s.wind.field.ned_at([4.0, 10.0]), [[0.0, 5.0, -8.0], [0.0, 5.0, 0.0]], atol=1e-12)
+    gen = s.wind.turbulence.generator(s.dt_s, vehicle_span_ft=47.5)
+    assert (gen.spec, gen.seed, gen.dt_s, gen.span_ft) == (DrydenSpec("severe"), 3, 0.005, 40.0)
+    plain = load_scenario(write(tmp_path, BASE + "wind:\n  turbulence: {seed: 2}\n")).wind
+    assert plain.gusts == () and plain.turbulence.specification == "mil-f-8785c"
+    assert plain.turbulence.generator(0.005, vehicle_span_ft=47.5).span_ft == 47.5  # the vehicle's
+
+
+@pytest.mark.parametrize(
+    "wind, expected",
+    [
+        ("turbulence: {specification: mil-hdbk-1797}",
+         "key 'wind.turbulence.specification': must be one of mil-f-8785c, got 'mil-hdbk-1797' (text)"),
+        ("turbulence: {model: von_karman}", "key 'wind.turbulence.model': must be one of dryden"),
+        ("turbulence: {span_ft: 0.0}", "key 'wind.turbulence.span_ft': must be above 0"),
+        ("gusts: {start_time_s: 1.0}", "key 'wind.gusts': must be a list"),
+        ("gusts: [{start_time_s: 1.0, amplitude_ned_ft_s: [1.0, 0.0, 0.0]}]",
+         "key 'wind.gusts[0].duration_s' is missing"),
+        ("gusts: [{start_time_s: 1.0, duration_s: 0.0, amplitude_ned_ft_s: [1.0, 0.0, 0.0]}]",
+         "key 'wind.gusts[0].duration_s': must be above 0"),
+        ("gusts: [{start_time_s: 1.0e+4, duration_s: 1.0, amplitude_ned_ft_s: [1.0, 0.0, 0.0]}]",
+         "key 'wind.gusts[0].start_time_s': must be at least 0 and below"),
+        ("gusts: [{start_time_s: 1.0, duration_s: 1.0, amplitude_ned_ft_s: [1.0, 0.0]}]",
+         "key 'wind.gusts[0].amplitude_ned_ft_s': must be a list of 3 numbers"),
+        ("gusts: [{start_time_s: 1.0, duration_s: 1.0, amplitude_ned_ft_s: [1.0, 0.0, 200.0]}]",
+         "key 'wind.gusts[0].amplitude_ned_ft_s[2]': must be between -150 and 150"),
+        ("gusts: [{start_time_s: 1.0, duration_s: 1.0, amplitude_ned_ft_s: [1.0, 0.0, 0.0], shape: sine}]",
+         "key 'wind.gusts[0].shape': unknown key"),
+    ],
+)
+def test_bad_wind_keys_are_named(tmp_path, wind, expected):
+    assert expected in error_of(write(tmp_path, BASE + f"wind:\n  {wind}\n"))
+
+
+def test_an_unknown_turbulence_specification_exits_2(tmp_path):
+    path = write(tmp_path, BASE + "wind:\n  turbulence:\n    specification: mil-hdbk-1797\n")
+    proc = subprocess.run([sys.executable, "-m", "guamtune.cli.main", "evaluate", "rslqr", "--scenario", str(path),
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"{path}: key 'wind.turbulence.specification': must be one of mil-f-8785c" in proc.stderr
+    assert "(line 11)" in proc.stderr

@@ -39,7 +39,15 @@ faults: []                     # see all_regime_n7_50.yaml
 
 wind:
   steady_ned_ft_s: [0.0, 0.0, 0.0]   # the air's velocity, NED
-  # turbulence: {model: dryden, intensity: light, seed: 1}   # light | moderate | severe (MIL-F-8785C)
+  # gusts:                           # 1-cosine: A/2 (1 - cos(2 pi (t - t0) / T)) for t0 <= t <= t0 + T, NED
+  #   - {start_time_s: 120.0, duration_s: 4.0, amplitude_ned_ft_s: [0.0, 15.0, 0.0]}   # peak A at t0 + T/2
+  # turbulence:                      # Dryden, in body axes (guamtune/simulation/weather.py)
+  #   model: dryden
+  #   intensity: light               # light | moderate | severe: W20 = 15 | 30 | 45 kt below 1,000 ft,
+  #                                  #   exceedance 1e-2 | 1e-3 | 1e-5 above 2,000 ft (MIL-F-8785C fig. 7)
+  #   seed: 1                        # same seed, same gusts (whatever the controller's sample time)
+  #   specification: mil-f-8785c     # the only one
+  #   span_ft: 47.5                  # wingspan of the angular gusts; default the vehicle's
 
 # duration_s defaults to the trajectory's (250 s)
 dt_s: 0.005                    # plant step, GUAM's

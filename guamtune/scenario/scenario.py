@@ -9,7 +9,10 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
                 (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``))
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
-    wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
+    wind:       steady_ned_ft_s (the air's velocity, NED ft/s),
+                gusts: [{start_time_s, duration_s, amplitude_ned_ft_s: [n, e, d]}] (1-cosine, NED: ``DiscreteGust``),
+                turbulence: {model: dryden, intensity: light|moderate|severe, seed, specification: mil-f-8785c,
+                span_ft (the wingspan of the angular gusts; default the vehicle's)} (``guamtune.simulation.weather``)
     duration_s (default: the trajectory's), dt_s (default 0.005)
     abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
 
@@ -40,6 +43,15 @@ from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
 from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
+from guamtune.simulation.weather import (
+    SPECIFICATIONS,
+    TURBULENCE_INTENSITIES,
+    TURBULENCE_W20_KT,
+    DiscreteGust,
+    DrydenSpec,
+    TurbulenceGenerator,
+    WindField,
+)
 from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
 from guamtune.vehicle.config import ROTOR_SPIN_MODES, RPM_TO_RAD_S, ActuatorConfig
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
@@ -47,9 +59,9 @@ from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 AERO_MODELS = ("auto", "polynomial", "buildup")
 TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "csv")
 CSV_COLUMNS = ("t", "x", "y", "z")
-#: MIL-F-8785C low-altitude Dryden: wind speed at 20 ft (knots) of each turbulence intensity.
-TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
 TURBULENCE_MODELS = ("dryden",)
+#: Wind speeds (steady, gust amplitudes; ft/s) a scenario may give, per axis.
+MAX_WIND_FT_S = 150.0
 G_FT_S2 = 9.80665 / 0.3048
 #: The trim envelope (``guamtune.trim.trim``): |w| and |turn rate| limits.
 MAX_TRIM_W_FPS = 30.0
@@ -101,24 +113,40 @@ class InitialCondition:
 
 @dataclass(frozen=True)
 class Turbulence:
-    """Dryden turbulence of a MIL-F-8785C intensity, from a seeded random stream."""
+    """Dryden turbulence of a MIL-F-8785C intensity, from a seeded random stream.
+
+    ``span_ft`` overrides the vehicle's wingspan in the angular gusts (None: the vehicle's).
+    """
 
     model: str = "dryden"
     intensity: str = "light"
     seed: int = 0
+    specification: str = "mil-f-8785c"
+    span_ft: float | None = None
 
     @property
     def wind_speed_20ft_kt(self) -> float:
         """The intensity's wind speed at 20 ft (sigma_w = 0.1 x this, low altitude)."""
         return TURBULENCE_W20_KT[self.intensity]
 
+    def generator(self, dt_s: float, vehicle_span_ft: float) -> TurbulenceGenerator:
+        """The seeded stream at plant step ``dt_s``, for a vehicle of span ``vehicle_span_ft`` unless overridden."""
+        span = self.span_ft if self.span_ft is not None else vehicle_span_ft
+        return TurbulenceGenerator(DrydenSpec(self.intensity, self.specification), self.seed, dt_s, span)
+
 
 @dataclass(frozen=True)
 class Wind:
-    """Steady wind (the air's velocity, NED ft/s) and optional turbulence."""
+    """Steady wind (the air's velocity, NED ft/s), discrete gusts and optional turbulence."""
 
     steady_ned_ft_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     turbulence: Turbulence | None = None
+    gusts: tuple[DiscreteGust, ...] = ()
+
+    @property
+    def field(self) -> WindField:
+        """The deterministic part: steady wind plus gusts."""
+        return WindField(self.steady_ned_ft_s, self.gusts)
 
 
 @dataclass(frozen=True)
@@ -199,7 +227,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if duration_s < dt_s:
         root.fail("duration_s", f"must be at least one step (dt_s = {dt_s:g} s)")
     faults = _faults(root, duration_s)
-    wind = _wind(root.section("wind"))
+    wind = _wind(root.section("wind"), duration_s)
     root.done()
     return Scenario(name, description, Path(path), vehicle, initial, trajectory, faults, wind, duration_s, dt_s, abort)
 
@@ -478,17 +506,27 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
     return tuple(out)
 
 
-def _wind(sec: Section) -> Wind:
-    steady = sec.vector("steady_ned_ft_s", 3, (0.0, 0.0, 0.0), lo=-150.0, hi=150.0)
+def _wind(sec: Section, duration_s: float) -> Wind:
+    steady = sec.vector("steady_ned_ft_s", 3, (0.0, 0.0, 0.0), lo=-MAX_WIND_FT_S, hi=MAX_WIND_FT_S)
+    gusts = []
+    for gsec in sec.sections("gusts"):
+        gusts.append(DiscreteGust(
+            start_time_s=gsec.number("start_time_s", REQUIRED, lo=0.0, hi=duration_s, hi_open=True),
+            duration_s=gsec.number("duration_s", REQUIRED, lo=0.0, hi=7200.0, lo_open=True),
+            amplitude_ned_ft_s=gsec.vector("amplitude_ned_ft_s", 3, REQUIRED, lo=-MAX_WIND_FT_S, hi=MAX_WIND_FT_S),
+        ))
+        gsec.done()
     present = sec.has("turbulence")
     tsec = sec.section("turbulence")
     turbulence = None
     if present:
         turbulence = Turbulence(
             model=tsec.choice("model", TURBULENCE_MODELS, "dryden"),
-            intensity=tsec.choice("intensity", tuple(TURBULENCE_W20_KT), "light"),
+            intensity=tsec.choice("intensity", TURBULENCE_INTENSITIES, "light"),
             seed=tsec.integer("seed", 0, lo=0, hi=2**32 - 1),
+            specification=tsec.choice("specification", SPECIFICATIONS, "mil-f-8785c"),
+            span_ft=tsec.number("span_ft", None, lo=0.0, hi=1000.0, lo_open=True),
         )
     tsec.done()
     sec.done()
-    return Wind(steady, turbulence)
+    return Wind(steady, turbulence, tuple(gusts))
