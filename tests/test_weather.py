@@ -77,6 +77,12 @@ def spectrum_variance(density) -> float:
     return quad(density, 0.0, np.inf, limit=400)[0]
 
 
+def phi_vw(w: float, v: float, length: float, sigma: float) -> float:
+    """The spec's v and w spectra (MIL-F-8785C, Dryden), one-sided in rad/s at airspeed v."""
+    x = length * w / v
+    return sigma**2 * length / (math.pi * v) * (1.0 + 3.0 * x * x) / (1.0 + x * x) ** 2
+
+
 def test_stationary_std_is_the_specs():
     """The discrete filters' stationary law against the spec's variances (the integrals of its spectra)."""
     v, h = 100.0, 500.0
@@ -86,17 +92,14 @@ def test_stationary_std_is_the_specs():
     np.testing.assert_allclose(lin, sigmas, rtol=1e-6)  # ZOH: (V dt / L)^2 / 12 ~ 1e-7 here
     l_w, s_w, b = lengths[2], sigmas[2], SPAN_FT
 
-    def phi_w(w: float, length: float, sigma: float) -> float:
-        x = length * w / v
-        return sigma**2 * length / (math.pi * v) * (1.0 + 3.0 * x * x) / (1.0 + x * x) ** 2
-
     var_p = spectrum_variance(lambda w: s_w**2 / (v * l_w) * 0.8 * (math.pi * l_w / (4.0 * b)) ** (1.0 / 3.0)
                               / (1.0 + (4.0 * b * w / (math.pi * v)) ** 2))
     # closed form: 0.8 sigma_w^2 (pi L_w / 4b)^(1/3) pi^2 / (8 b L_w)
     assert var_p == pytest.approx(0.8 * s_w**2 * (math.pi * l_w / (4 * b)) ** (1 / 3) * math.pi**2 / (8 * b * l_w))
-    var_q = spectrum_variance(lambda w: (w / v) ** 2 / (1.0 + (4.0 * b * w / (math.pi * v)) ** 2) * phi_w(w, l_w, s_w))
+    var_q = spectrum_variance(lambda w: (w / v) ** 2 / (1.0 + (4.0 * b * w / (math.pi * v)) ** 2)
+                              * phi_vw(w, v, l_w, s_w))
     var_r = spectrum_variance(lambda w: (w / v) ** 2 / (1.0 + (3.0 * b * w / (math.pi * v)) ** 2)
-                              * phi_w(w, lengths[1], sigmas[1]))
+                              * phi_vw(w, v, lengths[1], sigmas[1]))
     np.testing.assert_allclose(ang, np.sqrt([var_p, var_q, var_r]), rtol=1e-4)
 
 
@@ -114,17 +117,20 @@ def autocovariance_sd(rho: np.ndarray, lag: int, n: int) -> float:
 def test_long_record_variances_and_autocorrelations_match_the_spec():
     """4e6 steps (20,000 s) at V = 100 ft/s, h = 500 ft, in 8 calls: L_u = 944.7 ft (correlation time 9.4 s),
     L_w = 500 ft (5 s).  Each sample autocovariance is within 4 of its Bartlett standard deviations of the spec's
-    (u: 3.1 % of sigma^2 at lag 0, w: 1.8 %; p: 0.6 %)."""
+    (at lag 0: u 3.1 % of sigma^2, v 2.4 %, w 1.8 %, p 0.8 %).  The angular gusts' covariances with the linear
+    ones they come from (q with w, r with v) have the spec's sign and size: the cross-spectra
+    ``Re(H_q / H_w) Phi_w`` integrated, within 5 % (over seeds they scatter by about 1 %)."""
     v, h, n_calls, n_call = 100.0, 500.0, 8, 500_000
     (l_u, l_v, l_w), sigmas = DrydenSpec("light").parameters(h)
     a_p = math.pi * v / (4.0 * SPAN_FT)
     gen = TurbulenceGenerator(DrydenSpec("light"), 1, DT_S, SPAN_FT)
     lags_s = np.array([0.0, 2.0, 5.0, 10.0, 20.0])
     lags = np.rint(lags_s / DT_S).astype(int)
-    sums, pairs = np.zeros((len(lags), 4)), np.zeros(len(lags))
+    sums, pairs, cross = np.zeros((len(lags), 4)), np.zeros(len(lags)), np.zeros(2)
     for _ in range(n_calls):
         lin, ang = gen.advance(n_call, v, h)
         x = np.column_stack([lin, ang[:, 0]])
+        cross += [ang[:, 1] @ lin[:, 2], ang[:, 2] @ lin[:, 1]]
         for k, lag in enumerate(lags):
             sums[k] += np.einsum("ij,ij->j", x[: n_call - lag], x[lag:])
             pairs[k] += n_call - lag
@@ -145,6 +151,11 @@ def test_long_record_variances_and_autocorrelations_match_the_spec():
             assert abs(measured[k, j] - expected) < tol, (name, lags_s[k], measured[k, j], expected, tol)
     # w's autocorrelation crosses zero at V tau = 2 L_w (10 s): the second-order form, not an exponential.
     assert abs(measured[3, 2]) < 4.0 * autocovariance_sd(rho["w"], int(lags[3]), n) * variances[2]
+
+    t_q, t_r = 4.0 * SPAN_FT / (math.pi * v), 3.0 * SPAN_FT / (math.pi * v)
+    qw = spectrum_variance(lambda w: w * w * t_q / v / (1.0 + (w * t_q) ** 2) * phi_vw(w, v, l_w, sigmas[2]))
+    rv = -spectrum_variance(lambda w: w * w * t_r / v / (1.0 + (w * t_r) ** 2) * phi_vw(w, v, l_v, sigmas[1]))
+    np.testing.assert_allclose(cross / n, [qw, rv], rtol=0.05)
 
 
 def test_chunking_does_not_change_the_stream():
@@ -200,7 +211,8 @@ def test_one_minus_cosine_gust():
 
 
 def test_wind_field_sums_steady_wind_and_gusts():
-    field = WindField((3.0, -1.0, 0.0), (DiscreteGust(0.0, 2.0, (4.0, 0.0, 0.0)), DiscreteGust(1.0, 2.0, (0.0, 0.0, 2.0))))
+    gusts = (DiscreteGust(0.0, 2.0, (4.0, 0.0, 0.0)), DiscreteGust(1.0, 2.0, (0.0, 0.0, 2.0)))
+    field = WindField((3.0, -1.0, 0.0), gusts)
     np.testing.assert_allclose(field.ned_at([1.0, 2.0, 5.0]), [[7.0, -1.0, 0.0], [3.0, -1.0, 2.0], [3.0, -1.0, 0.0]],
                                atol=1e-12)
     np.testing.assert_allclose(WindField().ned_at(np.zeros(4)), np.zeros((4, 3)))
