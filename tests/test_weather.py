@@ -27,13 +27,13 @@ KT = 1852.0 / 0.3048 / 3600.0  # ft/s per knot, from the definitions
 
 
 def test_low_altitude_formulas_by_hand_at_100_ft():
-    # h = 100 ft: 0.177 + 0.000823 * 100 = 0.2593; ln 0.2593 = -1.349785.
-    # L_u = L_v = 100 / 0.2593^1.2 = 100 / exp(-1.619742) = 100 / 0.197953 = 505.17 ft; L_w = h = 100 ft.
+    # h = 100 ft: 0.177 + 0.000823 * 100 = 0.2593; ln 0.2593 = -1.349770.
+    # L_u = L_v = 100 / 0.2593^1.2 = 100 / exp(-1.619724) = 100 / 0.197953 = 505.17 ft; L_w = h = 100 ft.
     # light: sigma_w = 0.1 * 15 kt = 1.5 kt = 2.5317 ft/s; sigma_u = sigma_v = 2.5317 / 0.2593^0.4
-    #   = 2.5317 / exp(-0.539914) = 2.5317 / 0.582793 = 4.3441 ft/s.
+    #   = 2.5317 / exp(-0.539908) = 2.5317 / 0.582802 = 4.3440 ft/s.
     lengths, sigmas = DrydenSpec("light").parameters(100.0)
     np.testing.assert_allclose(lengths, [505.17, 505.17, 100.0], rtol=2e-5)
-    np.testing.assert_allclose(sigmas, [4.3441, 4.3441, 2.5317], rtol=3e-5)
+    np.testing.assert_allclose(sigmas, [4.3440, 4.3440, 2.5317], rtol=2e-5)
     _, severe = DrydenSpec("severe").parameters(100.0)  # W20 = 45 kt: three times light
     np.testing.assert_allclose(severe, 3.0 * sigmas, rtol=1e-12)
 

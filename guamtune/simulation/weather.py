@@ -29,6 +29,11 @@ step dt and driven by a noise held over each step, of variance ``pi / dt``: the 
 Simulink model.  The samples then have the spec's variance to about ``(V dt / L)^2 / 12`` and its
 autocorrelation at every lag.
 
+Signs: q_g and r_g are the gust gradients over the vehicle, ``dw_g/dx`` and ``-dv_g/dx`` (frozen field: d/dx =
+(1/V) d/dt), lagged over the span; they are perturbations of the air-relative rates, so the aerodynamics see
+``omega_body + (p, q, r)_g`` (a downdraft growing toward the nose meets the nose like a nose-up pitch rate),
+while the linear gusts, the air's velocity, enter as ``v_body - (u, v, w)_g``.
+
 Axes: the gusts are in **body axes** (u_g along body x, w_g down body z), the spec's axes at medium/high altitude
 and the axes of its angular gusts; at low altitude the spec aligns u_g with the mean wind instead, which for a
 vehicle flying into or with the wind (or in no mean wind) is the same.  V is the airspeed: the filters need
@@ -137,7 +142,8 @@ class TurbulenceGenerator:
     ``advance(n, V, h)`` returns the next n steps' body-axis gusts (linear ft/s, angular rad/s), the filters
     discretised at that airspeed and altitude for the call; the filter states carry over between calls.  The
     noise is ``Generator(PCG64(seed))`` drawn step by step (four channels a row), so the same seed and plant step
-    give the same stream whatever the controller's sample time.  The filters start in their stationary
+    give the same noise whatever the controller's sample time, and at a fixed V and h the same gusts however the
+    steps are chunked (bit for bit); when V and h change, each call holds its own.  The filters start in their stationary
     distribution at the first call's V and h (eight normals drawn first): the air is already turbulent at t = 0,
     rather than calm for the first L/V (a minute at hover).  ``span_ft`` is the wingspan b of the angular gusts
     (the vehicle's ``VehicleConfig.span_ft``: 47.5 ft for the Lift+Cruise, GUAM's ``SimIn.Model.b``).
@@ -170,7 +176,11 @@ class TurbulenceGenerator:
     def advance(self, n_steps: int, airspeed_fps: float, altitude_ft: float) -> tuple[np.ndarray, np.ndarray]:
         """The next ``n_steps`` gusts: linear ``(n, 3)`` body ft/s (u, v, w) and angular ``(n, 3)`` rad/s (p, q, r).
 
-        Row k is the gust over plant step k (the filter output at its start).
+        ``airspeed_fps`` is the speed through the air (floored at ``MIN_AIRSPEED_FPS``), ``altitude_ft`` the height
+        above ground; both are held over the call.  Row k is the gust over plant step k (the filter output at its
+        start).  The linear gusts are the air's velocity: the aerodynamics see ``v_body - (u, v, w)_g``.  The
+        angular gusts are perturbations of the air-relative rates, as the spec's signs make them: the aerodynamics
+        see ``omega_body + (p, q, r)_g`` (see the module docstring).
         """
         if n_steps < 0:
             raise ValueError(f"n_steps must be >= 0, got {n_steps}")
@@ -219,7 +229,7 @@ def _discretise(spec: DrydenSpec, v: float, h: float, b: float, dt: float) -> _F
     m = np.zeros((_N_STATES + _N_NOISE,) * 2)
     m[:_N_STATES, :_N_STATES], m[:_N_STATES, _N_STATES:] = a, g
     e = expm(m * dt)
-    phi, gamma = np.tril(e[:_N_STATES, :_N_STATES]), e[:_N_STATES, _N_STATES:]
+    phi, gamma = np.tril(e[:_N_STATES, :_N_STATES]), np.ascontiguousarray(e[:_N_STATES, _N_STATES:])
     return _Filters(phi, gamma, dt)
 
 
