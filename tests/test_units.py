@@ -23,8 +23,10 @@ OWNERS = {
     1600.0: {"vehicle/envelope.py"},  # lift rotors' top speed, RPM
     550.0: {"vehicle/envelope.py", POLYNOMIAL_KERNELS},  # the rotor floor, RPM
     160.0: {"vehicle/envelope.py"},  # the rotor stop, ft/s
-    # the pusher's 2000 RPM; the others are a turn radius (ft), a body-rate abort (deg/s), a plot's sample count
-    2000.0: {"vehicle/envelope.py", "scenario/designs.py", "scenario/scenario.py", "plotting/flight_plots.py"},
+    # the pusher's 2000 RPM; the others are a turn radius (ft), a body-rate abort (deg/s), a plot's sample count,
+    # the Dryden turbulence table's boundary of medium/high altitude (ft)
+    2000.0: {"vehicle/envelope.py", "scenario/designs.py", "scenario/scenario.py", "plotting/flight_plots.py",
+             "simulation/weather.py"},
 }
 #: ``pi / 30``, ``2 pi / 60``, ``60 / (2 pi)``, ``pi / 180``, ``180 / pi``: unit conversions written out.
 CONVERSION = re.compile(r"pi\s*/\s*(30|60|180)(\.0)?\b"
