@@ -12,9 +12,9 @@ from bench.common import guam_data_dir
 SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"
 
 
-def _timed_flight(scenario, spec, vehicle, lpv) -> dict:
+def _timed_flight(setup, spec, scenario_name: str) -> dict:
     from guamtune.control.mpc import MPCController
-    from guamtune.simulation import closed_loop
+    from guamtune.flight import closed_loop
     from guamtune.simulation.plant import Plant
 
     timers = {"plant_s": 0.0, "controller_s": 0.0}
@@ -46,7 +46,7 @@ def _timed_flight(scenario, spec, vehicle, lpv) -> dict:
     Plant.integrate_into = integrate_into
     closed_loop.build_controller = build_controller
     try:
-        result = closed_loop.fly(scenario, spec, vehicle, lpv)
+        result = setup.fly(spec, scenario_name)
     finally:
         Plant.integrate_into = original_integrate
         closed_loop.build_controller = original_build
@@ -70,19 +70,17 @@ def run(repeats: int = 3) -> dict:
     from dataclasses import replace
 
     from guamtune.control.specs import load_controller
+    from guamtune.flight import FlightSetup
     from guamtune.scenario.scenario import load_scenario
-    from guamtune.trim.lpv import load_or_build_lpv
-    from guamtune.vehicle import load_vehicle
 
-    vehicle = load_vehicle("polynomial", guam_data=guam_data_dir())
-    lpv, _, _ = load_or_build_lpv(vehicle)
     scenario = load_scenario(SCENARIOS / "all_regime.yaml")
+    setup = FlightSetup.load([scenario], [("polynomial", guam_data_dir())])
     mpc = load_controller("mpc")
     cases = {"rslqr": load_controller("rslqr"), "mpc_daqp": mpc,
              "mpc_osqp": replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp"))}
     out = {}
     for name, spec in cases.items():
-        runs = [_timed_flight(scenario, spec, vehicle, lpv) for _ in range(repeats)]
+        runs = [_timed_flight(setup, spec, scenario.name) for _ in range(repeats)]
         best = sorted(runs, key=lambda r: r["realtime_factor"])[len(runs) // 2]
         best["realtime_factor_runs"] = [r["realtime_factor"] for r in runs]
         best["realtime_factor_median"] = statistics.median(best["realtime_factor_runs"])

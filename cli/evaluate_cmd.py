@@ -52,11 +52,10 @@ def evaluate_command(
     """Fly CONTROLLER (and --baseline) on every scenario; write metrics.json, histories and figures; print a table."""
     from guamtune.control.specs import load_controller
     from guamtune.errors import GuamtuneInputError
-    from guamtune.io.results import history_frame, write_json
+    from guamtune.flight import FlightSetup, vehicle_request
+    from guamtune.flight.export import history_frame, write_json
     from guamtune.scenario.scenario import load_scenario
-    from guamtune.simulation.closed_loop import fly
     from guamtune.trim.lpv import load_or_build_lpv
-    from guamtune.vehicle import load_vehicle
 
     check_writable(out, "--out", directory=True)
     if out.exists() and any(out.iterdir()) and not overwrite:
@@ -70,38 +69,38 @@ def evaluate_command(
                                      f"--scenario before it ({scenario[first]}); the results are filed by name, so "
                                      "give each scenario its own.")
     err = console(stderr=True)
-    vehicles, lpvs = {}, {}
+
+    def on_vehicle(requested, vehicle) -> None:
+        err.print(f"vehicle: aero model '{vehicle.aero}' (requested '{requested}')")
+
+    def load_lpv(vehicle):
+        with progress_bar("LPV model") as bar:
+            task = bar.add_task("trimming and linearising (cached after the first time)", total=None, note="")
+
+            def lpv_progress(done, total, result):
+                bar.update(task, completed=done, total=total, note=f"u={result.u_fps:g} w={result.w_fps:g}")
+
+            lpv, path, cached = load_or_build_lpv(vehicle, progress=lpv_progress)
+        err.print(f"LPV model: {path}{' (cache)' if cached else ' (built)'}")
+        return lpv
+
+    setup = FlightSetup.load(scenarios, [vehicle_request(sc, aero, guam_data) for sc in scenarios], load_lpv=load_lpv,
+                             on_vehicle=on_vehicle)
     results: dict[str, dict[str, dict]] = {}
     for sc in scenarios:
-        key = (aero or sc.vehicle.aero, str(guam_data or sc.vehicle.guam_data or ""), sc.vehicle.rotor_spin)
-        if key not in vehicles:
-            vehicles[key] = load_vehicle(aero=key[0], guam_data=guam_data or sc.vehicle.guam_data,
-                                         rotor_spin=sc.vehicle.rotor_spin)
-            err.print(f"vehicle: aero model '{vehicles[key].aero}' (requested '{key[0]}')")
-        vehicle = vehicles[key]
-        if vehicle.fingerprint not in lpvs:
-            with progress_bar("LPV model") as bar:
-                task = bar.add_task("trimming and linearising (cached after the first time)", total=None, note="")
-
-                def lpv_progress(done, total, result):
-                    bar.update(task, completed=done, total=total, note=f"u={result.u_fps:g} w={result.w_fps:g}")
-
-                lpvs[vehicle.fingerprint], path, cached = load_or_build_lpv(vehicle, progress=lpv_progress)
-            err.print(f"LPV model: {path}{' (cache)' if cached else ' (built)'}")
-        lpv = lpvs[vehicle.fingerprint]
         flights = []
         for spec in specs:
             with progress_bar(f"{sc.name} / {spec.name}") as bar:
                 task = bar.add_task("flying", total=sc.duration_s, note="")
-                flight = fly(sc, spec, vehicle, lpv,
-                             progress=lambda t, T: bar.update(task, completed=t, note=f"t = {t:.0f} s"))
+                flight = setup.fly(spec, sc.name,
+                                   progress=lambda t, T: bar.update(task, completed=t, note=f"t = {t:.0f} s"))
             flights.append(flight)
             results.setdefault(sc.name, {})[spec.name] = flight.metrics
             folder = out / sc.name
             folder.mkdir(parents=True, exist_ok=True)
             history_frame(flight, sc.trajectory).to_csv(folder / f"history_{spec.name}.csv", index=False)
-            write_json(out / "metrics.json", {"controllers": [s.name for s in specs], "aero": vehicle.aero,
-                                              "scenarios": results})
+            write_json(out / "metrics.json", {"controllers": [s.name for s in specs],
+                                              "aero": setup.vehicles[sc.name].aero, "scenarios": results})
         if figures:
             from guamtune.plotting.flight_plots import plot_flights
 

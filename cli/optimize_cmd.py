@@ -15,11 +15,11 @@ from guamtune.cli.common import ScenarioAeroOption, ScenarioGuamDataOption, chec
 
 
 def _make_evaluator(bounds, aero, guam_data):
-    """The closed-loop evaluator (``guamtune.tuning.evaluate.make_evaluator(bounds, scenarios, aero, guam_data)``,
-    ``scenarios`` the loaded scenarios of ``bounds.scenarios``), prepared here (vehicle, LPV cache) before workers
-    start."""
+    """The closed-loop evaluator (``guamtune.tuning.flight_evaluator.make_evaluator(bounds, scenarios, aero,
+    guam_data)``, ``scenarios`` the loaded scenarios of ``bounds.scenarios``), prepared here (vehicle, LPV cache)
+    before workers start."""
     from guamtune.scenario import load_scenario
-    from guamtune.tuning.evaluate import make_evaluator
+    from guamtune.tuning.flight_evaluator import make_evaluator
 
     scenarios = tuple(load_scenario(s.path) for s in bounds.scenarios)
     evaluator = make_evaluator(bounds, scenarios, aero=aero, guam_data=guam_data)
@@ -79,9 +79,10 @@ def optimize_command(
     Progress: a live bar on a terminal, one line per generation otherwise (CI, a pipe, nohup).
     """
     from guamtune.errors import GuamtuneInputError
+    from guamtune.plotting.pareto import plot_run
     from guamtune.tuning import RunOptions, TuningError, load_bounds, optimize
     from guamtune.tuning.bounds import with_initial_controllers
-    from guamtune.tuning.evaluation import InfrastructureError
+    from guamtune.tuning.backends import InfrastructureError
 
     if scheduler and jobs != 1:
         raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
@@ -100,7 +101,7 @@ def optimize_command(
 
     total = searches * bounds.population * bounds.generations
     options = RunOptions(out, searches=searches, jobs=jobs, scheduler=scheduler, resume=resume, overwrite=overwrite,
-                         retries=retries, worker_timeout_s=worker_timeout)
+                         figures=plot_run, retries=retries, worker_timeout_s=worker_timeout)
     resumable = f"the finished evaluations are in {out / 'history.csv'}; continue with --resume."
     live = err.is_terminal
     try:

@@ -16,7 +16,7 @@ from guamtune.errors import GuamDataError
 from guamtune.io.guam_data import ENV_VAR, POLYNOMIAL_FILE, VEHICLE_FILE
 from guamtune.scenario import load_scenario
 from guamtune.tuning import load_bounds
-from guamtune.tuning.evaluate import make_evaluator
+from guamtune.tuning.flight_evaluator import make_evaluator
 from tuning_fakes import HOVER, write_bounds
 
 GUAMTUNE = Path(sys.executable).with_name("guamtune")
@@ -28,7 +28,7 @@ CLI_WITH_ANALYTIC_FLIGHTS = f"""
 import sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 from tuning_fakes import AnalyticEvaluator
-from guamtune.tuning.evaluate import FlightEvaluator
+from guamtune.tuning.flight_evaluator import FlightEvaluator
 
 fake = AnalyticEvaluator([("w_u", 1.0, 100.0, "log"), ("kx", 0.02, 0.5, "linear"), ("hp", 20, 80, "linear")])
 FlightEvaluator.prepare = lambda self: {{name: aero for name, _, aero, _ in self.scenarios}}

@@ -14,7 +14,7 @@ import pytest
 
 from guamtune.control.specs import load_controller
 from guamtune.scenario.scenario import load_scenario
-from guamtune.simulation.closed_loop import fly
+from guamtune.flight.closed_loop import fly
 
 REPO = Path(__file__).resolve().parents[1]
 SHORT = REPO / "configs" / "scenarios" / "hover_to_60.yaml"
@@ -102,3 +102,32 @@ def test_evaluate_cli_writes_metrics_histories_and_figures(tmp_path, guam_data_d
     # an existing results directory is not overwritten
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
     assert again.returncode == 2 and "overwrite" in again.stderr and "Traceback" not in again.stderr
+
+
+def test_flight_setup_loads_each_vehicle_and_lpv_model_once(guam_data_dir, polynomial_vehicle, lpv, short, tmp_path):
+    """One vehicle per (aero, data, rotor spin), one LPV model per vehicle; its flights are ``fly``'s."""
+    from guamtune.flight import FlightSetup
+
+    text = SHORT.read_text().replace("name: hover_to_60", "name: twin")
+    assert "name: twin" in text
+    (tmp_path / "twin.yaml").write_text(text)
+    spun = text.replace("name: twin", "name: spun").replace("propulsor_model: ideal",
+                                                             "propulsor_model: ideal\n  rotor_spin: torque_consistent")
+    (tmp_path / "spun.yaml").write_text(spun)
+    scenarios = [short, load_scenario(tmp_path / "twin.yaml"), load_scenario(tmp_path / "spun.yaml")]
+    assert scenarios[2].vehicle.rotor_spin == "torque_consistent"
+    loaded, lpv_for = [], []
+    setup = FlightSetup.load(scenarios, [("polynomial", guam_data_dir)] * 3,
+                             load_lpv=lambda vehicle: lpv_for.append(vehicle.fingerprint) or lpv,
+                             on_vehicle=lambda requested, vehicle: loaded.append((requested, vehicle.fingerprint)))
+    guam, torque = polynomial_vehicle.fingerprint, polynomial_vehicle.fingerprint + ":torque_consistent"
+    assert loaded == [("polynomial", guam), ("polynomial", torque)] and lpv_for == [guam, torque]
+    assert setup.vehicles["hover_to_60"] is setup.vehicles["twin"] is not setup.vehicles["spun"]
+    assert set(setup.scenarios) == set(setup.lpv_models) == {"hover_to_60", "twin", "spun"}
+    spec = load_controller("rslqr")
+    timing = {"wall_time_s", "flight_wall_time_s", "realtime_factor"}
+    flown = {k: v for k, v in setup.fly(spec, "twin").metrics.items() if k not in timing}
+    direct = {k: v for k, v in fly(short, spec, polynomial_vehicle, lpv).metrics.items() if k not in timing}
+    assert flown == direct and flown["completed"]
+    with pytest.raises(ValueError, match="scenario names must differ"):
+        FlightSetup.load([short, short], load_lpv=lambda vehicle: lpv)

@@ -21,7 +21,7 @@ from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.specs import shipped_controllers
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import load_bounds
-from guamtune.tuning.evaluate import FlightEvaluator
+from guamtune.tuning.flight_evaluator import FlightEvaluator
 
 from tuning_fakes import BOUNDS, write_bounds
 
@@ -107,7 +107,7 @@ def test_a_search_of_another_kind_writes_controllers_of_that_kind(tmp_path):
     from tuning_fakes import AnalyticEvaluator
 
     bounds = load_bounds(write_bounds(tmp_path, RSLQR_BOUNDS))
-    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", figures=False))
+    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run"))
     knee = load_controller(tmp_path / "run" / "controllers" / "knee.yaml")
     assert knee.kind == "rslqr" and knee.config.state_weights == (1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 1.0, 1.0)
     assert 0.02 <= knee.config.sample_time_s <= 0.1

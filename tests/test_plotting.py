@@ -8,7 +8,7 @@ import numpy as np
 from guamtune.metrics import FlightLog, compute_metrics, metric_label
 from guamtune.plotting import flight_plots
 from guamtune.scenario import Profile, Ramps, profile_trajectory
-from guamtune.simulation.closed_loop import FlightResult
+from guamtune.flight.closed_loop import FlightResult
 
 DT = 0.01
 
@@ -58,7 +58,7 @@ def test_search_figures_are_labelled_with_the_metrics_and_their_units(tmp_path, 
     from guamtune.tuning import RunOptions, load_bounds, optimize
 
     bounds = load_bounds(write_bounds(tmp_path))
-    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", figures=False))
+    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run"))
     labels = {}
 
     def keep(fig, path):

@@ -9,7 +9,7 @@ import pytest
 
 from guamtune.control.specs import load_controller
 from guamtune.scenario.scenario import load_scenario
-from guamtune.simulation.closed_loop import fly
+from guamtune.flight.closed_loop import fly
 
 REPO = Path(__file__).resolve().parents[1]
 TUNED = REPO / "configs" / "controllers" / "mpc_tuned.yaml"

@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.plotting.pareto import plot_pareto
+from guamtune.plotting.pareto import plot_pareto, plot_run
 from guamtune.tuning import (
     FAIL_F,
     METRIC_NAMES,
@@ -40,7 +40,7 @@ def run(tmp_path: Path, name: str = "run", bounds_text: str = BOUNDS, **kw):
     bounds = load_bounds(write_bounds(tmp_path, bounds_text))
     evaluator_kw = {k: kw.pop(k) for k in ("raise_above", "diverge_above", "crash_above", "crash_once", "sleep_s")
                     if k in kw}
-    options = RunOptions(tmp_path / name, **{"figures": False, **kw})
+    options = RunOptions(tmp_path / name, **kw)
     return bounds, optimize(bounds, AnalyticEvaluator.for_bounds(bounds, **evaluator_kw), options)
 
 
@@ -232,7 +232,7 @@ def test_initial_controller_files_join_the_first_generation(tmp_path):
         assert key in str(err.value)
     with pytest.raises(GuamtuneInputError, match="more than the population"):
         with_initial_controllers(bounds, [good] * 9)
-    result = optimize(seeded, AnalyticEvaluator.for_bounds(seeded), RunOptions(tmp_path / "run", figures=False))
+    result = optimize(seeded, AnalyticEvaluator.for_bounds(seeded), RunOptions(tmp_path / "run"))
     h = history_frame(tmp_path / "run", RunSpec.from_bounds(seeded))
     first = h[(h["generation"] == 0) & (h["index"] == 0)].iloc[0]
     assert [first["param.w_u"], first["param.kx"], first["param.hp"]] == pytest.approx([20.0, 0.3, 40])
@@ -293,7 +293,7 @@ def test_a_worker_killed_once_is_run_again_not_infeasible(tmp_path):
 
 
 def test_a_worker_that_keeps_dying_stops_the_search_as_interrupted(tmp_path):
-    from guamtune.tuning.evaluation import InfrastructureError
+    from guamtune.tuning.backends import InfrastructureError
 
     with pytest.raises(InfrastructureError, match=r"evaluation s0-g\d{3}-i\d{3}: the worker process died evaluating "
                                                   r"it alone \(TerminatedWorkerError\), 2 times \(--retries 1\)"):
@@ -355,7 +355,8 @@ def test_outputs(tmp_path):
             Count.generations += 1
 
     bounds = load_bounds(write_bounds(tmp_path))
-    result = optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run"), [Count()])
+    result = optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", figures=plot_run),
+                      [Count()])
     out = tmp_path / "run"
     assert (Count.evaluations, Count.generations) == (32, 4)
     assert (out / "inputs" / "small.yaml").read_text() == BOUNDS
@@ -387,7 +388,7 @@ def test_run_directory_rules(tmp_path):
     bounds = load_bounds(write_bounds(tmp_path))
     evaluator = AnalyticEvaluator.for_bounds(bounds)
     out = tmp_path / "run"
-    optimize(bounds, evaluator, RunOptions(out, figures=False))
+    optimize(bounds, evaluator, RunOptions(out))
     with pytest.raises(GuamtuneInputError, match="exists: pass --resume .* or --overwrite"):
         optimize(bounds, evaluator, RunOptions(out))
     with pytest.raises(GuamtuneInputError, match="exclude each other"):
@@ -403,20 +404,20 @@ def test_run_directory_rules(tmp_path):
     assert (precious / "thesis.tex").exists()
     with pytest.raises(GuamtuneInputError, match="not a guamtune search directory"):
         optimize(bounds, evaluator, RunOptions(tmp_path / "nothing", resume=True))
-    result = optimize(bounds, evaluator, RunOptions(out, overwrite=True, figures=False))
+    result = optimize(bounds, evaluator, RunOptions(out, overwrite=True))
     assert result.evaluated == 32
 
 
 def test_resume_of_a_finished_search_replays_and_can_extend_it(tmp_path):
     bounds = load_bounds(write_bounds(tmp_path))
     evaluator = AnalyticEvaluator.for_bounds(bounds)
-    first = optimize(bounds, evaluator, RunOptions(tmp_path / "run", figures=False))
-    again = optimize(bounds, evaluator, RunOptions(tmp_path / "run", resume=True, figures=False))
+    first = optimize(bounds, evaluator, RunOptions(tmp_path / "run"))
+    again = optimize(bounds, evaluator, RunOptions(tmp_path / "run", resume=True))
     assert (again.evaluated, again.replayed) == (0, 32)
     pd.testing.assert_frame_equal(first.front[FRONT_COLUMNS], again.front[FRONT_COLUMNS])
     longer = bounds.with_search(generations=6)
-    extended = optimize(longer, evaluator, RunOptions(tmp_path / "run", resume=True, figures=False))
-    straight = optimize(longer, evaluator, RunOptions(tmp_path / "straight", figures=False))
+    extended = optimize(longer, evaluator, RunOptions(tmp_path / "run", resume=True))
+    straight = optimize(longer, evaluator, RunOptions(tmp_path / "straight"))
     assert (extended.evaluated, extended.replayed) == (16, 32)
     pd.testing.assert_frame_equal(extended.front[FRONT_COLUMNS], straight.front[FRONT_COLUMNS])
 
@@ -424,7 +425,7 @@ def test_resume_of_a_finished_search_replays_and_can_extend_it(tmp_path):
 def test_plot_pareto_on_a_running_search(tmp_path):
     bounds = load_bounds(write_bounds(tmp_path))
     out = tmp_path / "run"
-    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(out, figures=False))
+    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(out))
     with (out / "history.csv").open("a") as f:
         f.write("s0-g004-i000,0,4,0,ok,True,,0.1")  # a row torn by a killed search
     res = run_cli("plot-pareto", str(out))
@@ -441,13 +442,13 @@ def test_plot_pareto_on_a_running_search(tmp_path):
 def test_three_objectives_give_a_3d_figure(tmp_path):
     text = _replace(BOUNDS, "constraints:", "  - {name: comfort, metric: rms_jerk_g_s, scenario: hover_to_60, "
                                             "reference: 0.1}\nconstraints:")
-    bounds, result = run(tmp_path, bounds_text=text, figures=True)
+    bounds, result = run(tmp_path, bounds_text=text, figures=plot_run)
     figures = tmp_path / "run" / "figures"
     assert (figures / "front_3d.png").stat().st_size > 10_000 and (figures / "front.png").exists()
     assert "best_comfort" in result.controllers
 
 
-#: ``guamtune`` with ``guamtune.tuning.evaluate.make_evaluator`` standing in for the closed-loop evaluator.
+#: ``guamtune`` with ``guamtune.tuning.flight_evaluator.make_evaluator`` standing in for the closed-loop evaluator.
 CLI_WITH_ANALYTIC_EVALUATOR = f"""
 import sys, types
 sys.path.insert(0, {str(Path(__file__).parent)!r})
@@ -457,7 +458,7 @@ def make_evaluator(bounds, scenarios, aero=None, guam_data=None):
     assert [s.name for s in scenarios] == list(bounds.scenario_names)
     return AnalyticEvaluator.for_bounds(bounds)
 
-module = types.ModuleType("guamtune.tuning.evaluate")
+module = types.ModuleType("guamtune.tuning.flight_evaluator")
 module.make_evaluator = make_evaluator
 sys.modules[module.__name__] = module
 sys.argv = ["guamtune"] + sys.argv[1:]

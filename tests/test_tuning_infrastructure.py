@@ -77,8 +77,8 @@ def test_dask_workers_all_killed_mid_search_then_one_back(tmp_path, scheduler):
 
     out, history = tmp_path / "run", tmp_path / "run" / "history.csv"
     with ThreadPoolExecutor(1) as pool:
-        search = pool.submit(optimize, bounds, evaluator, RunOptions(out, scheduler=scheduler, worker_timeout_s=60.0,
-                                                                     figures=False), [Waits()])
+        search = pool.submit(optimize, bounds, evaluator, RunOptions(out, scheduler=scheduler, worker_timeout_s=60.0),
+                             [Waits()])
         wait_for_rows(history, 10)
         for w in workers:
             w.kill()  # SIGKILL, while they evaluate
@@ -96,7 +96,7 @@ def test_dask_workers_all_killed_mid_search_then_one_back(tmp_path, scheduler):
             back.kill()
     raw = pd.read_csv(history)
     assert len(raw) == TOTAL and raw["eval_id"].is_unique and (raw["status"] == "ok").all() and result.failed == 0
-    reference = optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "serial", figures=False))
+    reference = optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "serial"))
     pd.testing.assert_frame_equal(result.front[FRONT_COLUMNS], reference.front[FRONT_COLUMNS])
     summary = json.loads((out / "summary.json").read_text())
     # the evaluations killed with their workers failed at once on this scheduler, and were run again
@@ -130,7 +130,7 @@ def test_cli_no_dask_worker_within_the_timeout_stops_interrupted_then_resumes(tm
     back = start_worker(scheduler)
     try:
         resumed = optimize(bounds, AnalyticEvaluator.for_bounds(bounds),
-                           RunOptions(out, scheduler=scheduler, resume=True, figures=False))
+                           RunOptions(out, scheduler=scheduler, resume=True))
     finally:
         back.kill()
     assert (resumed.replayed, resumed.evaluated) == (len(raw), TOTAL - len(raw))
@@ -141,7 +141,7 @@ def test_cli_no_dask_worker_within_the_timeout_stops_interrupted_then_resumes(tm
 
 def test_flight_evaluator_on_a_local_cluster_whose_worker_is_killed_mid_flight(tmp_path, guam_data_dir):
     from guamtune.scenario import load_scenario
-    from guamtune.tuning.evaluate import make_evaluator
+    from guamtune.tuning.flight_evaluator import make_evaluator
 
     text = (ROOT / "configs" / "bounds" / "quick.yaml").read_text()
     for old, new in (("../scenarios/hover_to_60.yaml", str(HOVER)), ("population: 16", "population: 4"),
@@ -153,8 +153,7 @@ def test_flight_evaluator_on_a_local_cluster_whose_worker_is_killed_mid_flight(t
     evaluator.prepare()  # the LPV model cached before the worker starts
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, protocol="tcp", host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client, ThreadPoolExecutor(1) as pool:
-        search = pool.submit(optimize, bounds, evaluator, RunOptions(tmp_path / "run", scheduler=cluster.scheduler_address,
-                                                                     figures=False))
+        search = pool.submit(optimize, bounds, evaluator, RunOptions(tmp_path / "run", scheduler=cluster.scheduler_address))
         deadline = time.monotonic() + 60.0
         while not any(client.processing().values()):
             assert time.monotonic() < deadline and not search.done()
@@ -172,7 +171,7 @@ def test_resume_runs_again_what_earlier_versions_recorded_as_infrastructure_fail
     bounds = load_bounds(write_bounds(tmp_path))
     evaluator = AnalyticEvaluator.for_bounds(bounds)
     out = tmp_path / "run"
-    first = optimize(bounds, evaluator, RunOptions(out, figures=False))
+    first = optimize(bounds, evaluator, RunOptions(out))
     history = out / "history.csv"
     with history.open(newline="") as f:
         reader = csv.DictReader(f)
@@ -193,7 +192,7 @@ def test_resume_runs_again_what_earlier_versions_recorded_as_infrastructure_fail
         writer.writeheader()
         writer.writerows(table)
 
-    resumed = optimize(bounds, evaluator, RunOptions(out, resume=True, figures=False))
+    resumed = optimize(bounds, evaluator, RunOptions(out, resume=True))
     assert (resumed.evaluated, resumed.replayed, resumed.failed) == (3, TOTAL - 3, 0)
     h = history_frame(out, RunSpec.from_bounds(bounds))
     assert len(h) == TOTAL and (h["status"] == "ok").all()
@@ -231,7 +230,7 @@ def test_bad_retry_options_are_bad_input(tmp_path, option, expected):
 
 
 def test_a_lost_dask_scheduler_stops_the_evaluations_as_infrastructure(tmp_path):
-    from guamtune.tuning.evaluation import DaskBackend, InfrastructureError
+    from guamtune.tuning.backends import DaskBackend, InfrastructureError
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -55,8 +55,8 @@ def test_kill_9_mid_generation_then_resume(tmp_path):
 
     bounds = load_bounds(bounds_path)
     evaluator = AnalyticEvaluator.for_bounds(bounds)
-    resumed = optimize(bounds, evaluator, RunOptions(out, searches=SEARCHES, resume=True, figures=False))
-    straight = optimize(bounds, evaluator, RunOptions(tmp_path / "straight", searches=SEARCHES, figures=False))
+    resumed = optimize(bounds, evaluator, RunOptions(out, searches=SEARCHES, resume=True))
+    straight = optimize(bounds, evaluator, RunOptions(tmp_path / "straight", searches=SEARCHES))
 
     assert (resumed.replayed, resumed.evaluated) == (n_before, TOTAL - n_before)
     after = history.read_text()
@@ -77,7 +77,7 @@ def test_dask_local_cluster_on_loopback(tmp_path, processes):
     distributed = pytest.importorskip("distributed")
     bounds = load_bounds(write_bounds(tmp_path))
     evaluator = AnalyticEvaluator.for_bounds(bounds, sleep_s=0.005, raise_above=("kx", 0.45))
-    reference = optimize(bounds, evaluator, RunOptions(tmp_path / "serial", figures=False))
+    reference = optimize(bounds, evaluator, RunOptions(tmp_path / "serial"))
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=processes, protocol="tcp", host="127.0.0.1",
                                   dashboard_address=None) as cluster:
         result = optimize(bounds, evaluator, RunOptions(tmp_path / "dask", scheduler=cluster.scheduler_address))
@@ -95,6 +95,6 @@ def test_unreachable_scheduler_is_bad_input(tmp_path):
 
     bounds = load_bounds(write_bounds(tmp_path))
     with pytest.raises(GuamtuneInputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
-        from guamtune.tuning.evaluation import DaskBackend
+        from guamtune.tuning.backends import DaskBackend
 
         DaskBackend(AnalyticEvaluator.for_bounds(bounds), "tcp://127.0.0.1:9", timeout_s=1.0)

@@ -191,7 +191,7 @@ def test_plot_pareto_out_is_checked_before_plotting(tmp_path, a_file, monkeypatc
     from tuning_fakes import AnalyticEvaluator
 
     bounds = load_bounds(write_bounds(tmp_path))
-    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run", figures=False))
+    optimize(bounds, AnalyticEvaluator.for_bounds(bounds), RunOptions(tmp_path / "run"))
     code, output = guamtune(monkeypatch, capsys, "plot-pareto", tmp_path / "run", "--objectives", "tracking,effort",
                             "--out", a_file / "front.png")
     assert code == 2 and f"--out {a_file / 'front.png'}: cannot be written: {a_file} is not a directory" in \

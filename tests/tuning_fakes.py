@@ -122,11 +122,11 @@ def main(argv: Sequence[str]) -> None:
     a = ap.parse_args(argv)
     bounds = load_bounds(a.bounds)
     optimize(bounds, Importable.for_bounds(bounds, sleep_s=a.sleep),
-             RunOptions(Path(a.out), searches=a.searches, jobs=a.jobs, resume=a.resume, figures=False))
+             RunOptions(Path(a.out), searches=a.searches, jobs=a.jobs, resume=a.resume))
 
 
 def cli(argv: Sequence[str]) -> None:
-    """``guamtune ARGS`` with ``guamtune.tuning.evaluate.make_evaluator`` giving this evaluator."""
+    """``guamtune ARGS`` with ``guamtune.tuning.flight_evaluator.make_evaluator`` giving this evaluator."""
     import types
 
     from tuning_fakes import AnalyticEvaluator as Importable
@@ -135,7 +135,7 @@ def cli(argv: Sequence[str]) -> None:
         assert [s.name for s in scenarios] == list(bounds.scenario_names)
         return Importable.for_bounds(bounds, sleep_s=float(os.environ.get("FAKE_SLEEP_S", "0")))
 
-    module = types.ModuleType("guamtune.tuning.evaluate")
+    module = types.ModuleType("guamtune.tuning.flight_evaluator")
     module.make_evaluator = make_evaluator
     sys.modules[module.__name__] = module
     sys.argv = ["guamtune", *argv]

@@ -29,7 +29,7 @@ What is parsed, and from which file (paths relative to the checkout; ``P`` = ``v
   ``Polynomial`` is the one taken).
 
 What is not parsed: the surface order and ganging and the rotor numbering (fixed GUAM conventions, written from
-:mod:`guamtune.vehicle.numbering`), the physical constants (knot, g, sea-level density and speed of sound), the
+:mod:`guamtune.io.guam_conventions`), the physical constants (knot, g, sea-level density and speed of sound), the
 trim table (``.mat``) and the golden data.  Any vehicle fact can instead be given in a YAML/JSON file
 (``vehicle_facts``) shaped like ``lift_cruise.json``; its values win over the checkout's, and a ``polynomial:``
 section is merged into ``polynomial_v2p1.json`` the same way (e.g. ``polynomial: {pusher_model: {Jx_limits: [-2.25, 2.25]}}``).
@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from guamtune.errors import GuamDataError, GuamtuneInputError
+from guamtune.io.guam_conventions import ENGINE_INDEX_OF_PAPER, GANG_MATRIX, GANGED_SURFACE_NAMES, SURFACE_NAMES
 from guamtune.io.guam_data import POLYNOMIAL_FILE, VEHICLE_FILE, load_guam_database
 from guamtune.io.guam_parsers import (
     ACTUATORS_FILE,
@@ -328,8 +329,6 @@ class _Importer:
 
     # --- vehicle ---------------------------------------------------------------------------------------------
     def vehicle(self) -> dict[str, Any]:
-        from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER, GANG_MATRIX, GANGED_SURFACE_NAMES, SURFACE_NAMES
-
         veh: dict[str, Any] = {}
         missing: list[str] = []
         for key, name, shape in VEHICLE_PARAMETERS:

@@ -12,7 +12,7 @@ import numpy as np
 
 from guamtune.metrics import metric_label, path_distance
 from guamtune.plotting.style import plt, save_figure
-from guamtune.simulation.closed_loop import FlightResult
+from guamtune.flight.closed_loop import FlightResult
 
 RPM = 60.0 / (2.0 * math.pi)
 G_FT_S2 = 9.80665 / 0.3048

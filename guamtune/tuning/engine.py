@@ -25,7 +25,7 @@ import time
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -34,9 +34,9 @@ from pymoo.core.evaluator import Evaluator as PymooEvaluator
 from pymoo.core.population import Population
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.tuning.bounds import TuningBounds
-from guamtune.tuning.evaluation import RETRIES, WORKER_TIMEOUT_S, Evaluator, InfrastructureError, evaluator_fingerprint, \
+from guamtune.tuning.backends import RETRIES, WORKER_TIMEOUT_S, Evaluator, InfrastructureError, evaluator_fingerprint, \
     make_backend
+from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, eval_id, param_hash, read_history_rows, \
     record_from_row
 from guamtune.tuning.problem import IntegerRepair, Score, StartingSampling, TuningProblem, score, score_outcome
@@ -45,6 +45,9 @@ from guamtune.tuning.results import choose, history_frame, hypervolume, nondomin
 from guamtune.tuning.rundir import HISTORY_FILE, PARETO_FILE, SUMMARY_FILE, RunSpec, open_run_dir, write_json_atomic
 
 VERSIONED = ("guamtune", "pymoo", "numpy", "joblib", "distributed")
+#: The figures of a finished search: ``figures(out_dir, spec, history, front, chosen, hypervolume_per_generation)``
+#: (``history``: the evaluations, ``front``: the Pareto front, ``chosen``: label -> row of ``front``).
+FigureWriter = Callable[[Path, RunSpec, pd.DataFrame, pd.DataFrame, Mapping[str, int], Sequence[float]], object]
 
 
 class TuningError(RuntimeError):
@@ -55,8 +58,9 @@ class TuningError(RuntimeError):
 class RunOptions:
     """Where a search writes and how it runs: searches side by side, jobs or a Dask scheduler, resume.
 
-    ``retries``: runs of an evaluation lost to the infrastructure before the search stops;
-    ``worker_timeout_s``: how long a Dask cluster without workers is waited for.
+    ``figures`` writes the figures of the finished search (the command line passes plotting's ``plot_run``;
+    tuning does not plot); ``retries``: runs of an evaluation lost to the infrastructure before
+    the search stops; ``worker_timeout_s``: how long a Dask cluster without workers is waited for.
     """
 
     out_dir: Path
@@ -65,7 +69,7 @@ class RunOptions:
     scheduler: str | None = None
     resume: bool = False
     overwrite: bool = False
-    figures: bool = True
+    figures: FigureWriter | None = None
     retries: int = RETRIES
     worker_timeout_s: float = WORKER_TIMEOUT_S
 
@@ -355,10 +359,8 @@ class _Run:
             controllers[label] = path
             described[label] = {"eval_id": row["eval_id"], "file": str(path.relative_to(self.out)),
                                 "objectives": {n: float(row[f"obj.{n}"]) for n in self.objective_names}}
-        if self.options.figures:
-            from guamtune.plotting.pareto import plot_run
-
-            plot_run(self.out, self.spec, history, front, chosen, [s.hypervolume for s in self.stats])
+        if self.options.figures is not None:
+            self.options.figures(self.out, self.spec, history, front, chosen, [s.hypervolume for s in self.stats])
         write_json_atomic(self.out / SUMMARY_FILE, self._summary("finished", described))
         return TuningResult(self.out, front, {k: v["eval_id"] for k, v in described.items()}, controllers,
                             tuple(self.stats), self.evaluated, self.replayed, self.failed_total,

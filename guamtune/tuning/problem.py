@@ -19,7 +19,7 @@ from pymoo.core.repair import Repair
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 
 from guamtune.tuning.bounds import TuningBounds
-from guamtune.tuning.evaluation import Outcome
+from guamtune.tuning.backends import Outcome
 from guamtune.tuning.history import Key
 
 FAIL_F = 1.0e6

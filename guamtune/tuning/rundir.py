@@ -109,7 +109,7 @@ def open_run_dir(out_dir: Path, bounds: TuningBounds, *, resume: bool, overwrite
                  evaluator_fingerprint: Mapping[str, Any] | None = None) -> TextIO:
     """Create (or replace, or check for resuming) the run directory; returns its lock, held until closed.
 
-    ``evaluator_fingerprint`` (see ``guamtune.tuning.evaluation``) joins the bounds' fingerprint."""
+    ``evaluator_fingerprint`` (see ``guamtune.tuning.backends``) joins the bounds' fingerprint."""
     if resume and overwrite:
         raise GuamtuneInputError("--resume and --overwrite exclude each other: continue the search or replace it.")
     fingerprint = _jsonable({**bounds.fingerprint(), **(evaluator_fingerprint or {})})

@@ -3,34 +3,22 @@
 Paper (and polynomial-model) numbering N1..N9: odd N front row, even N rear row, N9 the pusher.
 GUAM engine order n1..n9: 1-4 front row left to right, 5-8 rear row left to right, 9 pusher.
 ``N1=n1, N2=n5, N3=n2, N4=n6, N5=n3, N6=n7, N7=n4, N8=n8, N9=n9`` (MODEL.md), so rotor N7, the paper's
-faulty rotor, is the front-right outer rotor, engine 4.
+faulty rotor, is the front-right outer rotor, engine 4.  The tables of GUAM's conventions (engine order,
+surfaces, ganging) are :mod:`guamtune.io.guam_conventions`, which the importer writes from.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-#: ``ENGINE_INDEX_OF_PAPER[k]`` is the 0-based engine index of paper rotor N(k+1).
-ENGINE_INDEX_OF_PAPER = np.array([0, 4, 1, 5, 2, 6, 3, 7, 8], dtype=np.int64)
+from guamtune.io.guam_conventions import ENGINE_INDEX_OF_PAPER, GANG_MATRIX, GANGED_SURFACE_NAMES, SURFACE_NAMES
+
 #: ``PAPER_INDEX_OF_ENGINE[j]`` is the 0-based paper index of engine n(j+1).
 PAPER_INDEX_OF_ENGINE = np.argsort(ENGINE_INDEX_OF_PAPER)
 
 PAPER_ROTOR_NAMES = tuple(f"N{k}" for k in range(1, 10))
-SURFACE_NAMES = ("left_aileron", "right_aileron", "left_elevator", "right_elevator", "rudder")
-GANGED_SURFACE_NAMES = ("flap", "aileron", "elevator", "rudder")
 #: The 13 effector commands of trim, LPV and controllers, in this order.
 EFFECTOR_NAMES = PAPER_ROTOR_NAMES + GANGED_SURFACE_NAMES
-
-#: Ganged surface command -> the 5 physical surfaces (MODEL.md); rows: physical surface, columns: flap, aileron, elevator, rudder.
-GANG_MATRIX = np.array(
-    [
-        [1.0, -1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-    ]
-)
 
 
 def engine_to_paper(n_engine: np.ndarray) -> np.ndarray:
@@ -46,3 +34,4 @@ def paper_to_engine(n_paper: np.ndarray) -> np.ndarray:
 def gang_surfaces(ganged: np.ndarray) -> np.ndarray:
     """``[flap, aileron, elevator, rudder]`` (last axis) -> the 5 physical surface deflections."""
     return np.asarray(ganged) @ GANG_MATRIX.T
+

@@ -11,7 +11,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from guamtune.simulation.closed_loop import FlightResult
+from guamtune.flight.closed_loop import FlightResult
 from guamtune.vehicle.numbering import EFFECTOR_NAMES, PAPER_ROTOR_NAMES, SURFACE_NAMES
 
 

@@ -3,8 +3,9 @@
 ``FlightEvaluator`` is picklable and light: it carries scenario files and the vehicle each flies, not flights.
 The vehicle (aero model and GUAM data directory) is decided once, in the main process (:func:`make_evaluator`),
 so that every worker, joblib process or Dask worker, flies the same one whatever its environment.  In each
-worker process it loads the scenarios, the vehicle and the LPV model once (the LPV model from the disk cache,
-which ``prepare`` fills in the main process before any worker starts) and keeps them for the next candidates.
+worker process it loads the scenarios, the vehicle and the LPV model once (a ``guamtune.flight.FlightSetup``;
+the LPV model from the disk cache, which ``prepare`` fills in the main process before any worker starts) and keeps
+them for the next candidates.
 Parameters are the paper's names (``w_u``..``w_phi``, ``k_a``, ``k_ra``, ``k_r``, ``k_rr``, ``kx``, ``kp``,
 ``hp``, ``hc``, ``sample_time_s``, ...; see ``guamtune.control.mpc.MPC_PARAMETERS``; another kind's: its
 declarations in ``guamtune.control.registry``), checked as a controller file's are: a value the controller does
@@ -20,6 +21,10 @@ from typing import Any, Mapping, Sequence
 
 from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.specs import ControllerSpec
+from guamtune.errors import GuamtuneInputError
+from guamtune.flight.setup import FlightSetup, vehicle_request
+from guamtune.scenario.scenario import load_scenario
+from guamtune.vehicle import choose_model
 
 _WORKER: dict[Any, Any] = {}
 
@@ -35,26 +40,13 @@ class FlightEvaluator:
     scenarios: tuple[tuple[str, str, str, str | None], ...]
     controller: str = "mpc"
 
-    def _state(self) -> dict[str, Any]:
-        """Scenarios, vehicles and LPV models of this process, loaded on first use."""
-        state = _WORKER.get(self)
-        if state is None:
-            from guamtune.scenario.scenario import load_scenario
-            from guamtune.trim.lpv import load_or_build_lpv
-            from guamtune.vehicle import load_vehicle
-
-            vehicles, lpvs, flights = {}, {}, {}
-            for name, path, aero, data in self.scenarios:
-                sc = load_scenario(path)
-                key = (aero, data, sc.vehicle.rotor_spin)
-                if key not in vehicles:
-                    vehicles[key] = load_vehicle(aero=aero, guam_data=data, rotor_spin=sc.vehicle.rotor_spin)
-                veh = vehicles[key]
-                if veh.fingerprint not in lpvs:
-                    lpvs[veh.fingerprint] = load_or_build_lpv(veh)[0]
-                flights[name] = (sc, veh, lpvs[veh.fingerprint])
-            state = _WORKER[self] = {"flights": flights}
-        return state
+    def _setup(self) -> FlightSetup:
+        """The scenarios, vehicles and LPV models of this process, loaded on first use."""
+        setup = _WORKER.get(self)
+        if setup is None:
+            scenarios = [load_scenario(path) for _, path, _, _ in self.scenarios]
+            setup = _WORKER[self] = FlightSetup.load(scenarios, [(aero, data) for _, _, aero, data in self.scenarios])
+        return setup
 
     def fingerprint(self) -> dict[str, Any]:
         """The vehicle each scenario flies: recorded with the search, and a resumed search must fly the same."""
@@ -63,25 +55,21 @@ class FlightEvaluator:
     def prepare(self) -> dict[str, str]:
         """Load everything here (building and caching the LPV models), so that workers only read caches; returns
         the vehicle of each scenario: its aero model, and the database directory of the polynomial one."""
-        flights = self._state()["flights"]
-        return {name: flights[name][1].aero + (f" ({data})" if data else "") for name, _, _, data in self.scenarios}
+        vehicles = self._setup().vehicles
+        return {name: vehicles[name].aero + (f" ({data})" if data else "") for name, _, _, data in self.scenarios}
 
     def __call__(self, params: Mapping[str, Any], scenario_names: Sequence[str]) -> dict[str, Any]:
-        from guamtune.errors import GuamtuneInputError
-        from guamtune.simulation.closed_loop import fly
-
         try:
             config = CONTROLLER_KINDS[self.controller].config_from_mapping(params, "candidate parameters")
         except GuamtuneInputError as exc:
             return {"metrics": {}, "status": "error", "error": str(exc)}
         spec = ControllerSpec(kind=self.controller, name="candidate", config=config, source="search")
-        flights = self._state()["flights"]
+        setup = self._setup()
         metrics, status, errors, aero = {}, "ok", [], ""
         for name in scenario_names:
-            sc, veh, lpv = flights[name]
-            aero = veh.aero
+            aero = setup.vehicles[name].aero
             try:
-                m = fly(sc, spec, veh, lpv).metrics
+                m = setup.fly(spec, name).metrics
             except Exception as exc:  # a candidate that breaks the simulation is infeasible; the search goes on
                 return {"metrics": metrics, "status": "error", "aero": aero,
                         "error": f"{name}: {type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}"}
@@ -99,11 +87,9 @@ def make_evaluator(bounds, scenarios: Sequence[Any], aero: str | None = None,
     ``aero`` and ``guam_data`` override the scenarios' ``vehicle.aero`` and ``vehicle.guam_data`` (the
     ``--aero`` and ``--guam-data`` options); ``$GUAMTUNE_GUAM_DATA`` is read here, in the main process, last.
     """
-    from guamtune.vehicle import choose_model
-
     entries, chosen = [], {}
     for s, sc in zip(bounds.scenarios, scenarios, strict=True):
-        request = (aero or sc.vehicle.aero, guam_data or sc.vehicle.guam_data)
+        request = vehicle_request(sc, aero, guam_data)
         if request not in chosen:
             name, database = choose_model(*request)
             chosen[request] = (name, str(database.path.absolute()) if database is not None else None)
