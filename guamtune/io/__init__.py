@@ -1,1 +1,1 @@
-"""Reading and writing the project's files: NASA's GUAM database, configuration YAML, results."""
+"""The project's files: NASA's GUAM database (reading, importing, GUAM's conventions), configuration YAML."""
