@@ -10,9 +10,9 @@ from typing import Sequence
 
 import numpy as np
 
+from guamtune.flight.closed_loop import FlightResult
 from guamtune.metrics import metric_label, path_distance
 from guamtune.plotting.style import plt, save_figure
-from guamtune.flight.closed_loop import FlightResult
 
 RPM = 60.0 / (2.0 * math.pi)
 G_FT_S2 = 9.80665 / 0.3048
