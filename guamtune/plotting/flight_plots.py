@@ -9,9 +9,9 @@ from typing import Sequence
 
 import numpy as np
 
+from guamtune.flight.closed_loop import FlightResult
 from guamtune.metrics import metric_label, path_distance
 from guamtune.plotting.style import plt, save_figure
-from guamtune.simulation.closed_loop import FlightResult
 from guamtune.units import G_FT_S2, RAD_S_TO_RPM
 
 
