@@ -10,6 +10,7 @@ relative to its section; the section that called it adds the file, the full path
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any, Iterable, NoReturn, Sequence
@@ -98,9 +99,20 @@ class Document:
             raise GuamtuneInputError(f"{self.file}: not a text {kind} file (not UTF-8 at byte {exc.start}).") from None
         except OSError as exc:
             raise GuamtuneInputError(f"{self.file}: cannot read the {kind} file ({exc.strerror or exc}).") from None
+        if self.path.suffix.lower() == ".json":
+            node, data = self._json(text)
+        else:
+            node, data = self._yaml(text)
+        self.lines: dict[str, int] = {}
+        if node is not None:
+            _line_map(node, "", self.lines, self.file)
+        if not isinstance(data, dict):
+            raise GuamtuneInputError(f"{self.file}: a {kind} file must be a mapping of keys, got {describe(data)}.")
+        self.data: dict[str, Any] = data
+
+    def _yaml(self, text: str) -> tuple[yaml.Node | None, Any]:
         try:
-            node = yaml.compose(text, Loader=yaml.SafeLoader)
-            data = yaml.safe_load(text)
+            return yaml.compose(text, Loader=yaml.SafeLoader), yaml.safe_load(text)
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
             where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
@@ -108,12 +120,21 @@ class Document:
             raise GuamtuneInputError(f"{self.file}: YAML syntax error{where}: {problem}.") from None
         except yaml.YAMLError as exc:
             raise GuamtuneInputError(f"{self.file}: YAML error: {' '.join(str(exc).split())}.") from None
-        self.lines: dict[str, int] = {}
-        if node is not None:
-            _line_map(node, "", self.lines, self.file)
-        if not isinstance(data, dict):
-            raise GuamtuneInputError(f"{self.file}: a {kind} file must be a mapping of keys, got {describe(data)}.")
-        self.data: dict[str, Any] = data
+
+    def _json(self, text: str) -> tuple[yaml.Node | None, Any]:
+        """A JSON file, read as JSON (``1e-05`` is a number, which YAML 1.1 reads as text); its lines from the YAML
+        composer, which reads JSON as YAML (none where it cannot, e.g. tabs)."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise GuamtuneInputError(
+                f"{self.file}: JSON syntax error at line {exc.lineno}, column {exc.colno}: {exc.msg}."
+            ) from None
+        try:
+            node = yaml.compose(text, Loader=yaml.SafeLoader)
+        except yaml.YAMLError:
+            node = None
+        return node, data
 
     @classmethod
     def in_memory(cls, data: dict[str, Any], source: str) -> "Document":

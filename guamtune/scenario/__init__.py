@@ -18,6 +18,7 @@ from guamtune.scenario.trajectory import (
     bezier_trajectory,
     curve_trajectory,
     series_trajectory,
+    waypoint_trajectory,
 )
 
 __all__ = [
@@ -40,4 +41,5 @@ __all__ = [
     "bezier_trajectory",
     "curve_trajectory",
     "series_trajectory",
+    "waypoint_trajectory",
 ]

@@ -35,9 +35,15 @@ from typing import Any, NoReturn
 import numpy as np
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section
+from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section, describe
 from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
-from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
+from guamtune.scenario.trajectory import (
+    INTERPOLATIONS,
+    Trajectory,
+    bezier_trajectory,
+    series_trajectory,
+    waypoint_trajectory,
+)
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
 from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
@@ -47,8 +53,13 @@ from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 AERO_MODELS = ("auto", "polynomial", "buildup")
-TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "csv")
+TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "waypoints", "csv")
 CSV_COLUMNS = ("t", "x", "y", "z")
+#: A waypoint plan's axes: their key, their key under a per-axis ``time_s`` and GUAM's name (``RefInput.Bezier``).
+WAYPOINT_AXES = (("north_ft", "north", "x"), ("east_ft", "east", "y"), ("down_ft", "down", "z"))
+WAYPOINT_HEADING = ("heading_deg", "heading", None)
+#: What a waypoint plan's ``file`` may be.
+PLAN_SUFFIXES = (".yaml", ".yml", ".json")
 #: MIL-F-8785C low-altitude Dryden: wind speed at 20 ft (knots) of each turbulence intensity.
 TURBULENCE_W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
 TURBULENCE_MODELS = ("dryden",)
@@ -263,6 +274,8 @@ def _trajectory(sec: Section, init: Section, given: dict[str, Any]) -> Trajector
     heading0 = math.radians(given["heading_deg"] or 0.0)
     if kind == "bezier":
         return _bezier(sec, heading0)
+    if kind == "waypoints":
+        return _waypoints(sec, heading0)
     return _csv(sec, heading0)
 
 
@@ -288,6 +301,82 @@ def _bezier(sec: Section, heading0_rad: float) -> Trajectory:
         record.append({"t_s": ti, "north_ft": north, "east_ft": east, "altitude_ft": alt, "velocity_ned_ft_s": vel})
     sec.done(context=" for trajectory type 'bezier'")
     return bezier_trajectory(np.array(t), np.array(p), np.array(v), heading0_rad, {"waypoints": record})
+
+
+def _waypoints(sec: Section, heading0_rad: float) -> Trajectory:
+    """A waypoint plan written here or in the YAML or JSON ``file`` it names (read as strictly, its own keys)."""
+    parameters: dict[str, Any] = {}
+    plan = sec
+    if sec.has("file"):
+        path = sec.doc.resolve(sec.text("file"))
+        sec.done(context=" for trajectory type 'waypoints' with a file (the plan is in the file)")
+        if path.suffix.lower() not in PLAN_SUFFIXES:
+            sec.fail("file", f"{path}: a flight plan is a {', '.join(PLAN_SUFFIXES)} file")
+        if not path.is_file():
+            sec.fail("file", f"{path}: no such file (relative paths are read from the scenario's directory)")
+        plan = Document(path, "flight plan").root()
+        parameters["file"] = str(path)
+    times, rows = _waypoint_axes(plan)
+    plan.done(context=" for a waypoint plan")
+    parameters.update(time_s=[t.tolist() for t in times], rows=[r.tolist() for r in rows])
+    return waypoint_trajectory(times, rows, heading0_rad, parameters)
+
+
+def _waypoint_axes(plan: Section) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Times and ``[position, velocity, acceleration]`` rows per axis (the heading's in rad), in our keys or GUAM's.
+
+    Ours: ``time_s`` (one list for every axis, or a mapping per axis) and ``north_ft``, ``east_ft``, ``down_ft``
+    [, ``heading_deg``]; GUAM's ``RefInput.Bezier``: ``waypoints`` and ``time_wpts``, mappings of x, y, z.
+    """
+    if plan.has("waypoints"):
+        where, when = plan.section("waypoints", required=True), plan.section("time_wpts", required=True)
+        axes = [(when, guam, where, guam) for _, _, guam in WAYPOINT_AXES]
+        subsections = [where, when]
+    else:
+        shared = isinstance(plan.mapping.get("time_s"), list)
+        when = plan if shared else plan.section("time_s", required=True)
+        names = WAYPOINT_AXES + ((WAYPOINT_HEADING,) if plan.has(WAYPOINT_HEADING[0]) else ())
+        axes = [(when, "time_s" if shared else short, plan, key) for key, short, _ in names]
+        subsections = [] if shared else [when]
+    times, rows = [], []
+    for tsec, tkey, rsec, rkey in axes:
+        t = _waypoint_times(tsec, tkey)
+        if times and t[-1] != times[0][-1]:
+            tsec.fail(tkey, f"ends at {t[-1]:g} s, '{axes[0][0].key(axes[0][1])}' at {times[0][-1]:g} s: every axis "
+                            "must end at the same time")
+        times.append(t)
+        rows.append(_waypoint_rows(rsec, rkey, len(t), tsec.key(tkey)))
+    if len(rows) == 4:
+        rows[3] = np.radians(rows[3])
+    for sub in subsections:
+        sub.done(context=" for a waypoint plan")
+    return times, rows
+
+
+def _waypoint_times(sec: Section, key: str) -> np.ndarray:
+    value = sec.raw(key)
+    if not isinstance(value, list) or len(value) < 2:
+        sec.fail(key, f"must be a list of at least two waypoint times (s), got {describe(value)}")
+    t = np.array([sec.check_number(f"{key}[{i}]", v, lo=0.0, hi=7200.0) for i, v in enumerate(value)])
+    if t[0] != 0.0:
+        sec.fail(f"{key}[0]", f"the first waypoint must be at 0 s, got {t[0]:g}")
+    for i in range(1, len(t)):
+        if t[i] <= t[i - 1]:
+            sec.fail(f"{key}[{i}]", f"{t[i]:g} s is not after the previous waypoint's ({t[i - 1]:g} s): times increase")
+    return t
+
+
+def _waypoint_rows(sec: Section, key: str, n: int, times_key: str) -> np.ndarray:
+    value = sec.raw(key)
+    if not isinstance(value, list) or len(value) != n:
+        sec.fail(key, f"must be a list of {n} rows [position, velocity, acceleration], one per time of "
+                      f"'{times_key}', got {describe(value)}")
+    out = np.empty((n, 3))
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != 3:
+            sec.fail(f"{key}[{i}]", f"must be a row [position, velocity, acceleration], got {describe(row)}")
+        out[i] = [sec.check_number(f"{key}[{i}][{j}]", v, lo=-1.0e7, hi=1.0e7) for j, v in enumerate(row)]
+    return out
 
 
 def _csv(sec: Section, heading0_rad: float) -> Trajectory:
@@ -390,8 +479,9 @@ def _given_position(given: dict[str, Any], ref_position: np.ndarray) -> np.ndarr
 
 
 def _reference_fail(sec: Section, trajectory: Trajectory, detail: str) -> NoReturn:
-    """Reject the reference: a CSV's under its ``file`` key, naming the file; the others' under ``type``."""
-    if trajectory.kind == "csv":
+    """Reject the reference: one read from a file (CSV, waypoint plan) under its ``file`` key, naming the file;
+    the others' under ``type``."""
+    if "file" in trajectory.parameters:
         sec.fail("file", f"{trajectory.parameters['file']}: {detail}")
     sec.fail("type", detail)
 

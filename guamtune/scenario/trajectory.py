@@ -7,7 +7,8 @@ Outside ``[0, duration_s]`` the reference continues at its end velocity in a str
 preview may look past the end); the heading holds there.
 
 Heading: the designed trajectories carry their path's track angle, which is the direction of the velocity
-while moving and holds while stationary.  The others (Bezier, CSV without a heading column) take the
+while moving and holds while stationary.  The others (Bezier, CSV without a heading column, waypoint
+plans without a heading axis) take the
 direction of the horizontal velocity while it is at least ``HEADING_MIN_SPEED_FT_S`` and hold the last such
 heading (or the initial one) below it; at such a threshold crossing the heading may step.  Headings are
 continuous (unwrapped): they may leave ``(-pi, pi]`` after full turns.
@@ -18,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, BPoly, CubicSpline, PchipInterpolator, PPoly
@@ -242,6 +243,49 @@ def bezier_trajectory(
     c = np.stack([p[:-1], p[:-1] + v[:-1] * h[:, None] / 3.0, p[1:] - v[1:] * h[:, None] / 3.0, p[1:]])
     position = PPoly.from_bernstein_basis(BPoly(c, t))
     return curve_trajectory("bezier", parameters or {}, position, None, heading0_rad)
+
+
+def _hermite_quintic(t: np.ndarray, rows: np.ndarray) -> BPoly:
+    """The piecewise quintic through ``rows`` (``[value, rate, second derivative]``) at times ``t``, Bernstein form."""
+    return BPoly.from_derivatives(t, rows[:, :, None])
+
+
+def waypoint_trajectory(
+    times_s: Sequence[np.ndarray],
+    rows: Sequence[np.ndarray],
+    heading0_rad: float = 0.0,
+    parameters: Mapping[str, Any] | None = None,
+) -> Trajectory:
+    """GUAM's piecewise-Bernstein flight plan (``RefInput.Bezier``): per axis, waypoint times and rows.
+
+    ``times_s[k]`` (from 0, increasing; each axis its own, all ending together) and ``rows[k]`` (one
+    ``[position, velocity, acceleration]`` row per time) for the axes north, east, down (ft) and, optionally, a
+    fourth, the heading (rad).  Each segment is the quintic matching position, velocity and acceleration at both
+    ends (the Hermite quintic, in Bernstein form as GUAM builds it; scipy's ``BPoly.from_derivatives``), so the
+    reference is C2.  Without a heading axis the heading follows the velocity (held from ``heading0_rad``).
+    """
+    if len(times_s) not in (3, 4) or len(rows) != len(times_s):
+        raise ValueError("a waypoint plan has 3 axes (north, east, down) or 4 (and heading), times and rows for each")
+    curves = []
+    for t, r in zip(times_s, rows):
+        t, r = np.asarray(t, dtype=float), np.asarray(r, dtype=float)
+        if len(t) < 2 or t[0] != 0.0 or np.any(np.diff(t) <= 0.0) or r.shape != (len(t), 3):
+            raise ValueError("each axis needs at least two times, from 0 and increasing, and one row of 3 per time")
+        curves.append(_hermite_quintic(t, r))
+    if len({c.x[-1] for c in curves}) != 1:
+        raise ValueError("every axis of a waypoint plan must end at the same time")
+    x = np.unique(np.concatenate([c.x for c in curves]))
+
+    def on_breakpoints(curve: BPoly) -> np.ndarray:
+        """The axis's coefficients on every axis's breakpoints (the same quintics, split where others change)."""
+        if len(curve.x) != len(x):
+            curve = _hermite_quintic(x, np.stack([curve(x, nu) for nu in range(3)], axis=-1)[:, 0, :])
+        return PPoly.from_bernstein_basis(curve).c[:, :, 0]
+
+    c = np.stack([on_breakpoints(curve) for curve in curves], axis=-1)
+    position = PPoly(c[:, :, :3], x, extrapolate=False)
+    heading = PPoly(c[:, :, 3:], x, extrapolate=False) if len(curves) == 4 else None
+    return curve_trajectory("waypoints", parameters or {}, position, heading, heading0_rad)
 
 
 def _interpolant(t: np.ndarray, y: np.ndarray, interpolation: str) -> PPoly:
