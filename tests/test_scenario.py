@@ -7,6 +7,7 @@ import re
 import subprocess
 import sys
 import textwrap
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -77,6 +78,55 @@ def test_shipped_short_scenario_is_under_a_minute():
     assert s.duration_s < 60.0
     v = s.trajectory.velocity_ned_ft_s(s.duration_s)
     assert math.hypot(v[0], v[1]) == pytest.approx(60.0)
+
+
+#: The whole-envelope scenarios: (duration range s, start and end horizontal speeds ft/s, fastest range ft/s, max bank
+#: deg). Each crosses 160 ft/s, where GUAM's schedule stops the lift rotors (and restarts them on the way back).
+ENVELOPE_SCENARIOS = {
+    "full_envelope": ((600.0, 900.0), (0.0, 0.0), (195.0, 201.0), 20.0),
+    "flight_plan_long": ((1200.0, 1800.0), (0.0, 0.0), (176.0, 187.0), 16.0),
+    "cruise_climb_turn": ((60.0, 120.0), (168.0, 168.0), (167.9, 168.1), 16.0),
+    "accel_200": ((60.0, 180.0), (100.0, 100.0), (199.9, 200.1), 0.1),
+    "transition_climb": ((60.0, 120.0), (120.0, 180.0), (179.9, 180.1), 0.1),
+    "transition_descent": ((60.0, 120.0), (180.0, 120.0), (179.9, 180.1), 0.1),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ENVELOPE_SCENARIOS))
+def test_shipped_whole_envelope_scenarios_load_within_the_envelope_and_start_trimmed(name, polynomial_vehicle):
+    """Loading checks the reference against the envelope (speed, climb, descent, bank); the start must trim."""
+    (lo_s, hi_s), (start_fps, end_fps), (lo_fps, hi_fps), max_bank_deg = ENVELOPE_SCENARIOS[name]
+    path = SCENARIOS / f"{name}.yaml"
+    s = load_scenario(path)
+    assert s.name == name and s.vehicle.aero == "auto" and s.dt_s == 0.005 and s.faults == ()
+    assert sum(line.lstrip().startswith("#") for line in path.read_text().splitlines()) >= 3
+    assert lo_s <= s.duration_s <= hi_s and s.duration_s == s.trajectory.duration_s
+    t = np.linspace(0.0, s.duration_s, int(s.duration_s / 0.05) + 1)
+    ref = s.trajectory.evaluate(t)
+    v, a = ref.velocity_ned_ft_s, ref.acceleration_ned_ft_s2
+    vh = np.hypot(v[:, 0], v[:, 1])
+    assert vh[0] == pytest.approx(start_fps, abs=1e-6) and vh[-1] == pytest.approx(end_fps, abs=1e-6)
+    assert lo_fps <= vh.max() <= hi_fps
+    if name != "cruise_climb_turn":  # entered above the rotor stop and stays there
+        assert vh.min() < 160.0 < vh.max()
+    bank = np.degrees(np.arctan(np.abs(v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / np.maximum(vh, 1.0) / 32.174))
+    assert bank.max() <= max_bank_deg
+    start = trim(polynomial_vehicle, s.initial.u_fps, s.initial.w_fps, s.initial.turn_rate_rps,
+                 altitude_ft=s.initial.altitude_ft)
+    assert start.success and start.residual < 1e-6
+    assert start.rotors_on == (s.initial.u_fps < 160.0)  # wing-borne starts are trimmed with the lift rotors stopped
+
+
+def test_the_long_flight_plan_is_a_guam_plan_file_shipped_with_the_package():
+    s = load_scenario(SCENARIOS / "flight_plan_long.yaml")
+    plan = SCENARIOS / "flight_plan_long.json"
+    assert s.trajectory.kind == "waypoints" and s.trajectory.parameters["file"] == str(plan)
+    assert '"time_wpts"' in plan.read_text()
+    pyproject = tomllib.loads((SCENARIOS.parents[1] / "pyproject.toml").read_text())
+    package_data = pyproject["tool"]["setuptools"]["package-data"]
+    assert "scenarios/*.json" in package_data["guamtune.configs"]
+    alt = -s.trajectory.evaluate(np.linspace(0.0, s.duration_s, 2001)).position_ned_ft[:, 2]
+    assert alt[0] == pytest.approx(100.0) and alt.max() > 2900.0 and abs(alt[-1] - 100.0) < 5.0
 
 
 def test_scenario_objects_map_to_the_plant():

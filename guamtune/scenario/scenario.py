@@ -6,22 +6,31 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model,
                 rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES)
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
-    trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
-                (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``))
+    trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv|waypoints) and that type's keys
+                (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``);
+                waypoints: a GUAM flight plan, here or in ``file`` (.yaml, .yml or .json), see below)
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
     wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
     duration_s (default: the trajectory's), dt_s (default 0.005)
     abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
 
+A ``waypoints`` plan is GUAM's piecewise-Bernstein reference (``RefInput.Bezier``; ``waypoint_trajectory``):
+per axis, waypoint times (from 0, increasing, every axis ending together) and one ``[position, velocity,
+acceleration]`` row per time; each segment is the quintic matching the rows at both ends.  Our keys:
+``time_s`` (one list for every axis, or ``{north, east, down[, heading]}``), ``north_ft``, ``east_ft``,
+``down_ft`` (NED ft) and optionally ``heading_deg`` (else the heading follows the velocity); or GUAM's:
+``waypoints: {x, y, z}`` and ``time_wpts: {x, y, z}`` (the same rows, NED ft).
+
 The initial condition is a trim request (heading-frame velocity ``(u, 0, w)``, w down, and turn rate) placed
-at a position and heading.  The designed trajectories start there; Bezier and CSV references carry their own
-start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default to the
-reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off its
-reference is almost always a mistake.  A reference starting within ``REST_TOLERANCE_FPS`` of rest starts
+at a position and heading.  The designed trajectories start there; Bezier, waypoint and CSV references carry
+their own start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default
+to the reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off
+its reference is almost always a mistake.  A reference starting within ``REST_TOLERANCE_FPS`` of rest starts
 from rest.  The reference must stay within the envelope: speed up to the trim's 223.8 ft/s, climb up to
 7.5 ft/s and descent up to 11.67 ft/s (GUAM's trim tables, as for the designed trajectories), a
 coordinated-turn bank up to 30 deg (the attitude constraint), and above ``abort.min_altitude_ft``.  For a
-CSV reference the velocity and acceleration checked are those of its interpolation.
+CSV reference the velocity and acceleration checked are those of its interpolation.  A reference read from a
+file (CSV, waypoint plan) is rejected under the ``file`` key, naming the file.
 """
 
 from __future__ import annotations
@@ -53,7 +62,7 @@ from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 AERO_MODELS = ("auto", "polynomial", "buildup")
-TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "waypoints", "csv")
+TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "csv", "waypoints")
 CSV_COLUMNS = ("t", "x", "y", "z")
 #: A waypoint plan's axes: their key, their key under a per-axis ``time_s`` and GUAM's name (``RefInput.Bezier``).
 WAYPOINT_AXES = (("north_ft", "north", "x"), ("east_ft", "east", "y"), ("down_ft", "down", "z"))
