@@ -6,8 +6,9 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model,
                 rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES)
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
-    trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
-                (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``))
+    trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv|waypoints) and that type's keys
+                (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``);
+                waypoints: a GUAM flight plan, here or in ``file`` (.yaml, .yml or .json), see below)
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
     wind:       steady_ned_ft_s (the air's velocity, NED ft/s),
                 gusts: [{start_time_s, duration_s, amplitude_ned_ft_s: [n, e, d]}] (1-cosine, NED: ``DiscreteGust``),
@@ -16,15 +17,23 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     duration_s (default: the trajectory's), dt_s (default 0.005)
     abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
 
+A ``waypoints`` plan is GUAM's piecewise-Bernstein reference (``RefInput.Bezier``; ``waypoint_trajectory``):
+per axis, waypoint times (from 0, increasing, every axis ending together) and one ``[position, velocity,
+acceleration]`` row per time; each segment is the quintic matching the rows at both ends.  Our keys:
+``time_s`` (one list for every axis, or ``{north, east, down[, heading]}``), ``north_ft``, ``east_ft``,
+``down_ft`` (NED ft) and optionally ``heading_deg`` (else the heading follows the velocity); or GUAM's:
+``waypoints: {x, y, z}`` and ``time_wpts: {x, y, z}`` (the same rows, NED ft).
+
 The initial condition is a trim request (heading-frame velocity ``(u, 0, w)``, w down, and turn rate) placed
-at a position and heading.  The designed trajectories start there; Bezier and CSV references carry their own
-start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default to the
-reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off its
-reference is almost always a mistake.  A reference starting within ``REST_TOLERANCE_FPS`` of rest starts
+at a position and heading.  The designed trajectories start there; Bezier, waypoint and CSV references carry
+their own start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default
+to the reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off
+its reference is almost always a mistake.  A reference starting within ``REST_TOLERANCE_FPS`` of rest starts
 from rest.  The reference must stay within the envelope: speed up to the trim's 223.8 ft/s, climb up to
 7.5 ft/s and descent up to 11.67 ft/s (GUAM's trim tables, as for the designed trajectories), a
 coordinated-turn bank up to 30 deg (the attitude constraint), and above ``abort.min_altitude_ft``.  For a
-CSV reference the velocity and acceleration checked are those of its interpolation.
+CSV reference the velocity and acceleration checked are those of its interpolation.  A reference read from a
+file (CSV, waypoint plan) is rejected under the ``file`` key, naming the file.
 """
 
 from __future__ import annotations
@@ -38,9 +47,15 @@ from typing import Any, NoReturn
 import numpy as np
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section
+from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section, describe
 from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
-from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
+from guamtune.scenario.trajectory import (
+    INTERPOLATIONS,
+    Trajectory,
+    bezier_trajectory,
+    series_trajectory,
+    waypoint_trajectory,
+)
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
 from guamtune.simulation.weather import (
@@ -59,8 +74,13 @@ from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 AERO_MODELS = ("auto", "polynomial", "buildup")
-TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "csv")
+TRAJECTORY_TYPES = tuple(DESIGNS) + ("bezier", "csv", "waypoints")
 CSV_COLUMNS = ("t", "x", "y", "z")
+#: A waypoint plan's axes: their key, their key under a per-axis ``time_s`` and GUAM's name (``RefInput.Bezier``).
+WAYPOINT_AXES = (("north_ft", "north", "x"), ("east_ft", "east", "y"), ("down_ft", "down", "z"))
+WAYPOINT_HEADING = ("heading_deg", "heading", None)
+#: What a waypoint plan's ``file`` may be.
+PLAN_SUFFIXES = (".yaml", ".yml", ".json")
 TURBULENCE_MODELS = ("dryden",)
 #: Wind speeds (steady, gust amplitudes; ft/s) a scenario may give, per axis.
 MAX_WIND_FT_S = 150.0
@@ -291,6 +311,8 @@ def _trajectory(sec: Section, init: Section, given: dict[str, Any]) -> Trajector
     heading0 = math.radians(given["heading_deg"] or 0.0)
     if kind == "bezier":
         return _bezier(sec, heading0)
+    if kind == "waypoints":
+        return _waypoints(sec, heading0)
     return _csv(sec, heading0)
 
 
@@ -316,6 +338,82 @@ def _bezier(sec: Section, heading0_rad: float) -> Trajectory:
         record.append({"t_s": ti, "north_ft": north, "east_ft": east, "altitude_ft": alt, "velocity_ned_ft_s": vel})
     sec.done(context=" for trajectory type 'bezier'")
     return bezier_trajectory(np.array(t), np.array(p), np.array(v), heading0_rad, {"waypoints": record})
+
+
+def _waypoints(sec: Section, heading0_rad: float) -> Trajectory:
+    """A waypoint plan written here or in the YAML or JSON ``file`` it names (read as strictly, its own keys)."""
+    parameters: dict[str, Any] = {}
+    plan = sec
+    if sec.has("file"):
+        path = sec.doc.resolve(sec.text("file"))
+        sec.done(context=" for trajectory type 'waypoints' with a file (the plan is in the file)")
+        if path.suffix.lower() not in PLAN_SUFFIXES:
+            sec.fail("file", f"{path}: a flight plan is a {', '.join(PLAN_SUFFIXES)} file")
+        if not path.is_file():
+            sec.fail("file", f"{path}: no such file (relative paths are read from the scenario's directory)")
+        plan = Document(path, "flight plan").root()
+        parameters["file"] = str(path)
+    times, rows = _waypoint_axes(plan)
+    plan.done(context=" for a waypoint plan")
+    parameters.update(time_s=[t.tolist() for t in times], rows=[r.tolist() for r in rows])
+    return waypoint_trajectory(times, rows, heading0_rad, parameters)
+
+
+def _waypoint_axes(plan: Section) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Times and ``[position, velocity, acceleration]`` rows per axis (the heading's in rad), in our keys or GUAM's.
+
+    Ours: ``time_s`` (one list for every axis, or a mapping per axis) and ``north_ft``, ``east_ft``, ``down_ft``
+    [, ``heading_deg``]; GUAM's ``RefInput.Bezier``: ``waypoints`` and ``time_wpts``, mappings of x, y, z.
+    """
+    if plan.has("waypoints"):
+        where, when = plan.section("waypoints", required=True), plan.section("time_wpts", required=True)
+        axes = [(when, guam, where, guam) for _, _, guam in WAYPOINT_AXES]
+        subsections = [where, when]
+    else:
+        shared = isinstance(plan.mapping.get("time_s"), list)
+        when = plan if shared else plan.section("time_s", required=True)
+        names = WAYPOINT_AXES + ((WAYPOINT_HEADING,) if plan.has(WAYPOINT_HEADING[0]) else ())
+        axes = [(when, "time_s" if shared else short, plan, key) for key, short, _ in names]
+        subsections = [] if shared else [when]
+    times, rows = [], []
+    for tsec, tkey, rsec, rkey in axes:
+        t = _waypoint_times(tsec, tkey)
+        if times and t[-1] != times[0][-1]:
+            tsec.fail(tkey, f"ends at {t[-1]:g} s, '{axes[0][0].key(axes[0][1])}' at {times[0][-1]:g} s: every axis "
+                            "must end at the same time")
+        times.append(t)
+        rows.append(_waypoint_rows(rsec, rkey, len(t), tsec.key(tkey)))
+    if len(rows) == 4:
+        rows[3] = np.radians(rows[3])
+    for sub in subsections:
+        sub.done(context=" for a waypoint plan")
+    return times, rows
+
+
+def _waypoint_times(sec: Section, key: str) -> np.ndarray:
+    value = sec.raw(key)
+    if not isinstance(value, list) or len(value) < 2:
+        sec.fail(key, f"must be a list of at least two waypoint times (s), got {describe(value)}")
+    t = np.array([sec.check_number(f"{key}[{i}]", v, lo=0.0, hi=7200.0) for i, v in enumerate(value)])
+    if t[0] != 0.0:
+        sec.fail(f"{key}[0]", f"the first waypoint must be at 0 s, got {t[0]:g}")
+    for i in range(1, len(t)):
+        if t[i] <= t[i - 1]:
+            sec.fail(f"{key}[{i}]", f"{t[i]:g} s is not after the previous waypoint's ({t[i - 1]:g} s): times increase")
+    return t
+
+
+def _waypoint_rows(sec: Section, key: str, n: int, times_key: str) -> np.ndarray:
+    value = sec.raw(key)
+    if not isinstance(value, list) or len(value) != n:
+        sec.fail(key, f"must be a list of {n} rows [position, velocity, acceleration], one per time of "
+                      f"'{times_key}', got {describe(value)}")
+    out = np.empty((n, 3))
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != 3:
+            sec.fail(f"{key}[{i}]", f"must be a row [position, velocity, acceleration], got {describe(row)}")
+        out[i] = [sec.check_number(f"{key}[{i}][{j}]", v, lo=-1.0e7, hi=1.0e7) for j, v in enumerate(row)]
+    return out
 
 
 def _csv(sec: Section, heading0_rad: float) -> Trajectory:
@@ -418,8 +516,9 @@ def _given_position(given: dict[str, Any], ref_position: np.ndarray) -> np.ndarr
 
 
 def _reference_fail(sec: Section, trajectory: Trajectory, detail: str) -> NoReturn:
-    """Reject the reference: a CSV's under its ``file`` key, naming the file; the others' under ``type``."""
-    if trajectory.kind == "csv":
+    """Reject the reference: one read from a file (CSV, waypoint plan) under its ``file`` key, naming the file;
+    the others' under ``type``."""
+    if "file" in trajectory.parameters:
         sec.fail("file", f"{trajectory.parameters['file']}: {detail}")
     sec.fail("type", detail)
 
