@@ -25,7 +25,8 @@ than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps``
 fault begins, which spares the factorisations on most steps.  Every solve is warm-started: DAQP from the
 previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back to that
 shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales its
-effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed.
+effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed
+(``EffectorFaultModel.of``: which declared faults it models); the reconfiguration ends at the fault's stop time.
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
 from guamtune.units import G_FT_S2
 from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_STOP_FPS, effector_bounds
+from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
 
@@ -148,12 +150,28 @@ def mpc_config_from_section(sec: Section) -> MPCConfig:
 
 @dataclass(frozen=True)
 class EffectorFaultModel:
-    """What the controller knows of a fault: output = ``scale`` * command, or stuck (no authority)."""
+    """What the controller knows of a fault: output = ``scale`` * command, or stuck (no authority), from
+    ``start_time_s`` until ``stop_time_s``."""
 
     index: int  # 0..12 in the 13-command order
     scale: float = 1.0
     stuck: bool = False
     start_time_s: float = 0.0
+    stop_time_s: float = math.inf
+
+    @classmethod
+    def of(cls, fault) -> "EffectorFaultModel | None":
+        """The model of a declared ``Fault`` (``guamtune.simulation.effectors``), None for one it does not model.
+
+        Rotors only (a surface's fault is on one of the five physical surfaces, the model's inputs are ganged).
+        ``scale`` and ``prescale`` scale the rotor's column of B (a pre-scale also caps the output at the limit:
+        not modelled); ``stuck`` removes the rotor, held where it is; ``limits`` and ``bias`` are not modelled.
+        """
+        if fault.effector not in PAPER_ROTOR_NAMES or fault.kind not in ("scale", "prescale", "stuck"):
+            return None
+        stuck = fault.kind == "stuck"
+        return cls(index=PAPER_ROTOR_NAMES.index(fault.effector), scale=1.0 if stuck else float(fault.factor),
+                   stuck=stuck, start_time_s=float(fault.start_time_s), stop_time_s=float(fault.stop_time_s))
 
 
 @dataclass
@@ -219,7 +237,7 @@ class MPCController:
 
     # -- the model at p, with the faults the controller knows of ---------------------------------------------
     def _active_faults(self, t_s: float):
-        return [f for f in self.faults if t_s + 1e-9 >= f.start_time_s]
+        return [f for f in self.faults if f.start_time_s <= t_s + 1e-9 < f.stop_time_s]
 
     def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel]) -> None:
         t0 = time.perf_counter()

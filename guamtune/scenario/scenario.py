@@ -8,7 +8,8 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
                 (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``))
-    faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
+    faults:     [{effector, kind (scale|prescale|stuck|limits|bias), start_time_s, stop_time_s,
+                 factor | value_* | lower_*, upper_*, rate_limit_* | offset_*}] (``Fault``: GUAM's names)
     wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
     duration_s (default: the trajectory's), dt_s (default 0.005)
     abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
@@ -444,6 +445,9 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
         effector = sec.choice("effector", PHYSICAL_EFFECTOR_NAMES)
         kind = sec.choice("kind", FAULT_KINDS)
         start = sec.number("start_time_s", 0.0, lo=0.0, hi=duration_s)
+        stop = sec.number("stop_time_s", math.inf)  # absent: the fault never ends
+        if stop <= start:
+            sec.fail("stop_time_s", f"must be after start_time_s ({start:g}), got {stop:g}")
         if (effector, kind) in seen:
             sec.fail("kind", f"a second '{kind}' fault on {effector} (the first is faults[{seen[effector, kind]}])")
         seen[effector, kind] = i
@@ -456,8 +460,13 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
             lo, hi = (math.degrees(x) for x in act.surface_limit_rad)
             rate_hi = math.degrees(act.surface_rate_limit_rad_s)
         kw: dict[str, Any] = {}
-        if kind == "scale":
-            kw["factor"] = sec.number("factor", REQUIRED, lo=0.0, hi=1.0)
+        if kind in ("scale", "prescale"):
+            kw["factor"] = sec.number("factor", REQUIRED)
+            if rotor and kw["factor"] < 0.0:
+                sec.fail("factor", f"must be at least 0 on a propulsor, got {kw['factor']:g} (a rotor does not turn "
+                                   "backwards; control reversal, factor -1, is for the surfaces)")
+        elif kind == "bias":
+            kw["offset"] = sec.number(f"offset_{unit}", REQUIRED, lo=lo - hi, hi=hi - lo) * to_si
         elif kind == "stuck":
             value = sec.number(f"value_{unit}", None, lo=lo, hi=hi)
             kw["value"] = None if value is None else value * to_si
@@ -474,7 +483,7 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
                       rate_limit=None if rate is None else rate * rate_to_si)
         sec.done(context=f" for a '{kind}' fault on a {'rotor' if rotor else 'surface'}")
         try:
-            out.append(Fault(effector=effector, kind=kind, start_time_s=start, **kw))
+            out.append(Fault(effector=effector, kind=kind, start_time_s=start, stop_time_s=stop, **kw))
         except GuamtuneInputError as exc:
             sec.fail("kind", str(exc))
     return tuple(out)

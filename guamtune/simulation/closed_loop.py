@@ -26,7 +26,6 @@ from guamtune.simulation.simulate import SimulationResult, simulate
 from guamtune.trim import trim
 from guamtune.trim.lpv import LPVModel
 from guamtune.vehicle.base import Vehicle
-from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 
 class SampledReference:
@@ -76,13 +75,8 @@ class PathMonitor:
 
 
 def controller_faults(scenario: Scenario) -> tuple[EffectorFaultModel, ...]:
-    """The scenario's rotor faults as the MPC knows them (surface faults stay unknown to it)."""
-    out = []
-    for f in scenario.faults:
-        if f.effector in PAPER_ROTOR_NAMES and f.kind in ("scale", "stuck"):
-            out.append(EffectorFaultModel(index=PAPER_ROTOR_NAMES.index(f.effector), scale=float(f.factor),
-                                          stuck=f.kind == "stuck", start_time_s=float(f.start_time_s)))
-    return tuple(out)
+    """The scenario's rotor faults as the MPC knows them (``EffectorFaultModel.of``; surface faults stay unknown)."""
+    return tuple(m for f in scenario.faults if (m := EffectorFaultModel.of(f)) is not None)
 
 
 def build_controller(spec: ControllerSpec, lpv: LPVModel, reference: SampledReference, scenario: Scenario

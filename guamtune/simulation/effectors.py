@@ -19,24 +19,49 @@ PHYSICAL_EFFECTOR_NAMES = PAPER_ROTOR_NAMES + SURFACE_NAMES
 N_ROTORS = len(PAPER_ROTOR_NAMES)
 N_SURFACES = len(SURFACE_NAMES)
 N_EFFECTORS = len(PHYSICAL_EFFECTOR_NAMES)
-FAULT_KINDS = ("scale", "stuck", "limits")
+FAULT_KINDS = ("scale", "prescale", "stuck", "limits", "bias")
 
-# Columns of the fault table (N_EFFECTORS, 8); a start time of +inf means "no such fault".
-F_SCALE_T0, F_SCALE, F_STUCK_T0, F_STUCK_VALUE, F_LIMIT_T0, F_LO, F_HI, F_RATE = range(8)
-N_FAULT_COLUMNS = 8
+# Columns of the fault table (N_EFFECTORS, N_FAULT_COLUMNS): for each kind its start and stop times (a start
+# of +inf means "no such fault"; active while start <= t < stop) and its parameters.
+(F_SCALE_T0, F_SCALE_T1, F_SCALE, F_PRESCALE_T0, F_PRESCALE_T1, F_PRESCALE, F_STUCK_T0, F_STUCK_T1, F_STUCK_VALUE,
+ F_LIMIT_T0, F_LIMIT_T1, F_LO, F_HI, F_RATE, F_BIAS_T0, F_BIAS_T1, F_BIAS) = range(17)
+N_FAULT_COLUMNS = 17
+#: Each kind's (start, stop) columns.
+FAULT_TIME_COLUMNS = {"scale": (F_SCALE_T0, F_SCALE_T1), "prescale": (F_PRESCALE_T0, F_PRESCALE_T1),
+                      "stuck": (F_STUCK_T0, F_STUCK_T1), "limits": (F_LIMIT_T0, F_LIMIT_T1),
+                      "bias": (F_BIAS_T0, F_BIAS_T1)}
 
 
 @dataclass(frozen=True)
 class Fault:
-    """A fault on one physical effector, active from ``start_time_s`` on.
+    """A fault on one physical effector, active from ``start_time_s`` until ``stop_time_s`` (default: never ends).
 
     Values are in the effector's units: rad/s (rate limit rad/s^2) for propulsors, rad (rate limit rad/s)
-    for surfaces.
+    for surfaces.  The kinds, in GUAM's terms (``SimPar.Value.Fail``: its failure types ``FailInit`` and the
+    parameters they read, as in its ``Challenge_Problems`` failure data):
 
-    - ``scale``: loss of authority; the effector's output is ``factor`` times what its actuator delivers
-      (GUAM's post-scale failure: the rotor turns at ``factor`` x the commanded speed, and that is what is measured).
-    - ``stuck``: held at ``value``, or at its output at the start time when ``value`` is None.
-    - ``limits``: new position limits ``lower``/``upper`` and/or ``rate_limit``; None keeps the nominal one.
+    ============ ========================================== ================================================
+    kind         GUAM                                        here
+    ============ ========================================== ================================================
+    ``scale``    3 Post-Scale (``PostScale``); 8 Control     output = ``factor`` x the actuator's output,
+                 Reversal = post-scale ``factor: -1``        any finite factor; negative (reversal) on
+                                                             surfaces only, as GUAM's reversal
+    ``prescale`` 2 Pre-Scale (``PreScale``)                  command x ``factor`` before the actuator; its
+                                                             limits and rate limit act on the scaled command
+    ``stuck``    1 Hold Last                                 the actuator frozen at its position at the start
+                                                             (or at ``value``); on release it moves on from
+                                                             there through its dynamics
+    ``limits``   4 Pos Limits (``LwrPlim``, ``UpPlim``),     new position limits ``lower``/``upper`` (on the
+                 5 Rate Limits (``LwrRlim``, ``UpRlim``)     command and the output) and/or ``rate_limit``;
+                                                             None keeps the nominal one
+    ``bias``     ``PosBias`` (6 Generic)                     ``offset`` added to the actuator's position,
+                                                             within the position limits, before the post-scale
+    ============ ========================================== ================================================
+
+    On one effector: output = ``scale`` x clip(position + ``offset``, limits), position the actuator's state
+    driven by clip(``prescale`` x command, limits) (held while ``stuck``).  A propulsor's factors must be >= 0:
+    a rotor does not turn backwards (GUAM applies control reversal to aero surfaces only), and its output never
+    goes below its lower limit (0).
     """
 
     effector: str
@@ -47,6 +72,8 @@ class Fault:
     lower: float | None = None
     upper: float | None = None
     rate_limit: float | None = None
+    offset: float = 0.0
+    stop_time_s: float = math.inf
 
     def __post_init__(self) -> None:
         where = f"fault on '{self.effector}'"
@@ -58,10 +85,22 @@ class Fault:
             raise GuamtuneInputError(f"{where}: unknown kind '{self.kind}' (kinds: {', '.join(FAULT_KINDS)}).")
         if not math.isfinite(self.start_time_s) or self.start_time_s < 0.0:
             raise GuamtuneInputError(f"{where}: start_time_s must be a finite time >= 0, got {self.start_time_s}.")
-        if self.kind == "scale" and not (math.isfinite(self.factor) and self.factor >= 0.0):
-            raise GuamtuneInputError(f"{where}: a scale factor must be finite and >= 0, got {self.factor}.")
+        if math.isnan(self.stop_time_s) or not self.stop_time_s > self.start_time_s:
+            raise GuamtuneInputError(
+                f"{where}: stop_time_s ({self.stop_time_s}) must be after start_time_s ({self.start_time_s})."
+            )
+        if self.kind in ("scale", "prescale"):
+            if not math.isfinite(self.factor):
+                raise GuamtuneInputError(f"{where}: a {self.kind} factor must be finite, got {self.factor}.")
+            if self.factor < 0.0 and self.index < N_ROTORS:
+                raise GuamtuneInputError(
+                    f"{where}: a propulsor's {self.kind} factor must be >= 0, got {self.factor} (a rotor does not "
+                    "turn backwards; control reversal, factor -1, is for the surfaces)."
+                )
         if self.kind == "stuck" and self.value is not None and not math.isfinite(self.value):
             raise GuamtuneInputError(f"{where}: a stuck value must be finite, got {self.value}.")
+        if self.kind == "bias" and not math.isfinite(self.offset):
+            raise GuamtuneInputError(f"{where}: a bias offset must be finite, got {self.offset}.")
         if self.kind == "limits":
             if self.lower is None and self.upper is None and self.rate_limit is None:
                 raise GuamtuneInputError(f"{where}: a limits fault needs lower, upper or rate_limit.")
@@ -87,10 +126,13 @@ def nominal_limit_table(actuators: ActuatorConfig) -> np.ndarray:
 
 
 def fault_table(faults: tuple[Fault, ...], nominal: np.ndarray) -> np.ndarray:
-    """(N_EFFECTORS, 8) fault table for the kernels; limits left open by a fault are filled from ``nominal``."""
+    """(N_EFFECTORS, N_FAULT_COLUMNS) fault table for the kernels; limits left open by a fault are filled from
+    ``nominal``."""
     table = np.full((N_EFFECTORS, N_FAULT_COLUMNS), np.nan)
-    table[:, [F_SCALE_T0, F_STUCK_T0, F_LIMIT_T0]] = np.inf
-    table[:, F_SCALE] = 1.0
+    for t0, t1 in FAULT_TIME_COLUMNS.values():
+        table[:, t0] = table[:, t1] = np.inf
+    table[:, [F_SCALE, F_PRESCALE]] = 1.0
+    table[:, F_BIAS] = 0.0
     table[:, [F_LO, F_HI, F_RATE]] = nominal
     seen: set[tuple[str, str]] = set()
     for f in faults:
@@ -98,13 +140,17 @@ def fault_table(faults: tuple[Fault, ...], nominal: np.ndarray) -> np.ndarray:
             raise GuamtuneInputError(f"fault on '{f.effector}': more than one '{f.kind}' fault on the same effector.")
         seen.add((f.effector, f.kind))
         j = f.index
+        t0, t1 = FAULT_TIME_COLUMNS[f.kind]
+        table[j, t0], table[j, t1] = f.start_time_s, f.stop_time_s
         if f.kind == "scale":
-            table[j, F_SCALE_T0], table[j, F_SCALE] = f.start_time_s, f.factor
+            table[j, F_SCALE] = f.factor
+        elif f.kind == "prescale":
+            table[j, F_PRESCALE] = f.factor
+        elif f.kind == "bias":
+            table[j, F_BIAS] = f.offset
         elif f.kind == "stuck":
-            table[j, F_STUCK_T0] = f.start_time_s
             table[j, F_STUCK_VALUE] = np.nan if f.value is None else f.value
         else:
-            table[j, F_LIMIT_T0] = f.start_time_s
             for col, v in ((F_LO, f.lower), (F_HI, f.upper), (F_RATE, f.rate_limit)):
                 if v is not None:
                     table[j, col] = v

@@ -15,8 +15,9 @@ State layout (``N_STATES = 36``):
 
 The first 13 entries are the rigid body (``N_RIGID_BODY``).  Commands are the 13 controller effectors
 ``[N1..N9, flap, aileron, elevator, rudder]`` (rad/s, rad), held over each step, ganged onto the 5 physical
-surfaces and clipped to the (possibly faulted) position limits before the actuators.  Effector *outputs*,
-what the vehicle model and the controller's sensors see, are the actuator positions after faults.
+surfaces, pre-scaled and clipped to the (possibly faulted) position limits before the actuators.  Effector
+*outputs*, what the vehicle model and the controller's sensors see, are the actuator positions after faults
+(``Fault``: bias, limits, post-scale; a stuck actuator is held).
 
 Equations (the paper's Eq. (1) in vector form, MODEL.md "Rigid-body and propulsor gyroscopics")::
 
@@ -45,9 +46,13 @@ from numba import njit
 
 from guamtune.simulation.atmosphere import standard_atmosphere_nb
 from guamtune.simulation.effectors import (
+    F_BIAS,
+    F_BIAS_T0,
     F_HI,
     F_LIMIT_T0,
     F_LO,
+    F_PRESCALE,
+    F_PRESCALE_T0,
     F_RATE,
     F_SCALE,
     F_SCALE_T0,
@@ -79,8 +84,10 @@ _C_MASS, _C_G, _C_I, _C_IINV, _C_H = 0, 1, 2, 11, 20
 _C_SURF_BW, _C_WN, _C_ZETA, _C_MODEL = 47, 48, 49, 50
 _N_CONSTS = 51
 
-# Columns of the per-step effector table: limits, rate limit, scale factor, stuck value (NaN: not stuck).
-_E_LO, _E_HI, _E_RATE, _E_SCALE, _E_STUCK = 0, 1, 2, 3, 4
+# Columns of the per-step effector table: limits, rate limit, post-scale and pre-scale factors, bias, stuck
+# position (NaN: not stuck).
+_E_LO, _E_HI, _E_RATE, _E_SCALE, _E_PRESCALE, _E_BIAS, _E_STUCK = range(7)
+_N_E = 7
 
 #: State entries smaller than this are set to zero after each step: a state decaying towards exactly zero (a
 #: centred surface, a settled rotor's rate) would otherwise turn subnormal, which makes x86 arithmetic ~100x slower.
@@ -119,75 +126,89 @@ def _clip(x, lo, hi):
 
 
 @njit(cache=True)
-def _effector_table(t_s, x, nominal, faults, memory, eff):
-    """Fill ``eff`` with each effector's limits, scale and stuck value at ``t_s``.
+def _active(t, faults, j, c0):
+    """Whether the fault whose (start, stop) columns start at ``c0`` is active on effector ``j`` at ``t``."""
+    return faults[j, c0] <= t < faults[j, c0 + 1]
 
-    A stuck fault without a given value captures the effector's output into ``memory`` the first time it is active.
+
+@njit(cache=True)
+def _effector_table(t_s, x, nominal, faults, memory, eff):
+    """Fill ``eff`` with each effector's limits, factors, bias and stuck position at ``t_s``.
+
+    A stuck fault without a given value captures the actuator's position into ``memory`` the first time it is
+    active.
     """
     t = t_s + FAULT_TIME_TOLERANCE_S
     for j in range(N_EFFECTORS):
-        if t >= faults[j, F_LIMIT_T0]:
+        if _active(t, faults, j, F_LIMIT_T0):
             lo, hi, rate = faults[j, F_LO], faults[j, F_HI], faults[j, F_RATE]
         else:
             lo, hi, rate = nominal[j, 0], nominal[j, 1], nominal[j, 2]
-        scale = faults[j, F_SCALE] if t >= faults[j, F_SCALE_T0] else 1.0
         stuck = np.nan
-        if t >= faults[j, F_STUCK_T0]:
+        if _active(t, faults, j, F_STUCK_T0):
             if math.isnan(memory[j]):
                 given = faults[j, F_STUCK_VALUE]
-                memory[j] = scale * _clip(x[_ACT0 + j], lo, hi) if math.isnan(given) else given
+                memory[j] = _clip(x[_ACT0 + j], lo, hi) if math.isnan(given) else given
             stuck = memory[j]
         eff[j, _E_LO] = lo
         eff[j, _E_HI] = hi
         eff[j, _E_RATE] = rate
-        eff[j, _E_SCALE] = scale
+        eff[j, _E_SCALE] = faults[j, F_SCALE] if _active(t, faults, j, F_SCALE_T0) else 1.0
+        eff[j, _E_PRESCALE] = faults[j, F_PRESCALE] if _active(t, faults, j, F_PRESCALE_T0) else 1.0
+        eff[j, _E_BIAS] = faults[j, F_BIAS] if _active(t, faults, j, F_BIAS_T0) else 0.0
         eff[j, _E_STUCK] = stuck
 
 
 @njit(cache=True)
 def _apply_commands(x, cmd13, eff, consts, cmd_c):
-    """Gang and clip the 13 commands onto the 14 physical effectors; ideal propulsors take theirs at once."""
+    """Gang, pre-scale and clip the 13 commands onto the 14 physical effectors; ideal propulsors take theirs at
+    once; a stuck actuator is pinned at its position (its command set to it, so that its dynamics rest)."""
     for k in range(N_ROTORS):
-        cmd_c[k] = _clip(cmd13[k], eff[k, _E_LO], eff[k, _E_HI])
+        cmd_c[k] = _clip(eff[k, _E_PRESCALE] * cmd13[k], eff[k, _E_LO], eff[k, _E_HI])
     for i in range(N_SURFACES):
         s = 0.0
         for c in range(4):
             s += GANG_MATRIX[i, c] * cmd13[N_ROTORS + c]
         j = N_ROTORS + i
-        cmd_c[j] = _clip(s, eff[j, _E_LO], eff[j, _E_HI])
+        cmd_c[j] = _clip(eff[j, _E_PRESCALE] * s, eff[j, _E_LO], eff[j, _E_HI])
     if consts[_C_MODEL] == 0.0:
         for k in range(N_ROTORS):
             x[_ACT0 + k] = cmd_c[k]
             x[_RATE0 + k] = 0.0
+    for j in range(N_EFFECTORS):
+        held = eff[j, _E_STUCK]
+        if not math.isnan(held):
+            cmd_c[j] = held
+            x[_ACT0 + j] = held
+            if j < N_ROTORS:
+                x[_RATE0 + j] = 0.0
 
 
 @njit(cache=True)
 def _effector_outputs(x, cmd_c, eff, consts, rotors, rotor_acc, surfaces):
-    """Effector outputs after limits and faults, and the rotor accelerations the gyroscopic term needs."""
+    """Effector outputs, ``scale * clip(position + bias, limits)``, and the rotor accelerations the gyroscopic
+    term needs."""
     model = consts[_C_MODEL]
     for k in range(N_ROTORS):
         lo, hi, rate = eff[k, _E_LO], eff[k, _E_HI], eff[k, _E_RATE]
-        w = x[_ACT0 + k]
-        if model == 0.0:
+        held = eff[k, _E_STUCK]
+        w = x[_ACT0 + k] if math.isnan(held) else held
+        if model == 0.0 or not math.isnan(held):
             wd = 0.0
         elif model == 1.0:
             wd = _clip(consts[_C_WN] * (cmd_c[k] - w), -rate, rate)
         else:
             wd = _clip(x[_RATE0 + k], -rate, rate)
-        if (w >= hi and wd > 0.0) or (w <= lo and wd < 0.0):
+        pos = w + eff[k, _E_BIAS]
+        if (pos >= hi and wd > 0.0) or (pos <= lo and wd < 0.0):
             wd = 0.0
-        if math.isnan(eff[k, _E_STUCK]):
-            rotors[k] = eff[k, _E_SCALE] * _clip(w, lo, hi)
-            rotor_acc[k] = eff[k, _E_SCALE] * wd
-        else:
-            rotors[k] = eff[k, _E_STUCK]
-            rotor_acc[k] = 0.0
+        rotors[k] = eff[k, _E_SCALE] * _clip(pos, lo, hi)
+        rotor_acc[k] = eff[k, _E_SCALE] * wd
     for i in range(N_SURFACES):
         j = N_ROTORS + i
-        if math.isnan(eff[j, _E_STUCK]):
-            surfaces[i] = eff[j, _E_SCALE] * _clip(x[_ACT0 + j], eff[j, _E_LO], eff[j, _E_HI])
-        else:
-            surfaces[i] = eff[j, _E_STUCK]
+        held = eff[j, _E_STUCK]
+        pos = (x[_ACT0 + j] if math.isnan(held) else held) + eff[j, _E_BIAS]
+        surfaces[i] = eff[j, _E_SCALE] * _clip(pos, eff[j, _E_LO], eff[j, _E_HI])
 
 
 @njit(cache=True)
@@ -251,7 +272,7 @@ def _workspace():
 @njit(cache=True)
 def effector_positions_at(x_in, t_s, consts, nominal, faults, memory):
     x = x_in.copy()
-    eff = np.empty((N_EFFECTORS, 5))
+    eff = np.empty((N_EFFECTORS, _N_E))
     _effector_table(t_s, x, nominal, faults, memory, eff)
     rotors, rotor_acc, surfaces, _, _ = _workspace()
     # Positions do not depend on the commands (only first-order rotor rates do); the states stand in for them.
@@ -369,7 +390,7 @@ def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, 
         if not math.isfinite(cmd13[c]):
             return 0, STATUS_BAD_COMMAND
     x = x_log[i0].copy()
-    eff = np.empty((N_EFFECTORS, 5))
+    eff = np.empty((N_EFFECTORS, _N_E))
     cmd_c = np.empty(N_EFFECTORS)
     ws = _workspace()
     k = np.empty((4, x.shape[0]))
@@ -400,7 +421,7 @@ def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, 
 @njit(inline="always")
 def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, params):
     x = x_in.copy()
-    eff = np.empty((N_EFFECTORS, 5))
+    eff = np.empty((N_EFFECTORS, _N_E))
     cmd_c = np.empty(N_EFFECTORS)
     _effector_table(t_s, x, nominal, faults, memory, eff)
     _apply_commands(x, cmd13, eff, consts, cmd_c)

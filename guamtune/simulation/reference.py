@@ -10,13 +10,22 @@ import numpy as np
 
 from guamtune.simulation.atmosphere import standard_atmosphere
 from guamtune.simulation.effectors import (
+    F_BIAS,
+    F_BIAS_T0,
+    F_BIAS_T1,
     F_HI,
     F_LIMIT_T0,
+    F_LIMIT_T1,
     F_LO,
+    F_PRESCALE,
+    F_PRESCALE_T0,
+    F_PRESCALE_T1,
     F_RATE,
     F_SCALE,
     F_SCALE_T0,
+    F_SCALE_T1,
     F_STUCK_T0,
+    F_STUCK_T1,
     F_STUCK_VALUE,
     N_ROTORS,
     fault_table,
@@ -42,23 +51,32 @@ def reference_derivative(
     nominal = nominal_limit_table(act)
     faults = fault_table(plant.options.faults, nominal)
     t = t_s + FAULT_TIME_TOLERANCE_S
-    limited = t >= faults[:, F_LIMIT_T0]
+
+    def active(t0: int, t1: int) -> np.ndarray:
+        return (faults[:, t0] <= t) & (t < faults[:, t1])
+
+    limited = active(F_LIMIT_T0, F_LIMIT_T1)
     lo = np.where(limited, faults[:, F_LO], nominal[:, 0])
     hi = np.where(limited, faults[:, F_HI], nominal[:, 1])
     rate = np.where(limited, faults[:, F_RATE], nominal[:, 2])
-    scale = np.where(t >= faults[:, F_SCALE_T0], faults[:, F_SCALE], 1.0)
-    stuck_on = t >= faults[:, F_STUCK_T0]
+    scale = np.where(active(F_SCALE_T0, F_SCALE_T1), faults[:, F_SCALE], 1.0)
+    prescale = np.where(active(F_PRESCALE_T0, F_PRESCALE_T1), faults[:, F_PRESCALE], 1.0)
+    bias = np.where(active(F_BIAS_T0, F_BIAS_T1), faults[:, F_BIAS], 0.0)
+    stuck_on = active(F_STUCK_T0, F_STUCK_T1)
     given = faults[:, F_STUCK_VALUE]
-    capture = np.where(np.isnan(given), scale * np.clip(x[ACTUATORS], lo, hi), given)
+    capture = np.where(np.isnan(given), np.clip(x[ACTUATORS], lo, hi), given)
     memory = np.where(stuck_on & np.isnan(memory), capture, memory)
 
-    # Commands onto the physical effectors.
-    cmd_c = np.clip(np.concatenate([cmd[:N_ROTORS], gang_surfaces(cmd[N_ROTORS:])]), lo, hi)
+    # Commands onto the physical effectors; a stuck actuator is pinned at its position, its command set to it.
+    cmd_c = np.clip(prescale * np.concatenate([cmd[:N_ROTORS], gang_surfaces(cmd[N_ROTORS:])]), lo, hi)
     rotor_pos = slice(ACTUATORS.start, ACTUATORS.start + N_ROTORS)
     surface_pos = slice(ACTUATORS.start + N_ROTORS, ACTUATORS.stop)
     if model == "ideal":
         x[rotor_pos] = cmd_c[:N_ROTORS]
         x[ROTOR_RATES] = 0.0
+    cmd_c = np.where(stuck_on, memory, cmd_c)
+    x[ACTUATORS] = np.where(stuck_on, memory, x[ACTUATORS])
+    x[ROTOR_RATES] = np.where(stuck_on[:N_ROTORS], 0.0, x[ROTOR_RATES])
 
     # Actuator dynamics.
     dx = np.zeros_like(x)
@@ -79,12 +97,12 @@ def reference_derivative(
     s_lim = rate[N_ROTORS:]
     dx[surface_pos] = np.clip(act.surface_bandwidth_rad_s * (cmd_c[N_ROTORS:] - x[surface_pos]), -s_lim, s_lim)
 
-    # Effector outputs.
-    wdot = np.where(((w >= hi[:N_ROTORS]) & (wdot > 0.0)) | ((w <= lo[:N_ROTORS]) & (wdot < 0.0)), 0.0, wdot)
-    out = scale * np.clip(x[ACTUATORS], lo, hi)
+    # Effector outputs: scale * clip(position + bias, limits).
+    pos = x[ACTUATORS] + bias
+    wdot = np.where(((pos[:N_ROTORS] >= hi[:N_ROTORS]) & (wdot > 0.0))
+                    | ((pos[:N_ROTORS] <= lo[:N_ROTORS]) & (wdot < 0.0)), 0.0, wdot)
+    out = scale * np.clip(pos, lo, hi)
     out_rate = scale[:N_ROTORS] * wdot
-    out = np.where(stuck_on, memory, out)
-    out_rate = np.where(stuck_on[:N_ROTORS], 0.0, out_rate)
     rotors, surfaces = out[:N_ROTORS], out[N_ROTORS:]
 
     # Rigid body.
