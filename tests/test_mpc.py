@@ -251,3 +251,20 @@ def test_declared_fault_refreshes_the_model_when_it_begins(hover):
     simulate(plant, ctrl, x0, 0.6)  # a fresh flight with the same controller: steps at 0.0 .. 0.55 s
     assert any(abs(t - 0.55) < 1e-9 and n == 1 for t, n in refreshed_at)  # the first step after the fault began
     np.testing.assert_allclose(ctrl._Bd[:, n7], 0.5 * nominal_column, rtol=1e-9, atol=1e-12)
+
+
+def test_declared_fault_ends_at_its_stop_time(hover):
+    from guamtune.control.mpc import EffectorFaultModel, MPCController
+    from guamtune.simulation.simulate import simulate
+
+    lpv, plant, x0, Hover = hover
+    n7 = 6
+    fault = EffectorFaultModel(index=n7, scale=0.5, start_time_s=0.22, stop_time_s=0.42)
+    ctrl = MPCController(lpv, MPCConfig(), Hover(), faults=(fault,))
+    simulate(plant, ctrl, x0, 0.2)
+    nominal_column = ctrl._Bd[:, n7].copy()
+    # (the model is refreshed where the flight is then: the same column to 1e-3)
+    simulate(plant, ctrl, x0, 0.3)  # steps up to 0.25 s: reconfigured
+    np.testing.assert_allclose(ctrl._Bd[:, n7], 0.5 * nominal_column, rtol=1e-3, atol=1e-8)
+    simulate(plant, ctrl, x0, 0.5)  # steps up to 0.45 s: the fault has ended
+    np.testing.assert_allclose(ctrl._Bd[:, n7], nominal_column, rtol=1e-3, atol=1e-8)

@@ -272,8 +272,13 @@ def _random_state(plant: Plant, rng: np.random.Generator) -> np.ndarray:
 @pytest.mark.parametrize("model", ["ideal", "first_order", "second_order"])
 def test_numba_derivative_equals_numpy_reference(model):
     faults = (
-        Fault("N7", "scale", start_time_s=0.5, factor=0.5),
-        Fault("N3", "stuck", start_time_s=0.2),
+        Fault("N7", "scale", start_time_s=0.5, factor=0.5, stop_time_s=0.9),
+        Fault("N3", "stuck", start_time_s=0.2, stop_time_s=0.8),
+        Fault("N1", "prescale", start_time_s=0.1, factor=0.78, stop_time_s=0.7),
+        Fault("N2", "bias", offset=-20.0, stop_time_s=0.6),
+        Fault("left_elevator", "scale", start_time_s=0.2, factor=-1.0, stop_time_s=0.7),
+        Fault("left_aileron", "prescale", factor=1.4),
+        Fault("rudder", "bias", start_time_s=0.4, offset=0.05),
         Fault("right_elevator", "stuck", start_time_s=0.0, value=0.1),
         Fault("rudder", "limits", start_time_s=0.3, lower=-0.1, upper=0.2, rate_limit=3.0),
         Fault("N5", "limits", start_time_s=0.0, upper=120.0, **({} if model == "ideal" else {"rate_limit": 40.0})),

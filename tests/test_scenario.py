@@ -107,8 +107,8 @@ def test_initial_rigid_body_state_places_the_trim():
 
 
 def test_out_of_range_message_names_file_key_path_and_line(tmp_path):
-    path = write(tmp_path, BASE + "faults:\n  - effector: N7\n    kind: scale\n    factor: 1.5\n")
-    assert error_of(path) == f"{path}: key 'faults[0].factor': must be between 0 and 1, got 1.5 (line 12)."
+    path = write(tmp_path, BASE + "faults:\n  - effector: N7\n    kind: stuck\n    value_rpm: 1700.0\n")
+    assert error_of(path) == f"{path}: key 'faults[0].value_rpm': must be between 0 and 1600, got 1700 (line 12)."
 
 
 @pytest.mark.parametrize(
@@ -134,12 +134,12 @@ def test_out_of_range_message_names_file_key_path_and_line(tmp_path):
         ("wind:\n  turbulence: {seed: 1.5}\n", "key 'wind.turbulence.seed': must be a whole number"),
         ("faults: N7\n", "key 'faults': must be a list, got 'N7' (text)"),
         ("faults:\n  - effector: N10\n    kind: scale\n", "key 'faults[0].effector': must be one of N1, N2"),
-        ("faults:\n  - effector: N7\n    kind: broken\n", "key 'faults[0].kind': must be one of scale, stuck, limits"),
+        ("faults:\n  - effector: N7\n    kind: broken\n", "key 'faults[0].kind': must be one of scale, prescale, stuck, limits, bias"),
         ("faults:\n  - effector: N7\n    kind: scale\n", "key 'faults[0].factor' is missing: 'faults[0]' needs it"),
         ("faults:\n  - effector: N7\n    kind: scale\n    factor: 0.5\n    value_rpm: 100.0\n",
-         "key 'faults[0].value_rpm': unknown key for a 'scale' fault on a rotor (keys here: effector, factor, kind, start_time_s)"),
+         "key 'faults[0].value_rpm': unknown key for a 'scale' fault on a rotor (keys here: effector, factor, kind, start_time_s, stop_time_s)"),
         ("faults:\n  - effector: rudder\n    kind: stuck\n    value_rpm: 100.0\n",
-         "key 'faults[0].value_rpm': unknown key for a 'stuck' fault on a surface (keys here: effector, kind, start_time_s, value_deg)"),
+         "key 'faults[0].value_rpm': unknown key for a 'stuck' fault on a surface (keys here: effector, kind, start_time_s, stop_time_s, value_deg)"),
         ("faults:\n  - effector: rudder\n    kind: stuck\n    value_deg: 40.0\n",
          "key 'faults[0].value_deg': must be between -30 and 30, got 40"),
         ("faults:\n  - effector: N1\n    kind: limits\n",
@@ -153,6 +153,19 @@ def test_out_of_range_message_names_file_key_path_and_line(tmp_path):
         ("faults:\n  - {effector: N7, kind: scale, factor: 0.5}\n  - {effector: N7, kind: scale, factor: 0.2}\n",
          "key 'faults[1].kind': a second 'scale' fault on N7 (the first is faults[0])"),
         ("faults:\n  - [N7, scale]\n", "key 'faults[0]': must be a mapping of keys"),
+        ("faults:\n  - {effector: N7, kind: scale, factor: -1.0}\n",
+         "key 'faults[0].factor': must be at least 0 on a propulsor, got -1 (a rotor does not turn backwards; "
+         "control reversal, factor -1, is for the surfaces)"),
+        ("faults:\n  - {effector: N9, kind: prescale, factor: -0.5}\n", "key 'faults[0].factor': must be at least 0"),
+        ("faults:\n  - {effector: rudder, kind: prescale, factor: .inf}\n",
+         "key 'faults[0].factor': must be a finite number"),
+        ("faults:\n  - {effector: rudder, kind: stuck, start_time_s: 10.0, stop_time_s: 5.0}\n",
+         "key 'faults[0].stop_time_s': must be after start_time_s (10), got 5"),
+        ("faults:\n  - {effector: rudder, kind: bias}\n", "key 'faults[0].offset_deg' is missing"),
+        ("faults:\n  - {effector: rudder, kind: bias, offset_deg: 70.0}\n",
+         "key 'faults[0].offset_deg': must be between -60 and 60, got 70"),
+        ("faults:\n  - {effector: N2, kind: bias, offset_deg: 5.0}\n",
+         "key 'faults[0].offset_rpm' is missing"),  # a rotor's bias is in rpm
     ],
 )
 def test_bad_values_are_reported_with_their_key(tmp_path, extra, expected):
@@ -421,3 +434,29 @@ wind:
     assert pusher.rate_limit == pytest.approx(300.0 * RPM_TO_RAD_S) and pusher.lower is None
     assert s.plant_options().wind_ned_ft_s == (5.0, -3.0, 0.0)
     assert s.wind.turbulence.seed == 7 and s.wind.turbulence.wind_speed_20ft_kt == 30.0
+
+
+def test_faults_in_guams_terms_are_read(tmp_path):
+    text = BASE + """\
+faults:
+  - {effector: left_elevator, kind: scale, factor: -1.0, start_time_s: 2.0}
+  - {effector: N9, kind: prescale, factor: 0.78}
+  - {effector: N7, kind: scale, factor: 1.2, start_time_s: 5.0, stop_time_s: 25.0}
+  - {effector: rudder, kind: bias, offset_deg: -4.0, stop_time_s: 8.0}
+  - {effector: N2, kind: bias, offset_rpm: -100.0}
+"""
+    reversal, prescale, ended, bias, rotor_bias = load_scenario(write(tmp_path, text)).faults
+    assert reversal == Fault("left_elevator", "scale", 2.0, factor=-1.0, stop_time_s=math.inf)
+    assert prescale == Fault("N9", "prescale", 0.0, factor=0.78)
+    assert ended == Fault("N7", "scale", 5.0, factor=1.2, stop_time_s=25.0)
+    assert bias.offset == pytest.approx(math.radians(-4.0)) and bias.stop_time_s == 8.0
+    assert rotor_bias.offset == pytest.approx(-100.0 * RPM_TO_RAD_S)
+
+
+def test_a_bad_fault_exits_with_code_2_naming_key_and_line(tmp_path):
+    path = write(tmp_path, BASE + "faults:\n  - effector: N9\n    kind: prescale\n    factor: -0.78\n")
+    proc = subprocess.run([sys.executable, "-m", "guamtune.cli.main", "evaluate", "rslqr", "--scenario", str(path),
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "key 'faults[0].factor': must be at least 0 on a propulsor, got -0.78" in proc.stderr
+    assert str(path) in proc.stderr and "(line 12)" in proc.stderr

@@ -38,9 +38,10 @@ faults:
   # Rotor N7 (paper numbering: front row right outer, GUAM engine 4) turns at half its commanded speed:
   # GUAM's post-scale failure, factor 0.5. The controller measures the speed it really turns at.
   - effector: N7
-    kind: scale                # scale | stuck (value_rpm / value_deg) | limits (lower_*, upper_*, rate_limit_*)
-    factor: 0.5
+    kind: scale                # scale | prescale (factor) | stuck (value_rpm / value_deg) | bias (offset_*)
+    factor: 0.5                #   | limits (lower_*, upper_*, rate_limit_*); see Fault for GUAM's names
     start_time_s: 0.0
+    # stop_time_s: 70.0        # the failure ends here (default: never)
 
 wind:
   steady_ned_ft_s: [0.0, 0.0, 0.0]   # the air's velocity, NED
