@@ -40,9 +40,9 @@ class Fault:
     for surfaces.  The kinds, in GUAM's terms (``SimPar.Value.Fail``: its failure types ``FailInit`` and the
     parameters they read, as in its ``Challenge_Problems`` failure data):
 
-    ============ ========================================== ================================================
+    ============ =========================================== =================================================
     kind         GUAM                                        here
-    ============ ========================================== ================================================
+    ============ =========================================== =================================================
     ``scale``    3 Post-Scale (``PostScale``); 8 Control     output = ``factor`` x the actuator's output,
                  Reversal = post-scale ``factor: -1``        any finite factor; negative (reversal) on
                                                              surfaces only, as GUAM's reversal
@@ -56,7 +56,7 @@ class Fault:
                                                              None keeps the nominal one
     ``bias``     ``PosBias`` (6 Generic)                     ``offset`` added to the actuator's position,
                                                              within the position limits, before the post-scale
-    ============ ========================================== ================================================
+    ============ =========================================== =================================================
 
     On one effector: output = ``scale`` x clip(position + ``offset``, limits), position the actuator's state
     driven by clip(``prescale`` x command, limits) (held while ``stuck``).  A propulsor's factors must be >= 0:
