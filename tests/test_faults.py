@@ -151,7 +151,8 @@ def test_what_the_mpc_is_told_of_each_kind():
 FLIGHT_FAULTS = {
     "left_elevator_reversed": Fault("left_elevator", "scale", start_time_s=5.0, factor=-1.0),
     "n9_prescale_78": Fault("N9", "prescale", start_time_s=5.0, factor=0.78),
-    "rudder_rate_limit": Fault("rudder", "limits", start_time_s=5.0, rate_limit=0.2),
+    # the rudder moves at up to 0.01 (rslqr) and 0.05 rad/s (mpc_tuned) on this flight: 0.003 rad/s bites
+    "rudder_rate_limit": Fault("rudder", "limits", start_time_s=5.0, rate_limit=0.003),
     "n7_half_for_20_s": Fault("N7", "scale", start_time_s=10.0, stop_time_s=30.0, factor=0.5),
 }
 
@@ -178,8 +179,10 @@ def test_the_issues_faults_fly(polynomial_vehicle, lpv, short, controller, case)
     if case == "left_elevator_reversed":  # the elevators are ganged: the left one deflects against the right
         e = log.effectors[on]
         assert np.all(e[:, LEFT_ELEVATOR] * e[:, RIGHT_ELEVATOR] <= 0.0)
-    elif case == "rudder_rate_limit":
-        assert np.max(np.abs(np.diff(log.effectors[:, j]) / np.diff(log.time_s))) <= 0.2 * (1 + 1e-9)
+        assert np.abs(e[:, LEFT_ELEVATOR]).max() > math.radians(0.5)
+    elif case == "rudder_rate_limit":  # the slope of its output reaches the limit, never beyond
+        slope = np.abs(np.diff(log.effectors[:, j]) / np.diff(log.time_s))[on[1:]]
+        assert 0.99 * 0.003 < slope.max() <= 0.003 * (1 + 1e-9)
     elif case == "n9_prescale_78":  # ideal propulsors: the pusher turns at 78 % of what it is asked
         ratio = log.effectors[1:, j] / np.maximum(log.commands[:-1, j], 1e-9)
         pushing = on[1:] & (log.commands[:-1, j] > 10.0)

@@ -149,7 +149,7 @@ class Plant:
 
     @staticmethod
     def new_fault_memory() -> np.ndarray:
-        """Storage for the values stuck faults capture, one per physical effector (NaN: none yet)."""
+        """Storage for the actuator positions stuck faults hold, one per physical effector (NaN: none yet)."""
         return np.full(N_EFFECTORS, np.nan)
 
     def _memory(self, fault_memory: np.ndarray | None) -> np.ndarray:
