@@ -22,7 +22,8 @@ N_EFFECTORS = len(PHYSICAL_EFFECTOR_NAMES)
 FAULT_KINDS = ("scale", "prescale", "stuck", "limits", "bias")
 
 # Columns of the fault table (N_EFFECTORS, N_FAULT_COLUMNS): for each kind its start and stop times (a start
-# of +inf means "no such fault"; active while start <= t < stop) and its parameters.
+# of +inf means "no such fault"; active while start <= t < stop; the stop column follows the start column, as
+# the kernels read it) and its parameters.
 (F_SCALE_T0, F_SCALE_T1, F_SCALE, F_PRESCALE_T0, F_PRESCALE_T1, F_PRESCALE, F_STUCK_T0, F_STUCK_T1, F_STUCK_VALUE,
  F_LIMIT_T0, F_LIMIT_T1, F_LO, F_HI, F_RATE, F_BIAS_T0, F_BIAS_T1, F_BIAS) = range(17)
 N_FAULT_COLUMNS = 17
