@@ -47,6 +47,14 @@ def constant_fm(x6, rotors, surfaces, rho, a, params, out):
 
 
 @njit(cache=True)
+def probe_fm(x6, rotors, surfaces, rho, a, params, out):
+    """No force or moment; records the air-relative velocity and rates of its last call in ``params[0]``."""
+    for i in range(6):
+        params[0][i] = x6[i]
+        out[i] = 0.0
+
+
+@njit(cache=True)
 def toy_fm(x6, rotors, surfaces, rho, a, params, out):
     """Linear damping in (v, omega), thrust ~ n^2 along each rotor axis, surface moments, all scaled by rho and a."""
     damping, thrust_coef, axes, surface_gain = params
@@ -95,6 +103,11 @@ class FakeVehicle(Vehicle):
 
 def zero_vehicle(config: VehicleConfig | None = None) -> FakeVehicle:
     return FakeVehicle(zero_fm, (np.zeros(1),), config)
+
+
+def probe_vehicle(config: VehicleConfig | None = None) -> FakeVehicle:
+    """A vehicle with no aerodynamics whose ``_params[0]`` shows what its last fm call was given."""
+    return FakeVehicle(probe_fm, (np.zeros(6),), config)
 
 
 def constant_vehicle(fm6: np.ndarray, config: VehicleConfig | None = None) -> FakeVehicle:

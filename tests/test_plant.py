@@ -18,7 +18,7 @@ from guamtune.simulation.reference import reference_derivative
 from guamtune.units import RPM_TO_RAD_S
 from guamtune.vehicle.config import VehicleConfig
 from guamtune.vehicle.numbering import engine_to_paper, gang_surfaces
-from plant_fakes import RHO0, constant_vehicle, toy_vehicle, zero_vehicle
+from plant_fakes import RHO0, constant_vehicle, probe_vehicle, toy_vehicle, zero_vehicle
 
 G = 9.80665 / 0.3048
 N7 = PHYSICAL_EFFECTOR_NAMES.index("N7")
@@ -115,6 +115,26 @@ def test_per_step_wind_is_the_turbulence_hook():
     still, _ = calm.integrate(x0, u, 50)
     np.testing.assert_array_equal(gusty[:26], still[:26])
     assert abs(gusty[-1, 5] - still[-1, 5]) > 1e-3
+
+
+def test_gusts_enter_the_air_relative_velocity_and_rates_with_the_weather_signs():
+    """The aerodynamics see v - R^T wind - gust and omega + gust rates (guamtune.simulation.weather's signs).
+
+    No forces but gravity and no rates: the last call (RK4's fourth stage, a step ``dt`` on) is at body velocity
+    ``(0, 0, g dt)``, level, heading east, so ``R^T`` takes the northerly wind to body ``-y``.
+    """
+    veh = probe_vehicle()
+    plant = Plant(veh, PlantOptions(wind_ned_ft_s=(4.0, 0.0, 0.0)))
+    x0 = plant.initial_state(position_ned_ft=(0.0, 0.0, -500.0), euler_rad=(0.0, 0.0, np.pi / 2))
+    dt = 0.005
+    gust, rates = np.array([[3.0, -2.0, 1.0]]), np.array([[0.01, -0.02, 0.03]])
+    plant.integrate(x0, commands(), 1, dt_s=dt, gust_body_ft_s=gust, gust_rates_rad_s=rates)
+    g = plant.config.g_ft_s2
+    np.testing.assert_allclose(veh._params[0], [-3.0, 4.0 + 2.0, g * dt - 1.0, 0.01, -0.02, 0.03], atol=1e-12)
+    plant.integrate(x0, commands(), 1, dt_s=dt)  # without them: the steady wind alone
+    np.testing.assert_allclose(veh._params[0], [0.0, 4.0, g * dt, 0.0, 0.0, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="gust_rates_rad_s must have shape"):
+        plant.integrate(x0, commands(), 2, gust_rates_rad_s=rates)
 
 
 # ---------------------------------------------------------------------------------------------------- actuators

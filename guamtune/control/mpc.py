@@ -1,7 +1,8 @@
 """Adaptive LPV model predictive control (the paper's section "Adaptive Model Predictive Control Framework").
 
 At each control step the controller takes the LPV model at the current scheduling parameter (heading-frame
-velocity), discretised at ``Ts``, and solves
+velocity through the air: the state, the commands and their references relative to the steady wind the
+measurement gives, as the model is), discretised at ``Ts``, and solves
 
     min over du(k..k+Hc-1)   sum_{i=1..Hp} sum_j w^y_j ((y_j(k+i) - r_j(k+i)) / s^y_j)^2
                            + sum_{i=0..Hp-1} sum_j w^u_j ((u_j(k+i) - u*_j) / s^u_j)^2
@@ -38,7 +39,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
-from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, outer_loop, \
+from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, air_relative, outer_loop, \
     outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.qp import SOLVERS
@@ -279,10 +280,11 @@ class MPCController:
     def update(self, t_s: float, measurement) -> np.ndarray:
         cfg = self.cfg
         ref = self.reference.sample(t_s)
-        x8 = lpv_state(measurement.state, measurement.euler_rad)
+        x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
         psi = float(measurement.euler_rad[2])
         cmd = outer_loop(cfg.outer_loop, measurement.position_ned_ft, psi, ref, self.position_integral,
                          self.sample_time_s)
+        cmd = air_relative(cmd, psi, measurement.wind_ned_ft_s)  # the model, trim and references through the air
         vx, vy, vz = cmd.velocity_heading_ft_s
         if self.u_prev is None:
             self.reset(measurement)

@@ -10,7 +10,7 @@ a coordinated turn at the commanded speed and heading rate, ``tan(phi) = V psi_d
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -97,6 +97,12 @@ def heading_rotation(psi: float) -> np.ndarray:
     """NED -> heading frame (a rotation about down by ``psi``)."""
     c, s = math.cos(psi), math.sin(psi)
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def air_relative(cmd: InnerLoopCommand, psi_rad: float, wind_ned_ft_s: np.ndarray) -> InnerLoopCommand:
+    """``cmd`` with its velocity through air moving at ``wind_ned_ft_s``: the inner loops schedule, trim and track
+    in air-relative terms (the LPV model's), the outer loop on the ground track; the bank stays the ground track's."""
+    return replace(cmd, velocity_heading_ft_s=cmd.velocity_heading_ft_s - heading_rotation(psi_rad) @ wind_ned_ft_s)
 
 
 def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: float, ref: ReferencePoint,

@@ -4,8 +4,9 @@ At every LPV grid point the linear model is augmented with the integrals of the 
 tracked outputs ``z = [Vx, Vz, Vy, psi_dot]`` (heading frame): ``d/dt [x_i; x] = [[0, C_z], [0, A]] [x_i; x]
 + [0; B] u - [I; 0] r``; the augmented model is discretised at the sample time and a discrete LQR gain
 ``K = [K_i, K_x]`` computed with weights normalised by the paper's scale factors (Bryson's rule).  In
-flight, gains are interpolated at the measured heading-frame velocity; the trim feed-forward and the state
-reference at the commanded one, plus the coordinated-turn bank and rates; ``u = u_trim - K_x dx - K_i x_i``,
+flight, gains are interpolated at the measured heading-frame velocity through the air (relative to the steady
+wind the measurement gives: the LPV model's velocity); the trim feed-forward and the state reference at the
+commanded one, also through the air, plus the coordinated-turn bank and rates; ``u = u_trim - K_x dx - K_i x_i``,
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 
@@ -24,7 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop, outer_loop_values
+from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
 from guamtune.io.strict_yaml import Section
@@ -136,10 +137,11 @@ class RSLQRController:
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
-        x8 = lpv_state(measurement.state, measurement.euler_rad)
+        x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
         psi = float(measurement.euler_rad[2])
         cmd = outer_loop(self.gains.design.outer_loop, measurement.position_ned_ft, psi, ref, self.position_integral,
                          self.sample_time_s)
+        cmd = air_relative(cmd, psi, measurement.wind_ned_ft_s)  # tracked, scheduled and trimmed through the air
         z = tracked_outputs(x8)
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])

@@ -71,8 +71,9 @@ def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray,
     return out
 
 
-def lpv_state(state: np.ndarray, euler_rad: np.ndarray) -> np.ndarray:
-    """The plant state as the LPV state ``[u, w, q, theta, v, p, r, phi]``."""
-    u, v, w = state[3:6]
+def lpv_state(state: np.ndarray, euler_rad: np.ndarray, velocity_body_ft_s: np.ndarray | None = None) -> np.ndarray:
+    """The plant state as the LPV state ``[u, w, q, theta, v, p, r, phi]``, with ``velocity_body_ft_s`` (e.g. the
+    air-relative velocity, the LPV model's) in place of the state's when given."""
+    u, v, w = state[3:6] if velocity_body_ft_s is None else velocity_body_ft_s
     p, q, r = state[6:9]
     return np.array([u, w, q, euler_rad[1], v, p, r, euler_rad[0]])

@@ -71,6 +71,11 @@ METRIC_LABELS = MappingProxyType({
     "output_saturation_time_fraction": "time with an effector output at its limit (fraction)",
     "most_saturated_output": "effector output longest at its limit",
     "most_saturated_output_fraction": "its time at the limit, output (fraction)",
+    # The air.
+    "wind_max_ft_s": "max wind, steady + gusts + turbulence (ft/s)",
+    "turbulence_rms_ft_s": "RMS turbulence (ft/s)",
+    "airspeed_min_fps": "min airspeed (ft/s)",
+    "airspeed_max_fps": "max airspeed (ft/s)",
     # Energy.
     "energy_estimate_kwh": "energy estimate (kWh)",
     "mean_power_kw": "mean shaft power estimate (kW)",

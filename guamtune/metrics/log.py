@@ -47,7 +47,8 @@ class FlightLog:
     ``effectors`` the effector outputs, either the 14 physical ones (rotors N1..N9 rad/s, then left/right
     aileron, left/right elevator, rudder rad) or 13 in the command order.  ``specific_force_body_ft_s2`` is
     computed from the velocity when not given.  ``command_sample_time_s`` is the controller's sample time:
-    command rates are taken between its samples (the log's step when None).
+    command rates are taken between its samples (the log's step when None).  The air: ``wind_ned_ft_s`` (steady
+    wind and gusts, NED) and the turbulence ``gust_body_ft_s`` (body axes); None: still air, no turbulence.
     """
 
     time_s: np.ndarray  # (N,)
@@ -64,6 +65,8 @@ class FlightLog:
     wall_time_s: float = 0.0
     command_sample_time_s: float | None = None
     solver_stats: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    wind_ned_ft_s: np.ndarray | None = None  # (N, 3)
+    gust_body_ft_s: np.ndarray | None = None  # (N, 3)
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -71,8 +74,9 @@ class FlightLog:
             "position_ned_ft": 3, "velocity_ned_ft_s": 3, "velocity_body_ft_s": 3, "euler_rad": 3, "rates_rad_s": 3,
             "commands": 13,
         }
-        if self.specific_force_body_ft_s2 is not None:
-            shapes["specific_force_body_ft_s2"] = 3
+        for name in ("specific_force_body_ft_s2", "wind_ned_ft_s", "gust_body_ft_s"):
+            if getattr(self, name) is not None:
+                shapes[name] = 3
         for name, cols in shapes.items():
             if np.shape(getattr(self, name)) != (n, cols):
                 raise ValueError(f"FlightLog.{name} must have shape ({n}, {cols}), got {np.shape(getattr(self, name))}")
@@ -105,4 +109,6 @@ class FlightLog:
             wall_time_s=result.wall_time_s,
             command_sample_time_s=command_sample_time_s,
             solver_stats=MappingProxyType(dict(solver_stats or {})),
+            wind_ned_ft_s=result.wind_ned_ft_s,
+            gust_body_ft_s=result.gust_body_ft_s,
         )

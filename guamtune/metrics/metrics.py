@@ -43,6 +43,10 @@ not saturated, and the flap's 0 deg bound, where it rests in cruise, does not co
     scaled down); ``most_saturated_command`` and ``most_saturated_command_fraction``.
     ``output_saturation_time_fraction``: the same of the effector outputs against the actuators' position
     limits (after faults); ``most_saturated_output`` and ``most_saturated_output_fraction``.
+The air (what the vehicle flew through)
+    ``wind_max_ft_s``: the largest |steady wind + gusts + turbulence| (the air's velocity);
+    ``turbulence_rms_ft_s``: RMS over time of |turbulence| (body-axis linear gusts); ``airspeed_min/max_fps``:
+    |body velocity - the air's|, the speed through the air the aerodynamics see.
 Energy
     ``energy_estimate_kwh``, ``mean_power_kw``: rotor shaft power ``k Omega^3`` of the measured speeds, with
     ``LIFT_ROTOR_POWER_K`` and ``PUSHER_POWER_K`` (see there).
@@ -60,7 +64,7 @@ from typing import Any
 
 import numpy as np
 
-from guamtune.metrics.log import FlightLog, specific_force_from_velocity
+from guamtune.metrics.log import FlightLog, dcm_from_euler, specific_force_from_velocity
 from guamtune.metrics.path import PathDistance
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.simulation.effectors import N_ROTORS, PHYSICAL_EFFECTOR_NAMES, nominal_limit_table
@@ -297,6 +301,20 @@ def compute_metrics(
             f"most_saturated_{kind}": names[j] if per[j] > 0.0 else "",
             f"most_saturated_{kind}_fraction": float(per[j]),
         }
+
+    # The air.
+    dcm = dcm_from_euler(euler)
+    gust = np.zeros((n, 3)) if log.gust_body_ft_s is None else log.gust_body_ft_s[:n]
+    air_ned = np.einsum("nij,nj->ni", dcm, gust)
+    if log.wind_ned_ft_s is not None:
+        air_ned += log.wind_ned_ft_s[:n]
+    airspeed = np.linalg.norm(vel - air_ned, axis=1)
+    out |= {
+        "wind_max_ft_s": _max(np.linalg.norm(air_ned, axis=1)),
+        "turbulence_rms_ft_s": T.rms(np.linalg.norm(gust, axis=1)),
+        "airspeed_min_fps": float(np.min(airspeed)),
+        "airspeed_max_fps": float(np.max(airspeed)),
+    }
 
     # Energy.
     omega = np.abs(eff[:, :N_ROTORS])

@@ -42,6 +42,7 @@ from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section
 from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
 from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
+from guamtune.simulation.kinematics import dcm_body_to_ned
 from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
 from guamtune.simulation.weather import (
     SPECIFICATIONS,
@@ -52,7 +53,7 @@ from guamtune.simulation.weather import (
     TurbulenceGenerator,
     WindField,
 )
-from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
+from guamtune.trim.trim import MAX_AIRSPEED_FPS, MIN_U_FPS, TrimResult
 from guamtune.units import G_FT_S2, RPM_TO_RAD_S
 from guamtune.vehicle.config import ROTOR_SPIN_MODES, ActuatorConfig
 from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM
@@ -105,10 +106,22 @@ class InitialCondition:
     def position_ned_ft(self) -> np.ndarray:
         return np.array([self.position_ne_ft[0], self.position_ne_ft[1], -self.altitude_ft])
 
-    def rigid_body_state(self, trim_point: TrimResult) -> np.ndarray:
-        """The plant's 13 rigid-body states at ``trim_point`` (trimmed at this condition), placed here."""
+    def air_velocity_heading_ft_s(self, wind_ned_ft_s: np.ndarray) -> np.ndarray:
+        """The heading-frame velocity ``(u, v, w)`` through air moving at ``wind_ned_ft_s``: the trim's request.
+
+        The initial condition is a ground track (the reference's); the air velocity is ground minus wind.
+        """
+        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        wn, we, wd = (float(x) for x in wind_ned_ft_s)
+        return np.array([self.u_fps - (c * wn + s * we), -(-s * wn + c * we), self.w_fps - wd])
+
+    def rigid_body_state(self, trim_point: TrimResult, wind_ned_ft_s: np.ndarray = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """The plant's 13 rigid-body states at ``trim_point`` (trimmed at this condition's air velocity in
+        ``wind_ned_ft_s``, ``air_velocity_heading_ft_s``), placed here: the body velocity over the ground is the
+        trim's through the air plus the wind."""
         x = trim_point.rigid_body_state(self.heading_rad)
         x[0:3] = self.position_ned_ft
+        x[3:6] += dcm_body_to_ned(x[9:13]).T @ np.asarray(wind_ned_ft_s, dtype=float)
         return x
 
 
@@ -186,6 +199,11 @@ class Scenario:
     dt_s: float
     abort: AbortLimits
 
+    def turbulence_generator(self, vehicle_span_ft: float) -> TurbulenceGenerator | None:
+        """The flight's turbulence stream at its plant step (None: no turbulence)."""
+        turbulence = self.wind.turbulence
+        return None if turbulence is None else turbulence.generator(self.dt_s, vehicle_span_ft)
+
     def plant_options(self) -> PlantOptions:
         return PlantOptions(
             propulsor_model=self.vehicle.propulsor_model, wind_ned_ft_s=self.wind.steady_ned_ft_s, faults=self.faults
@@ -228,7 +246,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if duration_s < dt_s:
         root.fail("duration_s", f"must be at least one step (dt_s = {dt_s:g} s)")
     faults = _faults(root, duration_s)
-    wind = _wind(root.section("wind"), duration_s)
+    wind = _wind(root.section("wind"), duration_s, initial)
     root.done()
     return Scenario(name, description, Path(path), vehicle, initial, trajectory, faults, wind, duration_s, dt_s, abort)
 
@@ -508,7 +526,7 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
     return tuple(out)
 
 
-def _wind(sec: Section, duration_s: float) -> Wind:
+def _wind(sec: Section, duration_s: float, initial: InitialCondition) -> Wind:
     steady = sec.vector("steady_ned_ft_s", 3, (0.0, 0.0, 0.0), lo=-MAX_WIND_FT_S, hi=MAX_WIND_FT_S)
     gusts = []
     for gsec in sec.sections("gusts"):
@@ -531,4 +549,13 @@ def _wind(sec: Section, duration_s: float) -> Wind:
         )
     tsec.done()
     sec.done()
-    return Wind(steady, turbulence, tuple(gusts))
+    wind = Wind(steady, turbulence, tuple(gusts))
+    u, _, w = initial.air_velocity_heading_ft_s(wind.field.ned_at(0.0)[0])
+    if not (MIN_U_FPS <= u <= MAX_AIRSPEED_FPS and abs(w) <= MAX_TRIM_W_FPS):
+        key = "steady_ned_ft_s" if any(steady) else "gusts"
+        sec.fail(key, f"the flight starts at u = {initial.u_fps:g}, w = {initial.w_fps:g} ft/s over the ground on "
+                      f"heading {math.degrees(initial.heading_rad):g} deg, which in this wind is u = {u:.2f}, "
+                      f"w = {w:.2f} ft/s through the air: outside the trim envelope ({MIN_U_FPS:.2f} <= u <= "
+                      f"{MAX_AIRSPEED_FPS:.1f}, |w| <= {MAX_TRIM_W_FPS:g} ft/s), so it cannot start in equilibrium "
+                      "(flying backwards through the air, the hover model has no valid answer below -5.1 kt)")
+    return wind

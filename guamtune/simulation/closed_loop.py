@@ -110,12 +110,15 @@ def fly(
     lpv: LPVModel,
     progress: Callable[[float, float], None] | None = None,
 ) -> FlightResult:
-    """Trim at the scenario's initial condition, fly it with the controller of ``spec``, score it."""
+    """Trim at the scenario's initial condition (through the air at t = 0), fly it with the controller of ``spec``
+    in the scenario's wind, gusts and turbulence, score it."""
     t0 = time.perf_counter()
     plant = Plant(vehicle, scenario.plant_options())
     ic = scenario.initial
-    start = trim(vehicle, ic.u_fps, ic.w_fps, ic.turn_rate_rps, altitude_ft=ic.altitude_ft, plant=plant)
-    x_rb = ic.rigid_body_state(start)
+    wind0 = scenario.wind.field.ned_at(0.0)[0]  # trimmed through the air, placed on the ground track
+    u_air, v_air, w_air = ic.air_velocity_heading_ft_s(wind0)
+    start = trim(vehicle, u_air, w_air, ic.turn_rate_rps, altitude_ft=ic.altitude_ft, plant=plant, v_fps=v_air)
+    x_rb = ic.rigid_body_state(start, wind0)
     from guamtune.simulation.kinematics import euler_from_quaternion
 
     x0 = plant.initial_state(position_ned_ft=x_rb[0:3], velocity_body_ft_s=x_rb[3:6], rates_rad_s=x_rb[6:9],
@@ -125,7 +128,8 @@ def fly(
     controller = build_controller(spec, lpv, reference, scenario)
     monitor = PathMonitor(scenario.trajectory, scenario.abort.max_path_deviation_ft, scenario.abort.min_altitude_ft)
     result = simulate(plant, controller, x0, scenario.duration_s, scenario.dt_s, scenario.abort.stop_limits(),
-                      progress=progress, monitor=monitor)
+                      progress=progress, monitor=monitor, wind=scenario.wind.field,
+                      turbulence=scenario.turbulence_generator(vehicle.config.span_ft))
     stats = controller.stats()
     log = FlightLog.from_simulation(result, command_sample_time_s=sample_s, solver_stats=stats)
     metrics = compute_metrics(log, scenario.trajectory)

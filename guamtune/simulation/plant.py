@@ -16,7 +16,11 @@ from guamtune.simulation.effectors import N_EFFECTORS, N_ROTORS, Fault, fault_ta
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant_kernels import (
     ACTUATORS,
+    AIR_GUST,
+    AIR_GUST_RATES,
+    AIR_WIND,
     FAULT_TIME_TOLERANCE_S,
+    N_AIR,
     N_COMMANDS,
     N_RIGID_BODY,
     N_STATES,
@@ -119,7 +123,8 @@ class Plant:
                         f"fault on '{f.effector}': a rate limit needs propulsor dynamics; ideal propulsors have none "
                         "(use propulsor_model 'first_order' or 'second_order')."
                     )
-        self._wind = np.array(options.wind_ned_ft_s, dtype=float).reshape(1, 3)
+        self._wind = np.zeros((1, N_AIR))
+        self._wind[0, AIR_WIND] = options.wind_ned_ft_s
         kernel = vehicle.kernel
         self._kernels = bind_kernels(kernel.fm)
         self._params = kernel.params
@@ -185,11 +190,13 @@ class Plant:
         dt_s: float = DEFAULT_DT_S,
         fault_memory: np.ndarray | None = None,
         wind_ned_ft_s: np.ndarray | None = None,
+        gust_body_ft_s: np.ndarray | None = None,
+        gust_rates_rad_s: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """``n_steps`` RK4 steps with ``commands13`` held; returns states (n+1, 36) and effector outputs (n+1, 14).
 
-        ``wind_ned_ft_s`` (n_steps, 3), one row per step, replaces the steady wind (the turbulence hook).
-        Stops early, with fewer rows, if the state becomes non-finite.
+        The air, one row per step, as ``integrate_into`` takes it.  Stops early, with fewer rows, if the state
+        becomes non-finite.
         """
         memory = self._memory(fault_memory)
         x_log = np.empty((n_steps + 1, N_STATES))
@@ -198,7 +205,7 @@ class Plant:
         eff_log[0] = self.effector_positions(x_log[0], t0_s, memory)
         n_done, _ = self.integrate_into(
             x_log, eff_log, 0, _vector(commands13, N_COMMANDS, "commands13"), t0_s, n_steps, dt_s, memory,
-            StopLimits().to_array(), wind_ned_ft_s,
+            StopLimits().to_array(), wind_ned_ft_s, gust_body_ft_s, gust_rates_rad_s,
         )
         return x_log[: n_done + 1], eff_log[: n_done + 1]
 
@@ -226,18 +233,29 @@ class Plant:
         fault_memory: np.ndarray,
         stop: np.ndarray,
         wind_ned_ft_s: np.ndarray | None = None,
+        gust_body_ft_s: np.ndarray | None = None,
+        gust_rates_rad_s: np.ndarray | None = None,
     ) -> tuple[int, int]:
         """The fast path for loops that own their logs: integrate from row ``i0`` (time ``t0_s``) and log rows after it.
 
         Arrays must be float64 and C-contiguous: ``state_log`` (M, 36), ``effector_log`` (M, 14), ``commands13``
         (13,), ``stop`` from ``StopLimits.to_array``.  Returns (steps done, status code; see ``STOP_REASONS``).
+        The air, each (n_steps, 3), one row per step, held over it: ``wind_ned_ft_s`` replaces the steady wind;
+        the body-axis gusts ``gust_body_ft_s`` (the air's velocity) and ``gust_rates_rad_s`` (air-relative rate
+        perturbations) make the aerodynamics see ``v - R^T wind - gust`` and ``omega + gust_rates``
+        (``guamtune.simulation.weather``).  None: the steady wind, no gusts (the fast path).
         """
-        if wind_ned_ft_s is None:
+        if wind_ned_ft_s is None and gust_body_ft_s is None and gust_rates_rad_s is None:
             wind = self._wind
         else:
-            wind = np.ascontiguousarray(wind_ned_ft_s, dtype=float)
-            if wind.shape != (n_steps, 3):
-                raise ValueError(f"wind_ned_ft_s must have shape ({n_steps}, 3), got {wind.shape}")
+            wind = np.zeros((n_steps, N_AIR))
+            wind[:, AIR_WIND] = self._wind[0, AIR_WIND]
+            for cols, given, name in ((AIR_WIND, wind_ned_ft_s, "wind_ned_ft_s"), (AIR_GUST, gust_body_ft_s,
+                                      "gust_body_ft_s"), (AIR_GUST_RATES, gust_rates_rad_s, "gust_rates_rad_s")):
+                if given is not None:
+                    if np.shape(given) != (n_steps, 3):
+                        raise ValueError(f"{name} must have shape ({n_steps}, 3), got {np.shape(given)}")
+                    wind[:, cols] = given
         # plain int/float scalars: another numeric type would make numba compile a new specialisation
         return self._kernels.integrate(state_log, effector_log, int(i0), int(n_steps), commands13, float(t0_s),
                                        float(dt_s), self._consts, self._nominal, self._faults, fault_memory, wind,

@@ -26,8 +26,10 @@ Equations (the paper's Eq. (1) in vector form, MODEL.md "Rigid-body and propulso
 
 with ``s_k`` the sense of rotation the vehicle gives its rotor k (``Vehicle.rotor_rotation_sign``: GUAM's spin
 label for the polynomial model unless ``rotor_spin: torque_consistent``, the sense of its reaction torque for
-the buildup model), and ``F, M`` from the vehicle kernel at the air-relative velocity ``v - R^T wind`` and the
-standard atmosphere at the current altitude.  Ideal propulsors change speed only at step boundaries, so they add no
+the buildup model), and ``F, M`` from the vehicle kernel at the air-relative velocity and rates ``v - R^T wind - v_gust`` and
+``omega + omega_gust`` and the standard atmosphere at the current altitude.  The air is a row of ``N_AIR = 9``
+per step (``AIR_*``): the wind (NED, ft/s), the body-axis linear gusts (ft/s) and the angular gusts (rad/s), the
+signs of ``guamtune.simulation.weather``.  Ideal propulsors change speed only at step boundaries, so they add no
 ``Hdot`` (GUAM's ideal propulsor has none either).
 
 The kernels that call the vehicle's compiled ``fm`` take it as an argument; ``bind_kernels`` binds it in a generated
@@ -71,6 +73,9 @@ N_RIGID_BODY = 13
 ACTUATORS = slice(13, 13 + N_EFFECTORS)
 ROTOR_RATES = slice(13 + N_EFFECTORS, 13 + N_EFFECTORS + N_ROTORS)
 N_STATES = 13 + N_EFFECTORS + N_ROTORS
+#: Columns of a row of the air the kernels read: wind NED ft/s, linear gust body ft/s, angular gust body rad/s.
+AIR_WIND, AIR_GUST, AIR_GUST_RATES = slice(0, 3), slice(3, 6), slice(6, 9)
+N_AIR = 9
 _ACT0 = ACTUATORS.start
 _RATE0 = ROTOR_RATES.start
 
@@ -287,12 +292,12 @@ def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts,
     dx[2] = r20 * u + r21 * v + r22 * w
 
     wn, we, wd = wind[0], wind[1], wind[2]
-    x6[0] = u - (r00 * wn + r10 * we + r20 * wd)
-    x6[1] = v - (r01 * wn + r11 * we + r21 * wd)
-    x6[2] = w - (r02 * wn + r12 * we + r22 * wd)
-    x6[3] = p
-    x6[4] = q
-    x6[5] = r
+    x6[0] = u - (r00 * wn + r10 * we + r20 * wd) - wind[3]
+    x6[1] = v - (r01 * wn + r11 * we + r21 * wd) - wind[4]
+    x6[2] = w - (r02 * wn + r12 * we + r22 * wd) - wind[5]
+    x6[3] = p + wind[6]
+    x6[4] = q + wind[7]
+    x6[5] = r + wind[8]
     fm(x6, rotors, surfaces, rho, a, params, fm_out)
 
     m, g = consts[_C_MASS], consts[_C_G]
@@ -363,7 +368,8 @@ def _rk4_step(x, cmd_c, eff, consts, wind, dt, fm, params, ws, k, xt):
 def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, faults, memory, wind, stop, fm, params):
     """Run up to ``n_steps`` RK4 steps from row ``i0`` of ``x_log``, logging rows ``i0+1..``; return (steps, status).
 
-    ``t0_s`` is the time of row ``i0``; ``wind`` is (1, 3) steady or (n_steps, 3), one row per step.
+    ``t0_s`` is the time of row ``i0``; ``wind`` is the air (``N_AIR`` columns): (1, 9) steady or (n_steps, 9), one
+    row per step.
     """
     for c in range(N_COMMANDS):
         if not math.isfinite(cmd13[c]):
@@ -413,7 +419,7 @@ def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, 
 def _rigid_body_at(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, fm, params):
     dx = np.empty(N_RIGID_BODY)
     _rigid_body_derivative(
-        x_rb, rotors, rotor_acc, surfaces, rho, a, np.zeros(3), consts, fm, params, np.empty(6), np.empty(6), dx
+        x_rb, rotors, rotor_acc, surfaces, rho, a, np.zeros(N_AIR), consts, fm, params, np.empty(6), np.empty(6), dx
     )
     return dx
 

@@ -2,13 +2,18 @@
 
 The controller is called at its own sample time (a whole number of plant steps); its 13 commands are held
 over the plant steps in between, which run in one numba call that writes straight into the result's logs.
+
+The weather: a ``WindField`` (steady wind and gusts, at every plant step's time) and a Dryden
+``TurbulenceGenerator`` (one row per plant step, its filters refreshed per chunk at the airspeed and altitude at
+the chunk's start), both logged.  The controller is told the steady wind (``Measurement.wind_ned_ft_s``: air data
+gives the airspeed, a wind estimate its mean), not the gusts or the turbulence.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 import numpy as np
@@ -16,6 +21,7 @@ import numpy as np
 from guamtune.errors import GuamtuneInputError
 from guamtune.simulation.effectors import N_EFFECTORS, N_ROTORS
 from guamtune.simulation.kinematics import euler_from_quaternion, euler_from_quaternion_scalar
+from guamtune.simulation.kinematics import dcm_body_to_ned
 from guamtune.simulation.plant import (
     DEFAULT_DT_S,
     N_COMMANDS,
@@ -26,20 +32,23 @@ from guamtune.simulation.plant import (
     Plant,
     StopLimits,
 )
+from guamtune.simulation.weather import TurbulenceGenerator, WindField
 
 
 @dataclass(frozen=True)
 class Measurement:
-    """What the controller sees at a sample: the plant state, its Euler angles, the effector outputs.
+    """What the controller sees at a sample: the plant state, its Euler angles, the effector outputs, the wind.
 
     ``state`` and ``effectors`` are read-only views of the simulation's logs; effectors are the actual outputs
-    (a rotor with a loss-of-authority fault shows the speed it really turns at).
+    (a rotor with a loss-of-authority fault shows the speed it really turns at).  ``wind_ned_ft_s`` is the steady
+    wind (the air's velocity, NED), what air data and a wind estimate give; gusts and turbulence are not in it.
     """
 
     t_s: float
     state: np.ndarray  # (36,), layout in guamtune.simulation.plant
     euler_rad: np.ndarray  # (3,) phi, theta, psi
     effectors: np.ndarray  # (14,) rotors N1..N9 rad/s, then the 5 physical surfaces rad
+    wind_ned_ft_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def position_ned_ft(self) -> np.ndarray:
@@ -65,6 +74,11 @@ class Measurement:
     def rotor_speeds_rad_s(self) -> np.ndarray:
         return self.effectors[:N_ROTORS]
 
+    @property
+    def air_velocity_body_ft_s(self) -> np.ndarray:
+        """The body velocity relative to the steady wind: ``v - R^T wind``."""
+        return self.state[3:6] - dcm_body_to_ned(self.state[9:13]).T @ self.wind_ned_ft_s
+
 
 class Controller(Protocol):
     """A sample time, ``reset(measurement)`` at the start of a run and ``update(t_s, measurement) -> 13
@@ -83,7 +97,9 @@ class SimulationResult:
 
     ``commands[i]`` is what was applied from ``time_s[i]`` to the next row (the last row repeats the last one).
     ``diverged`` is True when the state or a command became non-finite or an abort limit was exceeded; ground
-    contact stops a run without counting as divergence.
+    contact stops a run without counting as divergence.  The air over each step, like the commands:
+    ``wind_ned_ft_s`` (steady wind and gusts), the turbulence ``gust_body_ft_s`` and ``gust_rates_rad_s``
+    (body axes; the aerodynamics see ``v - R^T wind - gust`` and ``omega + gust_rates``).
     """
 
     time_s: np.ndarray  # (n+1,)
@@ -93,6 +109,9 @@ class SimulationResult:
     stop_reason: str
     diverged: bool
     wall_time_s: float
+    wind_ned_ft_s: np.ndarray | None = None  # (n+1, 3); None: still air
+    gust_body_ft_s: np.ndarray | None = None  # (n+1, 3); None: none
+    gust_rates_rad_s: np.ndarray | None = None  # (n+1, 3)
 
     @property
     def completed(self) -> bool:
@@ -114,10 +133,10 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _measurement(t_s: float, state: np.ndarray, effectors: np.ndarray) -> Measurement:
+def _measurement(t_s: float, state: np.ndarray, effectors: np.ndarray, wind_ned_ft_s: np.ndarray) -> Measurement:
     q0, q1, q2, q3 = state[9:13].tolist()
     euler = np.array(euler_from_quaternion_scalar(q0, q1, q2, q3))
-    return Measurement(t_s, _readonly(state), euler, _readonly(effectors))
+    return Measurement(t_s, _readonly(state), euler, _readonly(effectors), wind_ned_ft_s)
 
 
 def simulate(
@@ -129,12 +148,20 @@ def simulate(
     limits: StopLimits = StopLimits(),
     progress: Callable[[float, float], None] | None = None,
     monitor: Callable[[Measurement], str | None] | None = None,
+    wind: WindField | None = None,
+    turbulence: TurbulenceGenerator | None = None,
 ) -> SimulationResult:
     """Fly ``controller`` on ``plant`` from ``initial_state`` for ``duration_s`` (rounded to whole steps of ``dt_s``).
 
     ``progress(t_s, duration_s)`` is called after every controller period; ``monitor(measurement)`` too, and a
-    reason it returns (e.g. an abort limit of the scenario) stops the run as diverged.
+    reason it returns (e.g. an abort limit of the scenario) stops the run as diverged.  ``wind`` (its steady part
+    the plant's) adds its gusts; ``turbulence`` (reset first: the same seed gives the same flight) its stream.
     """
+    steady = _readonly(np.array(plant.options.wind_ned_ft_s, dtype=float))
+    if wind is not None and tuple(wind.steady_ned_ft_s) != tuple(plant.options.wind_ned_ft_s):
+        raise ValueError(f"the wind field's steady wind {wind.steady_ned_ft_s} is not the plant's "
+                         f"{plant.options.wind_ned_ft_s}")
+    gusty = wind is not None and len(wind.gusts) > 0
     if not (math.isfinite(dt_s) and dt_s > 0.0):
         raise GuamtuneInputError(f"simulation: dt_s must be > 0, got {dt_s}.")
     sample_s = float(controller.sample_time_s)
@@ -154,21 +181,38 @@ def simulate(
     x_log = np.empty((n_total + 1, N_STATES))
     eff_log = np.empty((n_total + 1, N_EFFECTORS))
     cmd_log = np.empty((n_total + 1, N_COMMANDS))
+    wind_log = np.empty((n_total + 1, 3))
+    wind_log[:] = steady
+    gust_log = np.zeros((n_total + 1, 6))
     memory = plant.new_fault_memory()
     stop = limits.to_array()
     x_log[0] = x0
     eff_log[0] = plant.effector_positions(x0, 0.0, memory)
+    if turbulence is not None:
+        turbulence.reset()
 
-    controller.reset(_measurement(0.0, x_log[0], eff_log[0]))
+    controller.reset(_measurement(0.0, x_log[0], eff_log[0], steady))
 
     i, status, abort = 0, STATUS_OK, None
     while i < n_total:
         t_s = i * dt_s
-        u = np.ascontiguousarray(controller.update(t_s, _measurement(t_s, x_log[i], eff_log[i])), dtype=float)
+        u = np.ascontiguousarray(controller.update(t_s, _measurement(t_s, x_log[i], eff_log[i], steady)),
+                                 dtype=float)
         if u.shape != (N_COMMANDS,):
             raise ValueError(f"the controller returned commands of shape {u.shape}, expected ({N_COMMANDS},)")
         n = min(n_sub, n_total - i)
-        n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop)
+        rows = slice(i, i + n)
+        if gusty:
+            wind_log[rows] = wind.ned_at(t_s + np.arange(n) * dt_s)
+        if turbulence is not None:
+            x = x_log[i]
+            airspeed = float(np.linalg.norm(x[3:6] - dcm_body_to_ned(x[9:13]).T @ wind_log[i]))
+            gust_log[rows, :3], gust_log[rows, 3:] = turbulence.advance(n, airspeed, -float(x[2]))
+        if gusty or turbulence is not None:
+            n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop, wind_log[rows],
+                                                  gust_log[rows, :3], gust_log[rows, 3:])
+        else:
+            n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop)
         cmd_log[i : i + n_done] = u
         i += n_done
         if progress is not None:
@@ -176,10 +220,12 @@ def simulate(
         if status != STATUS_OK:
             break
         if monitor is not None:
-            abort = monitor(_measurement(i * dt_s, x_log[i], eff_log[i]))
+            abort = monitor(_measurement(i * dt_s, x_log[i], eff_log[i], steady))
             if abort:
                 break
     cmd_log[i] = u  # held at the end, or being applied when the run stopped
+    if i > 0:  # the air too, held
+        wind_log[i], gust_log[i] = wind_log[i - 1], gust_log[i - 1]
 
     rows = i + 1
     return SimulationResult(
@@ -190,4 +236,7 @@ def simulate(
         stop_reason=abort if abort else STOP_REASONS[status],
         diverged=bool(abort) or status not in (STATUS_OK, STATUS_GROUND),
         wall_time_s=time.perf_counter() - wall0,
+        wind_ned_ft_s=wind_log[:rows],
+        gust_body_ft_s=gust_log[:rows, :3],
+        gust_rates_rad_s=gust_log[:rows, 3:],
     )

@@ -40,6 +40,9 @@ from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
 #: Trim requests beyond this airspeed leave the polynomial models' identified envelope (132.6 kt).
 MAX_AIRSPEED_FPS = 132.6 * KNOT_FT_S
+#: The hover model's domain ends at -5.1 kt of air-relative u (GUAM's): a trim may fly backwards that far (a hover
+#: in a light tailwind).
+MIN_U_FPS = -5.1 * KNOT_FT_S
 #: The rest of the trim envelope: |w| (ft/s) and |heading rate| (rad/s).
 MAX_VERTICAL_SPEED_FPS = 30.0
 MAX_TURN_RATE_RPS = 0.5
@@ -127,12 +130,12 @@ class TrimResult:
         return x
 
 
-def body_velocity(u_h: float, w_h: float, phi: float, theta: float) -> np.ndarray:
-    """Heading-frame velocity ``(u_h, 0, w_h)`` in body axes: ``Rx(phi) Ry(theta) (u_h, 0, w_h)``."""
+def body_velocity(u_h: float, w_h: float, phi: float, theta: float, v_h: float = 0.0) -> np.ndarray:
+    """Heading-frame velocity ``(u_h, v_h, w_h)`` in body axes: ``Rx(phi)^T Ry(theta)^T (u_h, v_h, w_h)``."""
     cth, sth, cph, sph = math.cos(theta), math.sin(theta), math.cos(phi), math.sin(phi)
     x = cth * u_h - sth * w_h
     z = sth * u_h + cth * w_h
-    return np.array([x, sph * z, cph * z])
+    return np.array([x, cph * v_h + sph * z, cph * z - sph * v_h])
 
 
 def body_rates(turn_rate: float, phi: float, theta: float) -> np.ndarray:
@@ -143,9 +146,11 @@ def body_rates(turn_rate: float, phi: float, theta: float) -> np.ndarray:
 class _TrimProblem:
     """The equilibrium equations and cost of one trim request, over the free trim variables."""
 
-    def __init__(self, plant: Plant, u_h: float, w_h: float, turn: float, rho: float, a: float, sched: TrimSchedule):
+    def __init__(self, plant: Plant, u_h: float, w_h: float, turn: float, rho: float, a: float, sched: TrimSchedule,
+                 v_h: float = 0.0):
         self.plant, self.u_h, self.w_h, self.turn, self.rho, self.a = plant, u_h, w_h, turn, rho, a
-        speed = math.hypot(u_h, w_h)
+        self.v_h = v_h
+        speed = math.sqrt(u_h * u_h + v_h * v_h + w_h * w_h)
         self.speed = speed
         self.rotors_on = sched.rotors_on(speed)
         act = plant.config.actuators
@@ -180,7 +185,7 @@ class _TrimProblem:
         v = self.full(z)
         phi, theta = v[_PHI], v[_THETA]
         x = np.zeros(13)
-        x[3:6] = body_velocity(self.u_h, self.w_h, phi, theta)
+        x[3:6] = body_velocity(self.u_h, self.w_h, phi, theta, self.v_h)
         x[6:9] = body_rates(self.turn, phi, theta)
         x[9:13] = quaternion_from_euler(phi, theta, 0.0)
         return self.plant.rigid_body_derivative(x, v[2:], self.rho, self.a)[3:9]
@@ -254,24 +259,27 @@ def trim(
     initial: TrimResult | None = None,
     plant: Plant | None = None,
     tol: float = 1e-9,
+    v_fps: float = 0.0,
 ) -> TrimResult:
-    """Trim at heading-frame velocity ``(u_fps, 0, w_fps)`` (w positive down) and heading rate ``turn_rate_rps``.
+    """Trim at heading-frame velocity ``(u_fps, v_fps, w_fps)`` (w positive down) and heading rate ``turn_rate_rps``.
+
+    ``v_fps`` is a sideslip (the air from the side: a crosswind on a ground track along the heading).
 
     ``initial`` (a nearby trim) seeds the search; otherwise a regime-based guess is used, and, if that
     fails, a continuation from hover.  Requests outside the envelope raise ``GuamtuneInputError``; a trim
     that does not converge is returned with ``success=False``, the reason and the residual reached.
     """
     speed = math.hypot(u_fps, w_fps)
-    if (not (0.0 <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS
+    if (not (MIN_U_FPS <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS
             or abs(turn_rate_rps) > MAX_TURN_RATE_RPS):
         raise GuamtuneInputError(
             f"trim request u={u_fps} ft/s, w={w_fps} ft/s, turn rate={turn_rate_rps} rad/s is outside the envelope "
-            f"(0 <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= {MAX_VERTICAL_SPEED_FPS:g} ft/s, "
+            f"({MIN_U_FPS:.2f} <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= {MAX_VERTICAL_SPEED_FPS:g} ft/s, "
             f"|turn rate| <= {MAX_TURN_RATE_RPS:g} rad/s)."
         )
     plant = plant if plant is not None else Plant(vehicle)
     _, _, rho, a = standard_atmosphere(altitude_ft)
-    prob = _TrimProblem(plant, u_fps, w_fps, turn_rate_rps, rho, a, schedule)
+    prob = _TrimProblem(plant, u_fps, w_fps, turn_rate_rps, rho, a, schedule, v_fps)
     starts = []
     if initial is not None and initial.rotors_on == prob.rotors_on:
         guess = np.r_[initial.phi_rad, initial.theta_rad, initial.effectors]
@@ -299,10 +307,10 @@ def trim(
         seed = None
         for u in path[: 15]:
             seed = trim(vehicle, float(u), w_fps, turn_rate_rps, altitude_ft=altitude_ft, schedule=schedule,
-                        initial=seed, plant=plant, tol=tol)
+                        initial=seed, plant=plant, tol=tol, v_fps=v_fps)
         if seed is not None and seed.success:
             return trim(vehicle, u_fps, w_fps, turn_rate_rps, altitude_ft=altitude_ft, schedule=schedule,
-                        initial=seed, plant=plant, tol=tol)
+                        initial=seed, plant=plant, tol=tol, v_fps=v_fps)
     return _result(prob, best[0], best[1], best[2], tol, vehicle)
 
 
@@ -320,7 +328,7 @@ def _solve(prob: _TrimProblem, z0: np.ndarray, tol: float) -> tuple[np.ndarray, 
 def _result(prob: _TrimProblem, z: np.ndarray, res: float, message: str, tol: float, vehicle: Vehicle) -> TrimResult:
     v = prob.full(z)
     phi, theta = float(v[_PHI]), float(v[_THETA])
-    vel = body_velocity(prob.u_h, prob.w_h, phi, theta)
+    vel = body_velocity(prob.u_h, prob.w_h, phi, theta, prob.v_h)
     rates = body_rates(prob.turn, phi, theta)
     eff = v[2:].copy()
     s = prob.scale[prob.free]
