@@ -475,3 +475,15 @@ def test_an_unknown_turbulence_specification_exits_2(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert f"{path}: key 'wind.turbulence.specification': must be one of mil-f-8785c" in proc.stderr
     assert "(line 11)" in proc.stderr
+
+
+def test_a_wind_that_leaves_the_start_outside_the_trim_envelope_is_refused(tmp_path):
+    """The initial trim is through the air: a hover in a 15 kt tailwind would fly backwards at 25.3 ft/s, beyond
+    the hover model's -5.1 kt; a 5 ft/s tailwind is within it."""
+    message = error_of(write(tmp_path, BASE + "wind:\n  steady_ned_ft_s: [25.3, 0.0, 0.0]\n"))
+    assert "key 'wind.steady_ned_ft_s'" in message and "u = -25.30" in message and "-5.1 kt" in message
+    light = load_scenario(write(tmp_path, BASE + "wind:\n  steady_ned_ft_s: [5.0, 0.0, 0.0]\n"))
+    np.testing.assert_allclose(light.initial.air_velocity_heading_ft_s(light.wind.field.ned_at(0.0)[0]),
+                               [-5.0, 0.0, 0.0])
+    side = load_scenario(write(tmp_path, BASE + "wind:\n  steady_ned_ft_s: [0.0, -25.3, 3.0]\n"))  # heading north
+    np.testing.assert_allclose(side.initial.air_velocity_heading_ft_s(side.wind.steady_ned_ft_s), [0.0, 25.3, -3.0])
