@@ -17,7 +17,8 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
 
 The initial condition is a trim request (heading-frame velocity ``(u, 0, w)``, w down, and turn rate) placed
-at a position and heading.  The designed trajectories start there; Bezier and CSV references carry their own
+at a position and heading; the velocity is over the ground, and the trim is at the velocity through the air the
+wind implies at t = 0 (``InitialCondition.air_velocity_heading_ft_s``), which must lie in the trim envelope.  The designed trajectories start there; Bezier and CSV references carry their own
 start, which the initial condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default to the
 reference's at t = 0, and when given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off its
 reference is almost always a mistake.  A reference starting within ``REST_TOLERANCE_FPS`` of rest starts

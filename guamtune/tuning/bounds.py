@@ -68,6 +68,7 @@ METRIC_NAMES = frozenset({
     "command_limit_violation_time_s", "command_limit_violation_fraction", "constraints_satisfied",
     "command_saturation_time_fraction", "most_saturated_command_fraction",
     "output_saturation_time_fraction", "most_saturated_output_fraction",
+    "wind_max_ft_s", "turbulence_rms_ft_s", "airspeed_min_fps", "airspeed_max_fps",
     "energy_estimate_kwh", "mean_power_kw",
     "diverged", "completed", "simulated_time_s", "wall_time_s", "realtime_factor", "n_samples",
     "n_nonfinite_samples",
