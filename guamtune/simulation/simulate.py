@@ -20,8 +20,7 @@ import numpy as np
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.simulation.effectors import N_EFFECTORS, N_ROTORS
-from guamtune.simulation.kinematics import euler_from_quaternion, euler_from_quaternion_scalar
-from guamtune.simulation.kinematics import dcm_body_to_ned
+from guamtune.simulation.kinematics import dcm_body_to_ned, euler_from_quaternion, euler_from_quaternion_scalar
 from guamtune.simulation.plant import (
     DEFAULT_DT_S,
     N_COMMANDS,
