@@ -10,7 +10,7 @@ import pytest
 
 from guamtune.control.specs import load_controller
 from guamtune.scenario.scenario import load_scenario
-from guamtune.simulation.closed_loop import fly
+from guamtune.flight.closed_loop import fly
 from guamtune.simulation.kinematics import dcm_body_to_ned, euler_from_quaternion
 from guamtune.simulation.plant import Plant
 from guamtune.trim import trim
