@@ -11,7 +11,9 @@ import pytest
 from guamtune.errors import GuamtuneInputError
 from guamtune.simulation.plant import Plant
 from guamtune.trim import TrimSchedule, trim
+from guamtune.units import KNOT_FT_S
 from guamtune.vehicle.numbering import engine_to_paper
+from guamtune.vehicle.regime import REGIME, RotorRegime
 
 RPM = 2 * math.pi / 60
 
@@ -64,11 +66,13 @@ def test_climb_and_descent_trims_converge(polynomial_vehicle, plant, w_fps):
 
 
 def test_schedule_like_guams(level_sweep):
-    """Pusher off at hover, rotors stopped from 160 ft/s, flap from -25 deg to 0, pitch within GUAM's range."""
+    """Pusher off at hover, rotors within the regime's range (550 RPM floor at low speed, at most the fading
+    ceiling, stopped from the fade's end), flap from -25 deg to 0, pitch within GUAM's range."""
     by_u = {r.u_fps: r for r in level_sweep}
     assert by_u[0.0].effectors[8] == 0.0
-    assert all(np.all(r.effectors[:8] == 0.0) for r in level_sweep if r.u_fps >= 160.0)
-    assert all(np.all(r.effectors[:8] >= 550 * RPM - 1e-9) for r in level_sweep if r.u_fps < 160.0)
+    assert all(np.all(r.effectors[:8] == 0.0) and not r.rotors_on for r in level_sweep if r.u_fps >= 160.0)
+    assert all(np.all(r.effectors[:8] >= 550 * RPM - 1e-9) for r in level_sweep if r.u_fps < 90.0)
+    assert all(np.all(r.effectors[:8] <= REGIME.ceiling_rpm_at(r.u_fps) * RPM + 1e-9) for r in level_sweep)
     assert by_u[0.0].effectors[9] == pytest.approx(math.radians(-25), abs=math.radians(1.0))
     assert all(r.effectors[9] > math.radians(-1.0) for r in level_sweep if r.u_fps >= 90.0)
     # hover rotor speeds near GUAM's (~900 RPM), no rotor idle and none near its limit
@@ -76,11 +80,13 @@ def test_schedule_like_guams(level_sweep):
     assert np.all((hover_rpm > 820) & (hover_rpm < 1000))
 
 
-def test_schedule_continuous_except_at_rotor_stop(level_sweep):
+def test_schedule_continuous_except_in_the_fade_band(level_sweep):
+    """The trims leave the rotors for the wing once, inside the fade band (145-160 ft/s): there the rotors' trim
+    family (about 550 RPM) ends where the ceiling falls below it."""
     rows = np.array([np.r_[math.degrees(r.theta_rad), r.effectors[:9] / RPM, np.degrees(r.effectors[9:])] for r in level_sweep])
     u = np.array([r.u_fps for r in level_sweep])
     jumps = np.abs(np.diff(rows, axis=0))
-    smooth = ~((u[:-1] < 160.0) & (u[1:] >= 160.0))
+    smooth = ~((u[:-1] >= REGIME.fade_start_fps) & (u[1:] <= REGIME.fade_end_fps))
     # per 5 ft/s: under 2 deg of pitch, 4 deg of a surface (the elevator takes over
     # the pitch trim once the rear rotors reach their floor), 120 RPM of a lift rotor and 200 RPM of the pusher
     # (it starts from rest at hover, its speed roughly proportional to airspeed), except across the rotor stop
@@ -142,8 +148,51 @@ def test_out_of_envelope_is_refused(polynomial_vehicle, plant):
 
 def test_impossible_trim_reports_failure_with_residual(polynomial_vehicle, plant):
     """Wing-borne at 90 ft/s, the wing cannot carry the vehicle: no success, the residual is reported."""
-    sched = TrimSchedule(rotor_stop_fps=80.0)
+    sched = TrimSchedule(regime=RotorRegime(floor_release_fps=84.0, fade_start_fps=85.0, fade_end_fps=88.0,
+                                            restart_fps=87.0))
     r = trim(polynomial_vehicle, 90.0, plant=plant, schedule=sched)
     assert not r.success
     assert r.residual > 1e-3
     assert "no equilibrium" in r.message or "no valid branch" in r.message
+
+
+def model_branch(u_kt: float, rotors_rpm: np.ndarray, n9_rpm: float) -> str | None:
+    """The polynomial model's branch at a trim, by MODEL.md's rules in their order (None: no valid branch)."""
+    lo, hi, amax = float(np.min(rotors_rpm)), float(np.max(rotors_rpm)), float(np.max(np.abs(rotors_rpm)))
+    if -5.1 <= u_kt <= 45.9 and lo >= 550 and n9_rpm == 0:
+        return "hover"
+    if -5.1 <= u_kt <= 96.9 and lo >= 550 and n9_rpm >= 750:
+        return "transition"
+    if 44.1 < u_kt <= 96.9 and lo >= 550 and 0 <= n9_rpm < 750:
+        return "transition, slow pusher"
+    if 49 <= u_kt <= 132.6 and amax <= 1 and n9_rpm >= 550:
+        return "cruise"
+    if 49 <= u_kt <= 132.6 and amax == 0 and n9_rpm == 0:
+        return "glider"
+    if -5.1 <= u_kt <= 45.9 and lo >= 550 and 0 < n9_rpm < 750:
+        return "hover-transition blend"
+    if 49 <= u_kt <= 102 and hi > 0:
+        return "transition-cruise blend"
+    if 49 <= u_kt <= 132.6 and lo == 0 and 0 < n9_rpm < 550:
+        return "cruise-glider blend"
+    return None
+
+
+@pytest.mark.parametrize("w_fps", [-13.0, 0.0, 13.0])
+def test_trims_across_the_hand_over_converge_in_the_models_domain(polynomial_vehicle, plant, w_fps):
+    """Every 2.5 ft/s over 100-200 ft/s (level, climbing and descending at 13 ft/s): converged to 1e-6, in a valid
+    branch by MODEL.md's rules (the transition-cruise blend while the rotors turn, the cruise branch above 102 kt),
+    the rotors within the regime's range, stopped from the fade's end."""
+    seed, branches = None, set()
+    for u in np.arange(100.0, 200.0 + 1e-9, 2.5):
+        r = trim(polynomial_vehicle, float(u), w_fps, plant=plant, initial=seed)
+        assert r.success and r.residual < 1e-6, (u, r.residual, r.message)
+        seed = r
+        rotors_rpm, n9_rpm = r.effectors[:8] / RPM, r.effectors[8] / RPM
+        branch = model_branch(r.velocity_body_ft_s[0] / KNOT_FT_S, rotors_rpm, n9_rpm)
+        assert branch is not None, u
+        assert np.all(rotors_rpm <= REGIME.ceiling_rpm_at(r.airspeed_fps) + 1e-6)
+        if r.airspeed_fps >= REGIME.fade_end_fps:
+            assert np.all(rotors_rpm == 0.0) and branch == "cruise", (u, branch)
+        branches.add(branch)
+    assert "cruise" in branches and branches <= {"transition", "transition-cruise blend", "cruise"}

@@ -22,7 +22,7 @@ OWNERS = {
     32.17404855643044: set(),  # g in ft/s^2, only ever derived
     1600.0: {"vehicle/envelope.py"},  # lift rotors' top speed, RPM
     550.0: {"vehicle/envelope.py", POLYNOMIAL_KERNELS},  # the rotor floor, RPM
-    160.0: {"vehicle/envelope.py"},  # the rotor stop, ft/s
+    160.0: {"vehicle/regime.py"},  # the rotor stop (the fade band's end), ft/s
     # the pusher's 2000 RPM; the others are a turn radius (ft), a body-rate abort (deg/s), a plot's sample count
     2000.0: {"vehicle/envelope.py", "scenario/designs.py", "scenario/scenario.py", "plotting/flight_plots.py"},
 }
@@ -88,7 +88,7 @@ def test_values():
     assert INPUT_SCALE[0] == ROTOR_MAX_RAD_S and INPUT_SCALE[8] == PUSHER_MAX_RAD_S
 
 
-def test_trim_schedule_and_controllers_stop_the_rotors_at_the_envelope_speed():
+def test_trim_schedule_and_controllers_share_one_rotor_regime():
     import inspect
 
     from guamtune.control.mpc import MPCController
@@ -99,13 +99,14 @@ def test_trim_schedule_and_controllers_stop_the_rotors_at_the_envelope_speed():
         PUSHER_MAX_RAD_S,
         ROTOR_FLOOR_RPM,
         ROTOR_MAX_RAD_S,
-        ROTOR_STOP_FPS,
         SURFACE_MAX_RAD,
     )
+    from guamtune.vehicle.regime import REGIME
 
-    assert TrimSchedule().rotor_stop_fps == ROTOR_STOP_FPS and TrimSchedule().rotor_floor_rpm == ROTOR_FLOOR_RPM
+    # one rotor regime for the trims and both controllers, its floor the envelope's
+    assert TrimSchedule().regime is REGIME and REGIME.floor_rpm == ROTOR_FLOOR_RPM
     for controller in (MPCController, RSLQRController):
-        assert inspect.signature(controller).parameters["rotor_stop_fps"].default == ROTOR_STOP_FPS
+        assert inspect.signature(controller).parameters["regime"].default is REGIME
     act = ActuatorConfig()
     assert act.rotor_speed_limit_rad_s == (0.0, ROTOR_MAX_RAD_S)
     assert act.pusher_speed_limit_rad_s == (0.0, PUSHER_MAX_RAD_S)

@@ -14,8 +14,11 @@ with ``du = 0`` after the control horizon, ``s`` the paper's scale factors, ``u*
 offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_theta, w_v, w_p, w_r, w_phi]``;
 ``w^u = k_r`` for the nine propulsors and ``k_a`` for the four surfaces; ``w^du = k_rr`` for the propulsors and
 ``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains (``ki``, an integral gain on the
-position error, is this project's extension, 0 by default).  While the lift rotors turn they are
-held at or above the polynomial models' 550 RPM floor, as in trim.
+position error, is this project's extension, 0 by default).  The lift rotors follow the rotor regime
+(``guamtune.vehicle.regime``) at the measured airspeed, as the trims do: within its floor (550 RPM at low speed)
+and its fading ceiling while they turn; stopped, they leave the effector set: their columns of ``B`` are zeroed
+and their bounds pinned to [0, 0] (the QP keeps its size, so that its structure and warm start survive the
+hand-over), so they are commanded exactly 0.  A restarting rotor comes back from rest through its spin-up.
 
 The QP is condensed (``guamtune.control.condensed``; 130 variables, 230 constraints at the defaults).  Two
 solvers (``guamtune.control.qp``), both set up once and updated in place: DAQP (dense active set, in a
@@ -47,7 +50,8 @@ from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
 from guamtune.units import G_FT_S2
-from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_STOP_FPS, effector_bounds
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
+from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
 
@@ -183,11 +187,12 @@ class MPCController:
     """The adaptive LPV MPC with the outer loop, following ``reference``."""
 
     def __init__(self, lpv: LPVModel, config: MPCConfig, reference: Reference,
-                 faults: Sequence[EffectorFaultModel] = (), rotor_stop_fps: float = ROTOR_STOP_FPS):
+                 faults: Sequence[EffectorFaultModel] = (), regime: RotorRegime = REGIME):
         self.lpv, self.cfg, self.reference = lpv, config, reference
         self.sample_time_s = config.sample_time_s
         self.faults = tuple(faults)
-        self.rotor_stop_fps = rotor_stop_fps
+        self.regime = RotorRegimeTracker(regime)
+        self._model_stopped: bool | None = None
         self.qp = CondensedQP(config)
         hc, hp = config.hc, config.hp
         self.n = hc * N_U
@@ -205,13 +210,13 @@ class MPCController:
         self.x_prev: np.ndarray | None = None
         self.d = np.zeros(N_X)
         self.position_integral = np.zeros(3)
-        self._nominal_bounds = {on: effector_bounds(on) for on in (False, True)}
 
     def reset(self, measurement) -> None:
         self.u_prev = np.asarray(measurement_commands_guess(measurement), dtype=float)
         self.plan[:] = 0.0
         self.d[:] = 0.0
         self.x_prev = None
+        self.regime = RotorRegimeTracker(self.regime.regime)
 
     def stats(self) -> dict[str, float]:
         """The solver statistics of the flight (``MPCStatistics.summary``)."""
@@ -228,6 +233,8 @@ class MPCController:
         B = at_p.interpolate(self.lpv.B).copy()
         for f in faults:
             B[:, f.index] *= 0.0 if f.stuck else f.scale
+        if self.regime.stopped:
+            B[:, :8] = 0.0
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
         self._m = self.qp.model(Ad, Bd)
         self._Ad, self._Bd = Ad, Bd
@@ -235,12 +242,13 @@ class MPCController:
         self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w)
         self._model_faults = faults
+        self._model_stopped = self.regime.stopped
         self._model_age = 0
         self.statistics.model_updates += 1
         self.statistics.build_time_s.append(time.perf_counter() - t0)
 
-    def _bounds(self, rotors_on: bool, faults: list[EffectorFaultModel], u_trim: np.ndarray):
-        lo, hi = self._nominal_bounds[rotors_on]
+    def _bounds(self, rotor_range: tuple[float, float], faults: list[EffectorFaultModel], u_trim: np.ndarray):
+        lo, hi = effector_bounds(rotor_range)
         scaled = [f for f in faults if not f.stuck and f.scale > 0]
         if not scaled:
             return lo, hi, u_trim
@@ -288,8 +296,9 @@ class MPCController:
             self.reset(measurement)
         # the model: at the commanded flight condition, refreshed when it has moved enough
         faults = self._active_faults(t_s)
+        rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.state[3:6])))
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
-        if (moved > cfg.model_update_fps or faults != self._model_faults
+        if (moved > cfg.model_update_fps or faults != self._model_faults or self.regime.stopped != self._model_stopped
                 or (self._model_age >= cfg.model_update_max_steps and moved > 0.1 * cfg.model_update_fps)):
             self._update_model(vx, vz, faults)
         self._model_age += 1
@@ -297,7 +306,7 @@ class MPCController:
         at_cmd = self.lpv.weights(vx, vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
-        lo, hi, u_trim = self._bounds(vx < self.rotor_stop_fps, faults, u_trim)
+        lo, hi, u_trim = self._bounds(rotor_range, faults, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance
         dx0 = x8 - x_trim

@@ -9,6 +9,11 @@ reference at the commanded one, plus the coordinated-turn bank and rates; ``u = 
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 
+The lift rotors follow the rotor regime (``guamtune.vehicle.regime``) at the measured airspeed: within its
+floor and fading ceiling while they turn; stopped, they are not allocated: commanded exactly 0, and at the grid
+points where the trim has them at rest their columns of ``B`` are zeroed, so their gain rows are 0.  A restarting
+rotor comes back from rest through its spin-up (its effectiveness is not measured for ``SPIN_UP_S``).
+
 The controller sees the measured rotor speeds.  Like any allocator with effector monitoring, it divides each
 rotor's command by that rotor's measured effectiveness (measured over commanded speed, filtered), so that a
 rotor turning slower than commanded still delivers the speed the control law asks for, within its command
@@ -30,10 +35,14 @@ from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outpu
 from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
-from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_STOP_FPS, effector_bounds
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
+from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 
 #: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
+#: After a restart the rotors spin up from rest (about 0.6 s to the 550 RPM floor at GUAM's 100 rad/s^2): their
+#: effectiveness is not measured meanwhile, lest the lag read as lost authority.
+SPIN_UP_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -97,6 +106,7 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign()) -> RSLQRGai
         Aa[4:, 4:] = A
         Ba = np.zeros((12, 13))
         Ba[4:, :] = B
+        Ba[4:, :8][:, lpv.u_trim[idx][:8] == 0.0] = 0.0  # rotors at rest are not allocated
         Phi, Gam = discretize(Aa, Ba, ts)
         P = solve_discrete_are(Phi, Gam, Q, R)
         K[idx] = np.linalg.solve(R + Gam.T @ P @ Gam, Gam.T @ P @ Phi)
@@ -106,31 +116,35 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign()) -> RSLQRGai
 class RSLQRController:
     """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
 
-    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, rotor_stop_fps: float = ROTOR_STOP_FPS):
+    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, regime: RotorRegime = REGIME):
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
-        self.rotor_stop_fps = rotor_stop_fps
+        self.regime = RotorRegimeTracker(regime)
         self.xi = np.zeros(4)
         self.last_command: np.ndarray | None = None  # for the rotor monitor
         self.effectiveness = np.ones(9)
         self.position_integral = np.zeros(3)
-        self._bounds = {on: effector_bounds(on) for on in (False, True)}
         self._xi_limit = np.asarray(gains.design.integral_limit)
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
         self.effectiveness[:] = 1.0
+        self.regime = RotorRegimeTracker(self.regime.regime)
 
     def stats(self) -> dict[str, float]:
         """No solver, no statistics."""
         return {}
 
-    def _monitor_rotors(self, measured: np.ndarray) -> None:
-        """Update each rotor's effectiveness from its last command and its measured speed."""
+    def _monitor_rotors(self, t_s: float, measured: np.ndarray) -> None:
+        """Update each rotor's effectiveness from its last command and its measured speed (lift rotors neither
+        stopped nor spinning up)."""
         if self.last_command is None:
             return
         cmd = self.last_command[:9]
         seen = cmd > 10.0
+        if self.regime.stopped or t_s - self.regime.restart_time_s < SPIN_UP_S:
+            self.effectiveness[:8] = 1.0
+            seen[:8] = False
         ratio = np.clip(measured[:9] / np.where(seen, cmd, 1.0), 0.05, 1.0)
         self.effectiveness[seen] = 0.7 * self.effectiveness[seen] + 0.3 * ratio[seen]
 
@@ -151,10 +165,10 @@ class RSLQRController:
         dx = x8 - x_ref
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
-        lo, hi = self._bounds[vx < self.rotor_stop_fps]
-        self._monitor_rotors(measurement.effectors)
+        lo, hi = effector_bounds(self.regime.update(t_s, float(np.linalg.norm(measurement.state[3:6]))))
+        self._monitor_rotors(t_s, measurement.effectors)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
-        u = np.clip(u, lo, hi)
+        u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
         self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
         self.last_command = u
         return u

@@ -3,9 +3,11 @@
 The scheduling parameter ``p = (u_fps, w_fps, turn_rate_rps)`` is the heading-frame velocity of the trim
 (GUAM's trim-table grid) and the turn rate.  ``LPVModel.weights(p)`` gives the grid points around ``p`` and
 their multilinear weights, with which the controllers schedule the model and their gains; ``LPVModel.at(p)``
-interpolates with them ``A, B, C, D``, the trim state and the trim effectors.  The rotor stop is a
-discontinuity of the vehicle's schedule, so the default grid has a point just below it (rotors turning) and
-one at it (rotors stopped), and no interpolation spans the two regimes by more than that gap.  A built model
+interpolates with them ``A, B, C, D``, the trim state and the trim effectors.  The default grid resolves the
+rotor regime (``guamtune.vehicle.regime``): points every 2.5 ft/s across the fade band and on both sides of its
+edges, and one exactly at the rotor stop, so that a scheduling point above the band only uses grid points with
+the rotors stopped.  Its climb rates reach 13 ft/s up and down (NASA's long flights climb and descend at up to
+13 ft/s).  Altitude is not a scheduling parameter yet: every trim is at sea level.  A built model
 is cached on disk under a key that changes with the vehicle, the grid, the trim schedule, the linearisation
 method and the code that makes the model (``MODEL_MODULES``).
 """
@@ -39,20 +41,24 @@ MODEL_MODULES = (
     "guamtune.trim.lpv",
     "guamtune.units",
     "guamtune.vehicle.envelope",
+    "guamtune.vehicle.regime",
     "guamtune.simulation.plant",
     "guamtune.simulation.plant_kernels",
 )
 
 
 def default_airspeeds(schedule: TrimSchedule = TrimSchedule()) -> tuple[float, ...]:
-    """0 to 220 ft/s every 5 ft/s, plus a point 0.5 ft/s below the rotor stop.
+    """0 to 220 ft/s every 5 ft/s, every 2.5 ft/s from 2.5 ft/s below the rotors' fade band to 2.5 ft/s above
+    its end (the rotor stop), and the floor release and the restart speed.
 
     5 ft/s (not 10) because the polynomial model's branches (the pusher's 750 RPM edge, the surfaces'
-    authority growing with dynamic pressure near hover) make the linear models vary fast with speed.
+    authority growing with dynamic pressure near hover) make the linear models vary fast with speed; 2.5 ft/s
+    in the band, where the trims leave the rotors for the wing.
     """
+    regime = schedule.regime
     speeds = set(np.arange(0.0, 220.0 + 1e-9, 5.0).tolist())
-    speeds.add(schedule.rotor_stop_fps - 0.5)
-    speeds.add(schedule.rotor_stop_fps)
+    speeds.update(np.arange(regime.fade_start_fps - 2.5, regime.fade_end_fps + 2.5 + 1e-9, 2.5).tolist())
+    speeds.update((regime.floor_release_fps, regime.restart_fps, regime.fade_end_fps))
     return tuple(sorted(speeds))
 
 
@@ -61,7 +67,7 @@ class LPVGrid:
     """Grid of the scheduling parameters; heading-frame ``w`` positive down (GUAM's -7.5 climbs, 11.7 descends)."""
 
     u_fps: tuple[float, ...] = field(default_factory=default_airspeeds)
-    w_fps: tuple[float, ...] = (-7.5, -3.75, 0.0, 5.85, 11.7)
+    w_fps: tuple[float, ...] = (-13.0, -7.5, -3.75, 0.0, 5.85, 11.7, 13.0)
     turn_rate_rps: tuple[float, ...] = (0.0,)
 
     @property

@@ -11,10 +11,11 @@ load evenly (the sum of squares alone is nearly flat: thrust goes with the squar
 8 lift rotors (preferred 0: least rotor speed), the pusher (preferred 0), the
 flap (preferred GUAM's schedule, -25 deg at hover to 0 at 50 kt), aileron, elevator, rudder (preferred
 0), pitch (while the lift rotors turn: GUAM's 0.12 deg per knot up to 50 kt, 0.07 deg per knot beyond;
-free when wing-borne) and roll (preferred 0).
-As GUAM's schedule does, the pusher is off at hover and the lift rotors are stopped at and above
-``rotor_stop_fps`` (160 ft/s), where the wing carries the vehicle.  While they turn, the lift rotors are
-held at or above 550 RPM, the floor of the hover and transition models' validity.
+its weight fades with the rotors' ceiling, free when wing-borne) and roll (preferred 0).
+The lift rotors follow the regime (``guamtune.vehicle.regime``): within ``[floor(V), ceiling(V)]`` while they
+turn (550 RPM up to 90 ft/s, the ceiling fading from 1600 RPM to 0 across 135-155 ft/s) and stopped (exactly 0)
+from the fade's end on, so that trims are continuous across the hand-over and every trim lies in a valid branch
+of the polynomial model.  The pusher is off at hover.
 
 SLSQP finds the minimum; a minimum-norm Gauss-Newton polish on the free effectors then drives the
 equilibrium residual to round-off.  ``residual`` is the largest absolute acceleration of the 6-DOF at the
@@ -35,7 +36,7 @@ from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
 from guamtune.units import DEG, KNOT_FT_S, RPM_TO_RAD_S
 from guamtune.vehicle.base import Vehicle
-from guamtune.vehicle.envelope import ROTOR_FLOOR_RPM, ROTOR_STOP_FPS
+from guamtune.vehicle.regime import REGIME, RotorRegime
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
 #: Trim requests beyond this airspeed leave the polynomial models' identified envelope (132.6 kt).
@@ -54,10 +55,7 @@ VAR_NAMES = ("phi", "theta") + EFFECTOR_NAMES
 class TrimSchedule:
     """The stated trim cost and GUAM-like schedule (see the module docstring)."""
 
-    rotor_stop_fps: float = ROTOR_STOP_FPS
-    rotor_floor_rpm: float = ROTOR_FLOOR_RPM
-    flap_hover_deg: float = -25.0
-    flap_zero_fps: float = 50.0 * KNOT_FT_S
+    regime: RotorRegime = REGIME
     theta_deg_per_kt: float = 0.12
     theta_schedule_end_fps: float = 50.0 * KNOT_FT_S
     theta_deg_per_kt_beyond: float = 0.07
@@ -70,21 +68,21 @@ class TrimSchedule:
     w_phi: float = 10.0
 
     def rotors_on(self, airspeed_fps: float) -> bool:
-        return airspeed_fps < self.rotor_stop_fps
+        return not self.regime.stopped(airspeed_fps)
 
     def flap_pref_rad(self, airspeed_fps: float) -> float:
-        frac = min(max(airspeed_fps / self.flap_zero_fps, 0.0), 1.0)
-        return self.flap_hover_deg * (1.0 - frac) * DEG
+        return self.regime.flap_rad(airspeed_fps)
 
     def theta_pref_rad(self, airspeed_fps: float) -> float:
-        """GUAM's 0.12 deg/kt up to 50 kt, then 0.07 deg/kt, which meets the wing-borne pitch at the rotor stop."""
+        """GUAM's 0.12 deg/kt up to 50 kt, then 0.07 deg/kt (the rotors' share of the lift fades before 155 ft/s)."""
         v_kt = airspeed_fps / KNOT_FT_S
         end_kt = self.theta_schedule_end_fps / KNOT_FT_S
         return (self.theta_deg_per_kt * min(v_kt, end_kt) + self.theta_deg_per_kt_beyond * max(0.0, v_kt - end_kt)) * DEG
 
     def theta_weight(self, airspeed_fps: float) -> float:
-        """The pitch schedule binds while the lift rotors turn; wing-borne, pitch is what the wing needs."""
-        return self.w_theta if self.rotors_on(airspeed_fps) else 0.0
+        """The pitch schedule binds while the lift rotors carry the vehicle and fades with their ceiling; wing-borne,
+        pitch is what the wing needs."""
+        return self.w_theta * self.regime.lift_fraction(airspeed_fps)
 
 
 @dataclass(frozen=True)
@@ -153,8 +151,10 @@ class _TrimProblem:
         pus_max = act.pusher_speed_limit_rad_s[1]
         s_lo, s_hi = act.surface_limit_rad
         self.scale = np.r_[30 * DEG, 30 * DEG, np.full(8, rot_max), pus_max, np.full(4, s_hi - s_lo)]
-        lo = np.r_[-30 * DEG, -30 * DEG, np.full(8, sched.rotor_floor_rpm * RPM_TO_RAD_S), 0.0, s_lo, s_lo, s_lo, s_lo]
-        hi = np.r_[30 * DEG, 30 * DEG, np.full(8, rot_max), pus_max, 0.0, s_hi, s_hi, s_hi]
+        rot_lo, rot_hi = sched.regime.rotor_bounds_rad_s(speed, not self.rotors_on)
+        self.lift_fraction = sched.regime.lift_fraction(speed)
+        lo = np.r_[-30 * DEG, -30 * DEG, np.full(8, rot_lo), 0.0, s_lo, s_lo, s_lo, s_lo]
+        hi = np.r_[30 * DEG, 30 * DEG, np.full(8, min(rot_hi, rot_max)), pus_max, 0.0, s_hi, s_hi, s_hi]
         self.pref = np.zeros(N_VARS)
         self.pref[_THETA] = sched.theta_pref_rad(speed)
         self.pref[_FLAP] = sched.flap_pref_rad(speed)
@@ -219,10 +219,10 @@ class _TrimProblem:
     def initial_guess_full(self) -> np.ndarray:
         """A regime-based guess of all 15 trim variables."""
         v = self.pref.copy()
-        if self.rotors_on:
+        if self.rotors_on and self.lift_fraction >= 0.5:
             v[_ROT] = 900.0 * RPM_TO_RAD_S
             v[_N9] = 0.0 if self.speed == 0.0 else min(900.0, 200.0 + 8.0 * self.speed) * RPM_TO_RAD_S
-        else:  # wing-borne: about 6 deg angle of attack on the flight path
+        else:  # wing-borne, or nearly: about 6 deg angle of attack on the flight path
             v[_THETA] = 6.0 * DEG - math.atan2(self.w_h, self.u_h)
             v[_N9] = 1100.0 * RPM_TO_RAD_S
         return v
@@ -294,7 +294,7 @@ def trim(
     if best[1] >= tol * 10 and initial is None and speed > 20.0:
         # continuation from a trim that converges more easily
         step = 20.0 if prob.rotors_on else -20.0
-        anchor = 0.0 if prob.rotors_on else schedule.rotor_stop_fps + 20.0
+        anchor = 0.0 if prob.rotors_on else schedule.regime.fade_end_fps + 20.0
         path = np.arange(anchor, u_fps, step) if step > 0 else np.arange(anchor, u_fps, step)
         seed = None
         for u in path[: 15]:

@@ -3,9 +3,9 @@
 Effector ranges are GUAM's (``setupActuators.m``, ``setupEngines.m``): lift rotors 0..1600 RPM, pusher
 0..2000 RPM, control surfaces -30..30 deg; they are the defaults of ``ActuatorConfig`` (a vehicle's data may
 give its own).  The controllers' command limits are the paper's: those ranges with the flap deflecting down only
-(-30..0 deg), and the lift rotors at or above ``ROTOR_FLOOR_RPM`` while they turn (below it the polynomial
-hover and transition models have no valid branch) and stopped from ``ROTOR_STOP_FPS`` on (GUAM's schedule: the
-wing carries the vehicle), where the trim schedule stops them too.
+(-30..0 deg), and the lift rotors within the range the rotor regime gives at the airspeed
+(``guamtune.vehicle.regime``: at or above ``ROTOR_FLOOR_RPM`` at low speed, where the polynomial hover and
+transition models need it, fading to 0 and stopped when wing-borne).
 
 The normalisation is the paper's Table "Normalization parameters" (``tbl:mpc_scaling``, section "Tuning of
 MPC Parameters"): the outputs ``[u, w, q, theta, v, p, r, phi]`` one value each, the 13 effectors ``[N1..N8, N9,
@@ -40,18 +40,17 @@ PUSHER_MAX_RAD_S = PUSHER_SPEED_RANGE_RAD_S[1]  # 209.4 rad/s
 SURFACE_MAX_RAD = math.radians(SURFACE_RANGE_DEG[1])
 #: The paper's flap command deflects down only: -30..0 deg.
 FLAP_MAX_RAD = 0.0
-#: While they turn, lift rotors stay at or above this: below it the hover and transition models have no valid branch.
+#: Below 49 kt the hover and transition models have no valid branch with a lift rotor slower than this.
 ROTOR_FLOOR_RPM = 550.0
 ROTOR_FLOOR_RAD_S = ROTOR_FLOOR_RPM * RPM_TO_RAD_S
-#: Airspeed (ft/s) from which the lift rotors are stopped (GUAM's schedule; trim and both controllers).
-ROTOR_STOP_FPS = 160.0
 
 
-def effector_bounds(rotors_on: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The controllers' lower and upper bounds of the 13 commands; flap -30..0 deg, other surfaces +-30 deg."""
-    lo = np.r_[np.full(8, ROTOR_FLOOR_RAD_S if rotors_on else 0.0), 0.0, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD,
-               -SURFACE_MAX_RAD, -SURFACE_MAX_RAD]
-    hi = np.r_[np.full(8, ROTOR_MAX_RAD_S if rotors_on else 0.0), PUSHER_MAX_RAD_S, FLAP_MAX_RAD, SURFACE_MAX_RAD,
+def effector_bounds(rotor_range_rad_s: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The controllers' lower and upper bounds of the 13 commands: the lift rotors within ``rotor_range_rad_s``
+    (the regime's, ``RotorRegime.rotor_bounds_rad_s``), flap -30..0 deg, other surfaces +-30 deg."""
+    r_lo, r_hi = rotor_range_rad_s
+    lo = np.r_[np.full(8, r_lo), 0.0, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD]
+    hi = np.r_[np.full(8, min(r_hi, ROTOR_MAX_RAD_S)), PUSHER_MAX_RAD_S, FLAP_MAX_RAD, SURFACE_MAX_RAD,
                SURFACE_MAX_RAD, SURFACE_MAX_RAD]
     return lo, hi
 
