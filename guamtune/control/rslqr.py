@@ -12,7 +12,10 @@ rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturatio
 The lift rotors follow the rotor regime (``guamtune.vehicle.regime``) at the measured airspeed: within its
 floor and fading ceiling while they turn; stopped, they are not allocated: commanded exactly 0, and at the grid
 points where the trim has them at rest their columns of ``B`` are zeroed, so their gain rows are 0.  A restarting
-rotor comes back from rest through its spin-up (its effectiveness is not measured for ``SPIN_UP_S``).
+rotor comes back from rest through its spin-up (its effectiveness is not measured for ``SPIN_UP_S``).  Wing-borne
+the path is held by pitch, bank and heading, not by sideslip: the weight of the lateral-velocity integral fades
+with the rotors' share of the lift to ``WING_BORNE_VY_INTEGRAL`` of its value (with the full weight, the
+sideslip it asks for excites a growing Dutch roll at 185 ft/s).
 
 The controller sees the measured rotor speeds.  Like any allocator with effector monitoring, it divides each
 rotor's command by that rotor's measured effectiveness (measured over commanded speed, filtered), so that a
@@ -43,6 +46,8 @@ INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
 #: After a restart the rotors spin up from rest (about 0.6 s to the 550 RPM floor at GUAM's 100 rad/s^2): their
 #: effectiveness is not measured meanwhile, lest the lag read as lost authority.
 SPIN_UP_S = 1.0
+#: Wing-borne fraction of the lateral-velocity integral's weight (see the module docstring).
+WING_BORNE_VY_INTEGRAL = 0.1
 
 
 @dataclass(frozen=True)
@@ -92,14 +97,17 @@ class RSLQRGains:
     design: RSLQRDesign
 
 
-def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign()) -> RSLQRGains:
+def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign(), regime: RotorRegime = REGIME) -> RSLQRGains:
     """Discrete LQR of the integral-augmented model at every grid point."""
     ts = design.sample_time_s
-    Q = np.diag(np.r_[np.asarray(design.integral_weights) / INTEGRAL_SCALE**2,
-                      np.asarray(design.state_weights) / OUTPUT_SCALE**2])
+    Q0 = np.diag(np.r_[np.asarray(design.integral_weights) / INTEGRAL_SCALE**2,
+                       np.asarray(design.state_weights) / OUTPUT_SCALE**2])
     R = np.diag(np.asarray(design.input_weights) / INPUT_SCALE**2)
     K = np.zeros(lpv.A.shape[:3] + (13, 12))
     for idx in np.ndindex(*lpv.A.shape[:3]):
+        Q = Q0.copy()
+        lift = regime.lift_fraction(float(np.hypot(lpv.grid.u_fps[idx[0]], lpv.grid.w_fps[idx[1]])))
+        Q[2, 2] *= WING_BORNE_VY_INTEGRAL + (1.0 - WING_BORNE_VY_INTEGRAL) * lift  # the Vy integral
         A, B, x0 = lpv.A[idx], lpv.B[idx], lpv.x_trim[idx]
         Aa = np.zeros((12, 12))
         Aa[:4, 4:] = tracked_jacobian(x0)
