@@ -23,7 +23,8 @@ class CondensedQP:
         hp, hc = cfg.hp, cfg.hc
         sy = np.asarray(cfg.output_scale)
         su = np.asarray(cfg.input_scale)
-        self.qy = np.tile(np.asarray(cfg.output_weights) / sy**2, hp)  # (hp*8,)
+        self.qy0 = np.asarray(cfg.output_weights) / sy**2
+        self.qy = np.tile(self.qy0, hp)  # (hp*8,)
         qu = cfg.input_weights() / su**2
         qdu = cfg.rate_weights() / su**2
         # input magnitude over the horizon: u(i) = u_prev + sum_{j <= min(i, hc-1)} du_j
@@ -34,6 +35,10 @@ class CondensedQP:
         self.lower_tri = np.kron(np.tril(np.ones((hc, hc))), np.eye(N_U))  # cumulative sums of du
         self.step = np.array([[i + 1 - j for j in range(hc)] for i in range(hp)])  # block (i, j) uses Psi_{i+1-j}
         self.attitude_index = np.r_[np.arange(hp) * N_X + THETA, np.arange(hp) * N_X + PHI]
+
+    def scale_output_weights(self, factors: np.ndarray) -> None:
+        """Output weights ``factors`` times the configured ones, for the models made from now on."""
+        self.qy = np.tile(self.qy0 * factors, self.cfg.hp)
 
     def model(self, Ad: np.ndarray, Bd: np.ndarray) -> dict[str, np.ndarray]:
         """Prediction matrices of ``x(i+1) = Ad x(i) + Bd u(i) + d``, i = 0..hp-1."""

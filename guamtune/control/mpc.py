@@ -19,6 +19,9 @@ position error, is this project's extension, 0 by default).  The lift rotors fol
 and its fading ceiling while they turn; stopped, they leave the effector set: their columns of ``B`` are zeroed
 and their bounds pinned to [0, 0] (the QP keeps its size, so that its structure and warm start survive the
 hand-over), so they are commanded exactly 0.  A restarting rotor comes back from rest through its spin-up.
+Wing-borne the flight path is held by pitch: the pitch weight grows as the rotors' share of the lift fades, to
+``WING_BORNE_THETA_WEIGHT`` times its value (with the paper's and the tuned weights, a pitch error of a few degrees
+costs next to nothing on the 90 deg scale, and the vehicle sinks at 3-4 ft/s at 185 ft/s).
 
 The QP is condensed (``guamtune.control.condensed``; 130 variables, 230 constraints at the defaults).  Two
 solvers (``guamtune.control.qp``), both set up once and updated in place: DAQP (dense active set, in a
@@ -54,6 +57,8 @@ from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
 from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
+#: Wing-borne factor of the pitch weight (see the module docstring).
+WING_BORNE_THETA_WEIGHT = 50.0
 
 
 @dataclass(frozen=True)
@@ -236,6 +241,9 @@ class MPCController:
         if self.regime.stopped:
             B[:, :8] = 0.0
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
+        factors = np.ones(N_X)
+        factors[THETA] += (WING_BORNE_THETA_WEIGHT - 1.0) * (1.0 - self.regime.regime.lift_fraction(math.hypot(u, w)))
+        self.qp.scale_output_weights(factors)
         self._m = self.qp.model(Ad, Bd)
         self._Ad, self._Bd = Ad, Bd
         A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
