@@ -55,3 +55,15 @@ def test_a_regime_outside_the_blend_window_is_refused():
         RotorRegime(fade_end_fps=180.0)
     with pytest.raises(ValueError, match="restart"):
         RotorRegime(restart_fps=170.0)
+
+
+def test_stopped_rotors_schedule_on_wing_borne_grid_points():
+    """Decelerating before the restart (155-160 ft/s) the grid's trims have the rotors turning: while stopped the
+    RSLQR schedules no slower than the fade's end; turning, at the speed itself."""
+    tr = RotorRegimeTracker()
+    tr.update(0.0, 150.0)
+    assert tr.scheduling_speed(157.0) == 157.0
+    tr.update(1.0, 165.0)
+    tr.update(2.0, 157.0)
+    assert tr.stopped and tr.scheduling_speed(157.0) == REGIME.fade_end_fps
+    assert tr.scheduling_speed(170.0) == 170.0

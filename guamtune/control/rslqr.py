@@ -10,7 +10,8 @@ clipped to the effector bounds; the integrators are clamped (anti-windup): trims
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 
 The lift rotors follow the rotor regime (``guamtune.vehicle.regime``) at the measured airspeed: within its
-floor and fading ceiling while they turn; stopped, they are not allocated: commanded exactly 0, and at the grid
+floor and fading ceiling while they turn; stopped, they are not allocated: commanded exactly 0, the gains and the
+trim are scheduled on wing-borne grid points only (``RotorRegimeTracker.scheduling_speed``), and at the grid
 points where the trim has them at rest their columns of ``B`` are zeroed, so their gain rows are 0.  A restarting
 rotor comes back from rest through its spin-up (its effectiveness is not measured for ``SPIN_UP_S``).  Wing-borne
 the path is held by pitch, bank and heading, not by sideslip: the weight of the lateral-velocity integral fades
@@ -165,15 +166,16 @@ class RSLQRController:
         z = tracked_outputs(x8)
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
-        K = self.lpv.weights(z[0], z[1]).interpolate(self.gains.K)
-        at_cmd = self.lpv.weights(vx, vz)
+        rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.state[3:6])))
+        K = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1]).interpolate(self.gains.K)
+        at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
         x_ref = turn_reference_states(x_trim, cmd.velocity_heading_ft_s, cmd.psi_dot_rad_s, cmd.phi_rad)[0]
         dx = x8 - x_ref
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
-        lo, hi = effector_bounds(self.regime.update(t_s, float(np.linalg.norm(measurement.state[3:6]))))
+        lo, hi = effector_bounds(rotor_range)
         self._monitor_rotors(t_s, measurement.effectors)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0

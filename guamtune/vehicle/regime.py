@@ -109,3 +109,9 @@ class RotorRegimeTracker:
             self.restart_time_s = t_s
         self.stopped = stopped
         return self.regime.rotor_bounds_rad_s(airspeed_fps, stopped)
+
+    def scheduling_speed(self, u_fps: float) -> float:
+        """The speed at which to take the LPV model: while the rotors are stopped, no slower than the fade's end,
+        so that the model and trim are wing-borne ones (below it, decelerating before the restart, the grid's
+        trims have the rotors turning)."""
+        return max(u_fps, self.regime.fade_end_fps) if self.stopped else u_fps
