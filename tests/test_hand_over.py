@@ -12,7 +12,7 @@ from guamtune.control.specs import load_controller
 from guamtune.scenario.profile import Profile, Ramps, profile_trajectory
 from guamtune.scenario.scenario import load_scenario
 from guamtune.simulation.atmosphere import standard_atmosphere
-from guamtune.simulation.closed_loop import fly
+from guamtune.flight.closed_loop import fly
 from guamtune.vehicle.regime import REGIME
 
 from tests.test_closed_loop import REPO
