@@ -1,4 +1,4 @@
-"""``guamtune evaluate``: closed-loop flights of one controller (and a baseline) on scenarios."""
+"""``guamtune evaluate``: closed-loop flights of one controller (and baselines) on scenarios, compared."""
 
 from __future__ import annotations
 
@@ -35,6 +35,7 @@ TABLE_METRICS = [
     ("solver_mean_solve_ms", "{:.3f}"),
     ("completed", "{}"),
     ("stop_reason", "{}"),
+    ("fault_knowledge", "{}"),
     ("realtime_factor", "{:.1f}"),
 ]
 
@@ -43,24 +44,37 @@ def evaluate_command(
     controller: Annotated[str, typer.Argument(help="rslqr, mpc (the paper's defaults), or a controller YAML file.")],
     scenario: Annotated[list[Path], typer.Option("--scenario", help="Scenario YAML (repeat for several).")],
     out: Annotated[Path, typer.Option("--out", help="Results directory.")],
-    baseline: Annotated[Optional[str], typer.Option("--baseline", help="A second controller on the same flights, e.g. rslqr.")] = None,
+    baseline: Annotated[Optional[list[str]], typer.Option(
+        "--baseline", help="Another controller on the same flights, e.g. rslqr (repeat for several).")] = None,
+    fault_knowledge: Annotated[Optional[list[str]], typer.Option(
+        "--fault-knowledge", help="Fly every controller with this fault knowledge (none, measured, declared), "
+                                  "named <controller>_<mode>; repeat to fly each with several.",
+        show_default=False)] = None,
     aero: ScenarioAeroOption = None,
     guam_data: ScenarioGuamDataOption = None,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write the paper's figures.")] = True,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace the results of an existing directory.")] = False,
 ) -> None:
-    """Fly CONTROLLER (and --baseline) on every scenario; write metrics.json, histories and figures; print a table."""
-    from guamtune.control.specs import load_controller
+    """Fly CONTROLLER (and each --baseline) on every scenario; write metrics.json, comparison.md and .csv,
+    histories and figures of all of them overlaid; print a table."""
+    from guamtune.control.specs import load_controller, with_fault_knowledge
     from guamtune.errors import GuamtuneInputError
     from guamtune.flight import FlightSetup, vehicle_request
-    from guamtune.flight.export import history_frame, write_json
+    from guamtune.flight.export import comparison_frame, history_frame, write_comparison, write_json
     from guamtune.scenario.scenario import load_scenario
     from guamtune.trim.lpv import load_or_build_lpv
 
     check_writable(out, "--out", directory=True)
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise GuamtuneInputError(f"{out}: the results directory exists and is not empty (use --overwrite to replace it).")
-    specs = [load_controller(controller)] + ([load_controller(baseline)] if baseline else [])
+    specs = [load_controller(c) for c in [controller, *(baseline or [])]]
+    if fault_knowledge:
+        specs = [with_fault_knowledge(spec, mode) for spec in specs for mode in fault_knowledge]
+    names = [spec.name for spec in specs]
+    if len(set(names)) != len(names):  # results, histories and figures are filed by controller name too
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise GuamtuneInputError(f"controller and --baseline: the controller name(s) {', '.join(twice)} are given "
+                                 "more than once (a controller file's 'name' labels its results; give each its own).")
     scenarios = [load_scenario(p) for p in scenario]
     for i, sc in enumerate(scenarios):  # results, histories and figures are filed by scenario name
         first = next(j for j, other in enumerate(scenarios) if other.name == sc.name)
@@ -106,7 +120,9 @@ def evaluate_command(
 
             plot_flights(flights, sc.trajectory, out / sc.name)
     _print_table(results, specs)
-    console().print(f"wrote {out / 'metrics.json'}, histories and {'figures' if figures else 'no figures'} under {out}")
+    csv_path, md_path = write_comparison(out, comparison_frame(results, names))
+    console().print(f"wrote {out / 'metrics.json'}, {md_path.name}, {csv_path.name}, histories and "
+                    f"{'figures' if figures else 'no figures'} under {out}")
     if any(not m.get("completed", False) for per in results.values() for m in per.values()):
         raise typer.Exit(1)
 

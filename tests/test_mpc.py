@@ -233,7 +233,8 @@ def test_declared_fault_refreshes_the_model_when_it_begins(hover):
 
     lpv, plant, x0, Hover = hover
     n7 = 6  # N7 in the 13-command order
-    ctrl = MPCController(lpv, MPCConfig(), Hover(), faults=(EffectorFaultModel(index=n7, scale=0.5, start_time_s=0.52),))
+    ctrl = MPCController(lpv, MPCConfig(fault_knowledge="declared"), Hover(),
+                         faults=(EffectorFaultModel(index=n7, scale=0.5, start_time_s=0.52),))
     step_times, refreshed_at = [], []
     update, update_model = ctrl.update, ctrl._update_model
 
@@ -260,7 +261,7 @@ def test_declared_fault_ends_at_its_stop_time(hover):
     lpv, plant, x0, Hover = hover
     n7 = 6
     fault = EffectorFaultModel(index=n7, scale=0.5, start_time_s=0.22, stop_time_s=0.42)
-    ctrl = MPCController(lpv, MPCConfig(), Hover(), faults=(fault,))
+    ctrl = MPCController(lpv, MPCConfig(fault_knowledge="declared"), Hover(), faults=(fault,))
     simulate(plant, ctrl, x0, 0.2)
     nominal_column = ctrl._Bd[:, n7].copy()
     # (the model is refreshed where the flight is then: the same column to 1e-3)
@@ -268,3 +269,47 @@ def test_declared_fault_ends_at_its_stop_time(hover):
     np.testing.assert_allclose(ctrl._Bd[:, n7], 0.5 * nominal_column, rtol=1e-3, atol=1e-8)
     simulate(plant, ctrl, x0, 0.5)  # steps up to 0.45 s: the fault has ended
     np.testing.assert_allclose(ctrl._Bd[:, n7], nominal_column, rtol=1e-3, atol=1e-8)
+
+
+def test_told_nothing_the_mpc_keeps_its_nominal_model_through_a_declared_fault(hover):
+    from guamtune.control.mpc import EffectorFaultModel, MPCController
+    from guamtune.simulation.simulate import simulate
+
+    lpv, plant, x0, Hover = hover
+    n7 = 6
+    faults = (EffectorFaultModel(index=n7, scale=0.5, start_time_s=0.22),)
+    columns = {}
+    for mode in ("declared", "none"):
+        ctrl = MPCController(lpv, MPCConfig(fault_knowledge=mode), Hover(), faults=faults)
+        simulate(plant, ctrl, x0, 0.2)
+        before = ctrl._Bd[:, n7].copy()
+        simulate(plant, ctrl, x0, 0.3)  # steps up to 0.25 s: after the fault's start
+        columns[mode] = ctrl._Bd[:, n7] / before
+    np.testing.assert_allclose(columns["declared"], 0.5, rtol=1e-3)
+    np.testing.assert_allclose(columns["none"], 1.0, rtol=1e-3)
+
+
+def test_the_measured_mpc_sees_a_rotor_turn_at_half_its_command(hover, polynomial_vehicle):
+    """The plant's N7 turns at half its command from 0.3 s (nothing is declared): the rotor monitor sees it and the
+    model's N7 column is scaled to within the monitor's tolerance of 0.5; before, and on a nominal plant, it is
+    exactly the nominal model."""
+    from guamtune.control.knowledge import RotorMonitor
+    from guamtune.control.mpc import MPCController
+    from guamtune.simulation.effectors import Fault
+    from guamtune.simulation.plant import Plant, PlantOptions
+    from guamtune.simulation.simulate import simulate
+
+    lpv, plant, x0, Hover = hover
+    n7 = 6
+    nominal = MPCController(lpv, MPCConfig(), Hover())
+    simulate(plant, nominal, x0, 1.5)
+    assert nominal._model_faults == [] and nominal.monitor.faulted() == {}
+    faulted_plant = Plant(polynomial_vehicle, PlantOptions(faults=(Fault("N7", "scale", start_time_s=0.3, factor=0.5),)))
+    ctrl = MPCController(lpv, MPCConfig(), Hover())
+    simulate(faulted_plant, ctrl, x0, 0.3)
+    np.testing.assert_array_equal(ctrl._Bd, nominal._Bd)  # before the fault: the nominal model (the same hover)
+    simulate(faulted_plant, ctrl, x0, 1.5)
+    [seen] = ctrl._model_faults
+    assert seen.index == n7 and 0.5 <= seen.scale <= 0.5 + RotorMonitor.TOLERANCE
+    np.testing.assert_allclose(ctrl._Bd[:, n7], seen.scale * nominal._Bd[:, n7], rtol=1e-6, atol=1e-12)
+    assert ctrl.monitor.effectiveness[n7] == pytest.approx(0.5, abs=0.01)

@@ -3,8 +3,9 @@
 # polynomial model, its first generation seeded with the paper's defaults and the front of earlier, smaller
 # searches (guamtune optimize --initial); 999 evaluations in 61 min on two cores.
 #
-# Flown with the polynomial model, max path deviation: all_regime 0.221 ft, all_regime_n7_50 0.284 ft
-# (the RSLQR: 1.07 ft and 1.18 ft; the paper-default MPC: 28.9 ft and 26.5 ft), no constraint violation.
+# Flown with the polynomial model, max path deviation: all_regime 0.221 ft, all_regime_n7_50 0.342 ft with fault
+# knowledge measured (0.288 ft declared, the search's; 0.426 ft none), against the RSLQR's 1.07 ft and 1.18 ft
+# (measured) and the paper-default MPC's 28.9 ft and 26.5 ft (measured), no constraint violation.
 # tests/test_tuned_controller.py flies it against the RSLQR.
 name: mpc_tuned
 description: Adaptive LPV MPC tuned by NSGA-II (best tracking of a 40 x 25 search of mpc_extended.yaml).
@@ -27,4 +28,5 @@ mpc:
   kx: 0.995057
   kp: 0.252498
   ki: 0.137883
+  fault_knowledge: measured   # none | measured | declared (the scenario's faults, an oracle): guamtune controllers mpc
   solver: daqp

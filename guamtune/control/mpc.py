@@ -24,9 +24,13 @@ model deviates from) change every step, their matrices only when the scheduling 
 than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps`` steps) and when a declared
 fault begins, which spares the factorisations on most steps.  Every solve is warm-started: DAQP from the
 previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back to that
-shifted plan and is counted.  A declared fault reconfigures the controller: a loss of authority scales its
+shifted plan and is counted.  A fault the controller knows of reconfigures it: a loss of authority scales its
 effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed
 (``EffectorFaultModel.of``: which declared faults it models); the reconfiguration ends at the fault's stop time.
+What it knows is its ``fault_knowledge`` (``guamtune.control.knowledge``): ``declared``, the scenario's faults;
+``measured`` (the default), each rotor's effectiveness the ``RotorMonitor`` sees below 1 by more than its tolerance,
+taken at a model refresh, and a refresh when it has moved by more than that tolerance from the model's (so a
+nominal flight keeps exactly the nominal model); ``none``, nothing.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor
 from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, outer_loop, \
     outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
@@ -76,6 +81,7 @@ class MPCConfig:
     solver: str = "daqp"  # "osqp" or "daqp": DAQP measured 3-4x faster per solve here (bench/)
     solver_max_iter: int = 200
     solver_eps: float = 1e-4
+    fault_knowledge: str = DEFAULT_FAULT_KNOWLEDGE
 
     def input_weights(self) -> np.ndarray:
         return np.r_[np.full(9, self.k_r), np.full(4, self.k_a)]
@@ -123,6 +129,7 @@ MPC_PARAMETERS: dict[str, Parameter] = parameter_table([
     Parameter("solver_max_iter", "integer", 1, 100000, default=_DEFAULT.solver_max_iter,
               doc="iteration limit of a solve"),
     Parameter("solver_eps", "number", 1e-9, 1e-1, default=_DEFAULT.solver_eps, doc="OSQP's tolerance"),
+    FAULT_KNOWLEDGE,
 ])
 
 
@@ -204,7 +211,8 @@ class MPCController:
                  faults: Sequence[EffectorFaultModel] = (), rotor_stop_fps: float = ROTOR_STOP_FPS):
         self.lpv, self.cfg, self.reference = lpv, config, reference
         self.sample_time_s = config.sample_time_s
-        self.faults = tuple(faults)
+        self.faults = tuple(faults) if config.fault_knowledge == "declared" else ()
+        self.monitor = RotorMonitor() if config.fault_knowledge == "measured" else None
         self.rotor_stop_fps = rotor_stop_fps
         self.qp = CondensedQP(config)
         hc, hp = config.hc, config.hp
@@ -230,14 +238,27 @@ class MPCController:
         self.plan[:] = 0.0
         self.d[:] = 0.0
         self.x_prev = None
+        if self.monitor is not None:
+            self.monitor.reset()
 
     def stats(self) -> dict[str, float]:
         """The solver statistics of the flight (``MPCStatistics.summary``)."""
         return self.statistics.summary()
 
     # -- the model at p, with the faults the controller knows of ---------------------------------------------
-    def _active_faults(self, t_s: float):
-        return [f for f in self.faults if f.start_time_s <= t_s + 1e-9 < f.stop_time_s]
+    def _known_faults(self, t_s: float, measured: np.ndarray, refresh: bool) -> list[EffectorFaultModel]:
+        """The faults the model is to have now: the declared ones active at ``t_s``, or the monitor's (``measured``,
+        the effector speeds now): its current view at a ``refresh``, else the model's unless the view has moved
+        by more than the monitor's tolerance from it."""
+        if self.monitor is None:
+            return [f for f in self.faults if f.start_time_s <= t_s + 1e-9 < f.stop_time_s]
+        self.monitor.update(self.u_prev, measured)
+        seen = self.monitor.faulted()
+        modelled = {f.index: f.scale for f in self._model_faults}
+        if not refresh and seen.keys() == modelled.keys() and all(
+                abs(seen[i] - modelled[i]) <= self.monitor.TOLERANCE for i in seen):
+            return self._model_faults
+        return [EffectorFaultModel(index=i, scale=e) for i, e in sorted(seen.items())]
 
     def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel]) -> None:
         t0 = time.perf_counter()
@@ -305,10 +326,11 @@ class MPCController:
         if self.u_prev is None:
             self.reset(measurement)
         # the model: at the commanded flight condition, refreshed when it has moved enough
-        faults = self._active_faults(t_s)
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
-        if (moved > cfg.model_update_fps or faults != self._model_faults
-                or (self._model_age >= cfg.model_update_max_steps and moved > 0.1 * cfg.model_update_fps)):
+        refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
+                                                   and moved > 0.1 * cfg.model_update_fps)
+        faults = self._known_faults(t_s, measurement.effectors, refresh)
+        if refresh or faults != self._model_faults:
             self._update_model(vx, vz, faults)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step

@@ -31,7 +31,8 @@ class ControllerKind:
     """A kind of controller: its key in a controller file, its parameters, its reader and its factory.
 
     ``build(config, lpv, reference, faults)`` makes a controller of a config ``read`` returned; ``faults`` are
-    the rotor faults declared to the controllers (a kind may ignore them).
+    the scenario's rotor faults, used when the config's ``fault_knowledge`` (every kind has that parameter,
+    ``guamtune.control.knowledge``) is ``declared``.
     """
 
     name: str

@@ -9,10 +9,12 @@ reference at the commanded one, plus the coordinated-turn bank and rates; ``u = 
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 
-The controller sees the measured rotor speeds.  Like any allocator with effector monitoring, it divides each
-rotor's command by that rotor's measured effectiveness (measured over commanded speed, filtered), so that a
-rotor turning slower than commanded still delivers the speed the control law asks for, within its command
-limit.  This needs no fault declaration, and no gain is redesigned: the paper's baseline is not reconfigured.
+What it knows of faults is its ``fault_knowledge`` (``guamtune.control.knowledge``).  ``measured`` (the
+default): like any allocator with effector monitoring, it divides each rotor's command by that rotor's measured
+effectiveness (measured over commanded speed, filtered: ``RotorMonitor``), so that a rotor turning slower than
+commanded still delivers the speed the control law asks for, within its command limit; ``declared``: it divides
+by the declared factor of a rotor's scale fault while it lasts; ``none`` (the paper's baseline): no division.
+No gain is redesigned in any mode.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor
 from guamtune.control.outer_loop import OuterLoopGains, Reference, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
@@ -46,6 +49,7 @@ class RSLQRDesign:
     input_weights: tuple[float, ...] = (1.0,) * 13
     outer_loop: OuterLoopGains = field(default_factory=OuterLoopGains)
     integral_limit: tuple[float, ...] = (200.0, 100.0, 200.0, 2.0)
+    fault_knowledge: str = DEFAULT_FAULT_KNOWLEDGE
 
     @classmethod
     def from_section(cls, sec: Section) -> "RSLQRDesign":
@@ -72,6 +76,7 @@ RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
               doc="LQR weights of N1..N9, flap, aileron, elevator, rudder (normalised; R must be invertible)"),
     Parameter("integral_limit", "vector", 0.0, default=_DESIGN.integral_limit, unit="[ft, ft, ft, rad]",
               length=4, doc="clamp of the error integrals (anti-windup)"),
+    FAULT_KNOWLEDGE,
 ])
 
 
@@ -106,33 +111,38 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign()) -> RSLQRGai
 class RSLQRController:
     """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
 
-    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, rotor_stop_fps: float = ROTOR_STOP_FPS):
+    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, rotor_stop_fps: float = ROTOR_STOP_FPS,
+                 faults: Sequence[Any] = ()):
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
         self.rotor_stop_fps = rotor_stop_fps
         self.xi = np.zeros(4)
         self.last_command: np.ndarray | None = None  # for the rotor monitor
-        self.effectiveness = np.ones(9)
+        self.knowledge = gains.design.fault_knowledge
+        self.faults = tuple(faults) if self.knowledge == "declared" else ()  # EffectorFaultModel
+        self.monitor = RotorMonitor()
+        self.effectiveness = self.monitor.effectiveness  # what the rotor commands are divided by
         self.position_integral = np.zeros(3)
         self._bounds = {on: effector_bounds(on) for on in (False, True)}
         self._xi_limit = np.asarray(gains.design.integral_limit)
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
-        self.effectiveness[:] = 1.0
+        self.monitor.reset()
 
     def stats(self) -> dict[str, float]:
         """No solver, no statistics."""
         return {}
 
-    def _monitor_rotors(self, measured: np.ndarray) -> None:
-        """Update each rotor's effectiveness from its last command and its measured speed."""
-        if self.last_command is None:
-            return
-        cmd = self.last_command[:9]
-        seen = cmd > 10.0
-        ratio = np.clip(measured[:9] / np.where(seen, cmd, 1.0), 0.05, 1.0)
-        self.effectiveness[seen] = 0.7 * self.effectiveness[seen] + 0.3 * ratio[seen]
+    def _know_rotors(self, t_s: float, measured: np.ndarray) -> None:
+        """Each rotor's effectiveness as the controller knows it (``fault_knowledge``)."""
+        if self.knowledge == "measured":
+            self.monitor.update(self.last_command, measured)
+        elif self.knowledge == "declared":
+            self.effectiveness[:] = 1.0
+            for f in self.faults:
+                if f.start_time_s <= t_s + 1e-9 < f.stop_time_s and not f.stuck and f.scale > 0.0:
+                    self.effectiveness[f.index] = f.scale
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
@@ -152,7 +162,7 @@ class RSLQRController:
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = self._bounds[vx < self.rotor_stop_fps]
-        self._monitor_rotors(measurement.effectors)
+        self._know_rotors(t_s, measurement.effectors)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)
         self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
@@ -165,9 +175,9 @@ _GAINS: dict[Any, RSLQRGains] = {}
 
 def rslqr_controller(design: RSLQRDesign, lpv: LPVModel, reference: Reference,
                      faults: Sequence[Any] = ()) -> RSLQRController:
-    """The RSLQR of ``design`` on ``lpv`` (gains designed once per LPV model and design in a process); like the
-    paper's baseline it is not told of ``faults``."""
+    """The RSLQR of ``design`` on ``lpv`` (gains designed once per LPV model and design in a process), told of the
+    declared rotor ``faults`` (``EffectorFaultModel``) when its knowledge is ``declared``."""
     key = (lpv.key, design)
     if key not in _GAINS:
         _GAINS[key] = design_rslqr(lpv, design)
-    return RSLQRController(lpv, _GAINS[key], reference)
+    return RSLQRController(lpv, _GAINS[key], reference, faults=faults)

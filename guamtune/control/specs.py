@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
+from guamtune.control.knowledge import check_fault_knowledge
 from guamtune.control.mpc import MPCConfig
 from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.rslqr import RSLQRDesign
@@ -30,6 +31,12 @@ class ControllerSpec:
     name: str
     config: RSLQRDesign | MPCConfig
     source: str
+
+
+def with_fault_knowledge(spec: ControllerSpec, mode: str) -> ControllerSpec:
+    """``spec`` flown with fault knowledge ``mode`` (a study's override), named ``<name>_<mode>``."""
+    config = replace(spec.config, fault_knowledge=check_fault_knowledge(mode, "--fault-knowledge"))
+    return replace(spec, name=f"{spec.name}_{mode}", config=config)
 
 
 CONTROLLER_KEYS = ("name", "description", "origin", *CONTROLLER_KINDS)

@@ -75,13 +75,15 @@ class PathMonitor:
 
 
 def controller_faults(scenario: Scenario) -> tuple[EffectorFaultModel, ...]:
-    """The scenario's rotor faults as the MPC knows them (``EffectorFaultModel.of``; surface faults stay unknown)."""
+    """The scenario's rotor faults as declared to a controller (``EffectorFaultModel.of``; surface faults stay
+    unknown); a controller uses them when its ``fault_knowledge`` is ``declared``."""
     return tuple(m for f in scenario.faults if (m := EffectorFaultModel.of(f)) is not None)
 
 
 def build_controller(spec: ControllerSpec, lpv: LPVModel, reference: SampledReference, scenario: Scenario
                      ) -> Controller:
-    """The controller of ``spec`` on ``lpv``, told of the scenario's rotor faults (``controller_faults``)."""
+    """The controller of ``spec`` on ``lpv``, given the scenario's rotor faults (``controller_faults``; it uses
+    them as its ``fault_knowledge`` says)."""
     return CONTROLLER_KINDS[spec.kind].build(spec.config, lpv, reference, controller_faults(scenario))
 
 
@@ -127,6 +129,7 @@ def fly(
     metrics["flight_wall_time_s"] = result.wall_time_s
     metrics["realtime_factor"] = result.time_s[-1] / result.wall_time_s if result.wall_time_s > 0 else 0.0
     metrics["aero"] = vehicle.aero
+    metrics["fault_knowledge"] = spec.config.fault_knowledge
     metrics["trim_residual"] = start.residual
     for k, v in stats.items():
         metrics[f"solver_{k}"] = v

@@ -66,3 +66,44 @@ def history_frame(flight: FlightResult, trajectory, every: int = 10) -> pd.DataF
     for j, n in enumerate(eff_names[: log.effectors.shape[1]]):
         cols[f"actual_{n}"] = log.effectors[idx, j]
     return pd.DataFrame(cols)
+
+
+#: The columns of a comparison of controllers (``write_comparison``): header and metric key.
+COMPARISON_COLUMNS = (
+    ("max path deviation [ft]", "max_path_deviation_ft"),
+    ("RMS jerk [g/s]", "rms_jerk_g_s"),
+    ("completed", "completed"),
+    ("attitude violations", "attitude_violation_count"),
+    ("command limit violation [s]", "command_limit_violation_time_s"),
+    ("fault knowledge", "fault_knowledge"),
+    ("stop reason", "stop_reason"),
+)
+
+
+def comparison_frame(results: Mapping[str, Mapping[str, Mapping[str, Any]]], controllers: list[str]) -> pd.DataFrame:
+    """One row per (controller, scenario) of ``results`` (scenario -> controller -> metrics), controllers in the
+    order of ``controllers``: the columns of ``COMPARISON_COLUMNS``."""
+    rows = []
+    for name in controllers:
+        for scenario, per in results.items():
+            if name in per:
+                rows.append({"controller": name, "scenario": scenario,
+                             **{header: per[name].get(key) for header, key in COMPARISON_COLUMNS}})
+    return pd.DataFrame(rows, columns=["controller", "scenario", *(h for h, _ in COMPARISON_COLUMNS)])
+
+
+def write_comparison(out_dir: str | os.PathLike[str], frame: pd.DataFrame) -> tuple[Path, Path]:
+    """``comparison.csv`` and ``comparison.md`` (a markdown table) of ``frame`` in ``out_dir``; their paths."""
+    out = Path(out_dir)
+    csv_path, md_path = out / "comparison.csv", out / "comparison.md"
+    frame.to_csv(csv_path, index=False)
+
+    def cell(value: Any) -> str:
+        if isinstance(value, (float, np.floating)):
+            return f"{value:.4g}" if math.isfinite(value) else "-"
+        return "-" if value is None or value == "" else str(value)
+
+    lines = ["| " + " | ".join(frame.columns) + " |", "|" + "---|" * len(frame.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in frame.itertuples(index=False)]
+    md_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return csv_path, md_path

@@ -87,6 +87,7 @@ METRIC_LABELS = MappingProxyType({
     "flight_wall_time_s": "wall time of the flight (s)",
     "trim_residual": "initial trim residual (ft/s^2, rad/s^2)",
     "aero": "aero model",
+    "fault_knowledge": "fault knowledge (none, measured, declared)",
     # The MPC's solver statistics.
     "solver_solves": "QP solves",
     "solver_mean_iterations": "mean QP iterations",

@@ -1,9 +1,11 @@
-"""The paper's figures of closed-loop flights: one or more controllers on one scenario, reference dashed, and the
-path deviation over time (at flight scale the 3D view cannot show errors of a few feet)."""
+"""The paper's figures of closed-loop flights: any number of controllers overlaid on one scenario, reference dashed,
+and the path deviation over time (at flight scale the 3D view cannot show errors of a few feet); titles say what
+each controller knew of faults."""
 
 from __future__ import annotations
 
 import os
+import textwrap
 from pathlib import Path
 from typing import Sequence
 
@@ -26,11 +28,11 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     the path deviation beneath it, and ``path_deviation.png``; returns their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    colors = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+    colors = flight_colors(len(flights))
     t_end = max(f.log.time_s[-1] for f in flights)
     t_ref = np.linspace(0.0, t_end, 2000)
     ref = trajectory.evaluate(t_ref)
-    title = flights[0].scenario
+    title = f"{flights[0].scenario} ({knowledge_text(flights)})"
     paths = []
 
     # 1. 3D trajectory, with the path deviation beneath it
@@ -46,7 +48,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     ax.set_ylabel("north [ft]")
     ax.set_zlabel("altitude [ft]")
     ax.set_title(f"{title}: trajectory")
-    ax.legend(loc="upper left")
+    _legend(ax, len(flights), loc="upper left")
     _deviation_panel(fig.add_subplot(grid[1]), flights, trajectory, colors)
     paths.append(save_figure(fig, out / "trajectory_3d.png"))
 
@@ -62,7 +64,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     axes[1].set_ylabel(metric_label("position_error_ft"))
     axes[1].set_title("distance to the reference's position at the same time (being early or late counts)", fontsize=9)
     axes[1].set_xlabel("time [s]")
-    axes[1].legend()
+    _legend(axes[1], len(flights))
     fig.suptitle(f"{title}: path deviation and position error")
     paths.append(save_figure(fig, out / "path_deviation.png"))
 
@@ -84,8 +86,8 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     for j in range(3):
         axes[1, j].set_title(rate_labels[j])
         axes[1, j].set_xlabel("time [s]")
-    axes[0, 0].legend()
-    axes[1, 2].legend()
+    _legend(axes[0, 0], len(flights))
+    _legend(axes[1, 2], len(flights))
     fig.suptitle(f"{title}: translational and rotational velocities")
     paths.append(save_figure(fig, out / "velocities.png"))
 
@@ -102,7 +104,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         ax.axhline(-30.0, color="0.5", lw=0.8, ls=":", label="constraint +-30 deg")
         ax.set_ylabel(name)
     axes[1].set_xlabel("time [s]")
-    axes[0].legend()
+    _legend(axes[0], len(flights))
     fig.suptitle(f"{title}: roll and pitch")
     paths.append(save_figure(fig, out / "attitude.png"))
 
@@ -117,7 +119,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     for ax, name in zip(axes, names):
         ax.set_ylabel(name, fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    axes[0].legend()
+    _legend(axes[0], len(flights))
     fig.suptitle(f"{title}: control surfaces (commands) and pusher speed")
     paths.append(save_figure(fig, out / "surfaces_pusher.png"))
 
@@ -136,6 +138,34 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         fig.suptitle(f"{title}: {row} rotors")
         paths.append(save_figure(fig, out / fname))
     return paths
+
+
+def flight_colors(n: int) -> list:
+    """``n`` distinct colours: blue, red, green, purple (the first four, as ever), then the rest of tab10, then
+    tab20's."""
+    first = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+    rest = ["tab:orange", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan"]
+    palette = first + rest + [plt.get_cmap("tab20")(i) for i in range(1, 20, 2)]  # then tab20's light shades
+    return [palette[i % len(palette)] for i in range(n)]
+
+
+def knowledge_text(flights: Sequence[FlightResult]) -> str:
+    """What the controllers knew of faults, for a title: ``fault knowledge: measured`` when all the same, else
+    the controllers of each mode (``fault knowledge: none: a, b; measured: c``; a ``_<mode>`` suffix of a name
+    not repeated)."""
+    by_mode: dict[str, list[str]] = {}
+    for f in flights:
+        mode = f.metrics.get("fault_knowledge", "?")
+        by_mode.setdefault(mode, []).append(f.controller.removesuffix(f"_{mode}"))
+    if len(by_mode) == 1:
+        return f"fault knowledge: {next(iter(by_mode))}"
+    text = "; ".join(f"{mode}: {', '.join(names)}" for mode, names in by_mode.items())
+    return textwrap.fill(f"fault knowledge: {text}", 110)
+
+
+def _legend(ax, entries: int, **kw) -> None:
+    """A legend that stays readable with many entries (smaller, in two columns)."""
+    ax.legend(fontsize=None if entries <= 4 else 7, ncol=1 if entries <= 6 else 2, **kw)
 
 
 def _finite(flight: FlightResult) -> tuple[np.ndarray, np.ndarray]:
@@ -157,4 +187,4 @@ def _deviation_panel(ax, flights: Sequence[FlightResult], trajectory, colors) ->
     ax.set_ylabel(metric_label("path_deviation_ft"))
     ax.set_xlabel("time [s]")
     ax.set_title("distance to the nearest point of the reference path", fontsize=9)
-    ax.legend()
+    _legend(ax, len(flights))
