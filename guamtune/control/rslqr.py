@@ -14,15 +14,18 @@ The lift rotors follow the rotor regime (``guamtune.vehicle.regime``) at the mea
 floor and fading ceiling while they turn; stopped, they are not allocated: commanded exactly 0, the gains and the
 trim are scheduled on wing-borne grid points only (``RotorRegimeTracker.scheduling_speed``), and at the grid
 points where the trim has them at rest their columns of ``B`` are zeroed, so their gain rows are 0.  A restarting
-rotor comes back from rest through its spin-up (its effectiveness is not measured for ``SPIN_UP_S``).  Wing-borne
+rotor comes back from rest through its spin-up (its effectiveness is not measured for ``regime.SPIN_UP_S``).  Wing-borne
 the path is held by pitch, bank and heading, not by sideslip: the weight of the lateral-velocity integral fades
 with the rotors' share of the lift to ``WING_BORNE_VY_INTEGRAL`` of its value (with the full weight, the
 sideslip it asks for excites a growing Dutch roll at 185 ft/s).
 
-The controller sees the measured rotor speeds.  Like any allocator with effector monitoring, it divides each
-rotor's command by that rotor's measured effectiveness (measured over commanded speed, filtered), so that a
-rotor turning slower than commanded still delivers the speed the control law asks for, within its command
-limit.  This needs no fault declaration, and no gain is redesigned: the paper's baseline is not reconfigured.
+
+What it knows of faults is its ``fault_knowledge`` (``guamtune.control.knowledge``).  ``measured`` (the
+default): like any allocator with effector monitoring, it divides each rotor's command by that rotor's measured
+effectiveness (measured over commanded speed, filtered: ``RotorMonitor``), so that a rotor turning slower than
+commanded still delivers the speed the control law asks for, within its command limit; ``declared``: it divides
+by the declared factor of a rotor's scale fault while it lasts; ``none`` (the paper's baseline): no division.
+No gain is redesigned in any mode.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor
 from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
@@ -45,9 +49,6 @@ from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 
 #: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
-#: After a restart the rotors spin up from rest (about 0.6 s to the 550 RPM floor at GUAM's 100 rad/s^2): their
-#: effectiveness is not measured meanwhile, lest the lag read as lost authority.
-SPIN_UP_S = 1.0
 #: Wing-borne fraction of the lateral-velocity integral's weight (see the module docstring).
 WING_BORNE_VY_INTEGRAL = 0.1
 
@@ -62,6 +63,7 @@ class RSLQRDesign:
     input_weights: tuple[float, ...] = (1.0,) * 13
     outer_loop: OuterLoopGains = field(default_factory=OuterLoopGains)
     integral_limit: tuple[float, ...] = (200.0, 100.0, 200.0, 2.0)
+    fault_knowledge: str = DEFAULT_FAULT_KNOWLEDGE
 
     @classmethod
     def from_section(cls, sec: Section) -> "RSLQRDesign":
@@ -88,6 +90,7 @@ RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
               doc="LQR weights of N1..N9, flap, aileron, elevator, rudder (normalised; R must be invertible)"),
     Parameter("integral_limit", "vector", 0.0, default=_DESIGN.integral_limit, unit="[ft, ft, ft, rad]",
               length=4, doc="clamp of the error integrals (anti-windup)"),
+    FAULT_KNOWLEDGE,
 ])
 
 
@@ -126,37 +129,39 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign(), regime: Rot
 class RSLQRController:
     """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
 
-    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, regime: RotorRegime = REGIME):
+    def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, regime: RotorRegime = REGIME,
+                 faults: Sequence[Any] = ()):
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
         self.regime = RotorRegimeTracker(regime)
         self.xi = np.zeros(4)
         self.last_command: np.ndarray | None = None  # for the rotor monitor
-        self.effectiveness = np.ones(9)
+        self.knowledge = gains.design.fault_knowledge
+        self.faults = tuple(faults) if self.knowledge == "declared" else ()  # EffectorFaultModel
+        self.monitor = RotorMonitor()
+        self.effectiveness = self.monitor.effectiveness  # what the rotor commands are divided by
         self.position_integral = np.zeros(3)
         self._xi_limit = np.asarray(gains.design.integral_limit)
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
-        self.effectiveness[:] = 1.0
+        self.monitor.reset()
         self.regime = RotorRegimeTracker(self.regime.regime)
 
     def stats(self) -> dict[str, float]:
         """No solver, no statistics."""
         return {}
 
-    def _monitor_rotors(self, t_s: float, measured: np.ndarray) -> None:
-        """Update each rotor's effectiveness from its last command and its measured speed (lift rotors neither
-        stopped nor spinning up)."""
-        if self.last_command is None:
-            return
-        cmd = self.last_command[:9]
-        seen = cmd > 10.0
-        if self.regime.stopped or t_s - self.regime.restart_time_s < SPIN_UP_S:
-            self.effectiveness[:8] = 1.0
-            seen[:8] = False
-        ratio = np.clip(measured[:9] / np.where(seen, cmd, 1.0), 0.05, 1.0)
-        self.effectiveness[seen] = 0.7 * self.effectiveness[seen] + 0.3 * ratio[seen]
+    def _know_rotors(self, t_s: float, measured: np.ndarray) -> None:
+        """Each rotor's effectiveness as the controller knows it (``fault_knowledge``); lift rotors stopped or
+        spinning up (``RotorRegimeTracker.resting``) are not measured."""
+        if self.knowledge == "measured":
+            self.monitor.update(self.last_command, measured, unseen=slice(0, 8) if self.regime.resting(t_s) else None)
+        elif self.knowledge == "declared":
+            self.effectiveness[:] = 1.0
+            for f in self.faults:
+                if f.start_time_s <= t_s + 1e-9 < f.stop_time_s and not f.stuck and f.scale > 0.0:
+                    self.effectiveness[f.index] = f.scale
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
@@ -168,7 +173,7 @@ class RSLQRController:
         z = tracked_outputs(x8)
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
-        rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.state[3:6])))
+        rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.air_velocity_body_ft_s)))
         K = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1]).interpolate(self.gains.K)
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
@@ -178,7 +183,7 @@ class RSLQRController:
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = effector_bounds(rotor_range)
-        self._monitor_rotors(t_s, measurement.effectors)
+        self._know_rotors(t_s, measurement.effectors)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
         self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
@@ -191,9 +196,9 @@ _GAINS: dict[Any, RSLQRGains] = {}
 
 def rslqr_controller(design: RSLQRDesign, lpv: LPVModel, reference: Reference,
                      faults: Sequence[Any] = ()) -> RSLQRController:
-    """The RSLQR of ``design`` on ``lpv`` (gains designed once per LPV model and design in a process); like the
-    paper's baseline it is not told of ``faults``."""
+    """The RSLQR of ``design`` on ``lpv`` (gains designed once per LPV model and design in a process), told of the
+    declared rotor ``faults`` (``EffectorFaultModel``) when its knowledge is ``declared``."""
     key = (lpv.key, design)
     if key not in _GAINS:
         _GAINS[key] = design_rslqr(lpv, design)
-    return RSLQRController(lpv, _GAINS[key], reference)
+    return RSLQRController(lpv, _GAINS[key], reference, faults=faults)

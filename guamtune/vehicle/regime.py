@@ -91,6 +91,9 @@ class RotorRegime:
 
 #: The regime every part of guamtune uses unless told otherwise.
 REGIME = RotorRegime()
+#: After a restart the rotors spin up from rest (about 0.6 s to the 550 RPM floor at GUAM's 100 rad/s^2): their
+#: effectiveness is not measured meanwhile, lest the lag read as lost authority.
+SPIN_UP_S = 1.0
 
 
 class RotorRegimeTracker:
@@ -109,6 +112,10 @@ class RotorRegimeTracker:
             self.restart_time_s = t_s
         self.stopped = stopped
         return self.regime.rotor_bounds_rad_s(airspeed_fps, stopped)
+
+    def resting(self, t_s: float) -> bool:
+        """The lift rotors are stopped, or spinning up for ``SPIN_UP_S`` after a restart: not to be measured."""
+        return bool(self.stopped) or t_s - self.restart_time_s < SPIN_UP_S
 
     def scheduling_speed(self, u_fps: float) -> float:
         """The speed at which to take the LPV model: while the rotors are stopped, no slower than the fade's end,
