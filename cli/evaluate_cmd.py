@@ -73,10 +73,12 @@ def evaluate_command(
     vehicles, lpvs = {}, {}
     results: dict[str, dict[str, dict]] = {}
     for sc in scenarios:
-        key = (aero or sc.vehicle.aero, str(guam_data or sc.vehicle.guam_data or ""), sc.vehicle.rotor_spin)
+        key = (aero or sc.vehicle.aero, str(guam_data or sc.vehicle.guam_data or ""), sc.vehicle.rotor_spin,
+               sc.vehicle.slow_rotor_blending)
         if key not in vehicles:
             vehicles[key] = load_vehicle(aero=key[0], guam_data=guam_data or sc.vehicle.guam_data,
-                                         rotor_spin=sc.vehicle.rotor_spin)
+                                         rotor_spin=sc.vehicle.rotor_spin,
+                                         slow_rotor_blending=sc.vehicle.slow_rotor_blending)
             err.print(f"vehicle: aero model '{vehicles[key].aero}' (requested '{key[0]}')")
         vehicle = vehicles[key]
         if vehicle.fingerprint not in lpvs:

@@ -38,12 +38,14 @@ def toy_config() -> VehicleConfig:
 def zero_fm(x6, rotors, surfaces, rho, a, params, out):
     for i in range(6):
         out[i] = 0.0
+    return 0
 
 
 @njit(cache=True)
 def constant_fm(x6, rotors, surfaces, rho, a, params, out):
     for i in range(6):
         out[i] = params[0][i]
+    return 0
 
 
 @njit(cache=True)
@@ -67,6 +69,7 @@ def toy_fm(x6, rotors, surfaces, rho, a, params, out):
     # a rotor-speed-dependent yaw torque, as real rotors have
     for k in range(9):
         out[5] += 1e-3 * (k - 4) * rotors[k] * rotors[k]
+    return 0
 
 
 class FakeVehicle(Vehicle):

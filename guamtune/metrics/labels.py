@@ -83,6 +83,9 @@ METRIC_LABELS = MappingProxyType({
     "realtime_factor": "faster than real time (x)",
     "n_samples": "logged samples",
     "n_nonfinite_samples": "non-finite samples",
+    "time_outside_model_domain_s": "time outside the aero model's domain (s)",
+    "model_domain_exit_time_s": "first exit from the aero model's domain (s; NaN: none)",
+    "model_domain_violation": "why the aero model was outside its domain (first exit)",
     # Added by the closed-loop runner.
     "flight_wall_time_s": "wall time of the flight (s)",
     "trim_residual": "initial trim residual (ft/s^2, rad/s^2)",

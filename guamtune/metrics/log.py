@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -47,7 +48,8 @@ class FlightLog:
     ``effectors`` the effector outputs, either the 14 physical ones (rotors N1..N9 rad/s, then left/right
     aileron, left/right elevator, rudder rad) or 13 in the command order.  ``specific_force_body_ft_s2`` is
     computed from the velocity when not given.  ``command_sample_time_s`` is the controller's sample time:
-    command rates are taken between its samples (the log's step when None).
+    command rates are taken between its samples (the log's step when None).  The ``model_domain`` fields say when
+    the vehicle model first left its domain (NaN: never), for how long and why (``SimulationResult``).
     """
 
     time_s: np.ndarray  # (N,)
@@ -64,6 +66,9 @@ class FlightLog:
     wall_time_s: float = 0.0
     command_sample_time_s: float | None = None
     solver_stats: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    model_domain_exit_time_s: float = math.nan
+    time_outside_model_domain_s: float = 0.0
+    model_domain_violation: str = ""
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -105,4 +110,7 @@ class FlightLog:
             wall_time_s=result.wall_time_s,
             command_sample_time_s=command_sample_time_s,
             solver_stats=MappingProxyType(dict(solver_stats or {})),
+            model_domain_exit_time_s=result.model_domain_exit_time_s,
+            time_outside_model_domain_s=result.time_outside_model_domain_s,
+            model_domain_violation=result.model_domain_violation,
         )

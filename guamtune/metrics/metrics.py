@@ -48,7 +48,9 @@ Energy
     ``LIFT_ROTOR_POWER_K`` and ``PUSHER_POWER_K`` (see there).
 Run
     ``diverged``, ``completed``, ``stop_reason``, ``simulated_time_s``, ``wall_time_s``, ``realtime_factor``
-    (0 when the wall time is unknown), ``n_samples``, ``n_nonfinite_samples``; ``solver_<key>`` for each
+    (0 when the wall time is unknown), ``n_samples``, ``n_nonfinite_samples``; ``time_outside_model_domain_s``
+    (steps whose aero evaluations the vehicle model flagged as outside its domain), ``model_domain_exit_time_s``
+    (the first such, NaN when none) and ``model_domain_violation`` (why, then); ``solver_<key>`` for each
     solver statistic (numbers and text as given; numeric sequences as ``_mean`` and ``_max``).
 """
 
@@ -317,6 +319,9 @@ def compute_metrics(
         "realtime_factor": simulated / log.wall_time_s if log.wall_time_s > 0.0 else 0.0,
         "n_samples": int(len(log.time_s)),
         "n_nonfinite_samples": int(len(log.time_s) - _finite_rows(log)),
+        "time_outside_model_domain_s": float(log.time_outside_model_domain_s),
+        "model_domain_exit_time_s": float(log.model_domain_exit_time_s),
+        "model_domain_violation": str(log.model_domain_violation),
     }
     out |= _solver_stats(log.solver_stats)
     return out

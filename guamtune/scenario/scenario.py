@@ -4,14 +4,18 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
 
     name, description
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model,
-                rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES)
+                rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES),
+                slow_rotor_blending (default false: the polynomial model's optional extension for lift rotors
+                below 550 RPM under 49 kt, see ``guamtune.vehicle.polynomial.kernels.static``)
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv) and that type's keys
                 (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``))
     faults:     [{effector, kind (scale|stuck|limits), start_time_s, factor | value_* | lower_*, upper_*, rate_limit_*}]
     wind:       steady_ned_ft_s, turbulence: {model: dryden, intensity: light|moderate|severe, seed}
     duration_s (default: the trajectory's), dt_s (default 0.005)
-    abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
+    abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft,
+                outside_model_domain (stop|record, default stop: a run whose aero model leaves its domain stops, as
+                GUAM's does, or flies on with the time outside in the metrics)
 
 The initial condition is a trim request (heading-frame velocity ``(u, 0, w)``, w down, and turn rate) placed
 at a position and heading.  The designed trajectories start there; Bezier and CSV references carry their own
@@ -39,7 +43,8 @@ from guamtune.io.strict_yaml import REQUIRED, Document, FieldError, Section
 from guamtune.scenario.designs import DESIGNS, MAX_CLIMB_FT_S, MAX_DESCENT_FT_S
 from guamtune.scenario.trajectory import INTERPOLATIONS, Trajectory, bezier_trajectory, series_trajectory
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
-from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
+from guamtune.simulation.plant import (DEFAULT_DT_S, OUTSIDE_MODEL_DOMAIN_ACTIONS, PROPULSOR_MODELS, PlantOptions,
+                                       StopLimits)
 from guamtune.trim.trim import MAX_AIRSPEED_FPS, TrimResult
 from guamtune.units import G_FT_S2, RPM_TO_RAD_S
 from guamtune.vehicle.config import ROTOR_SPIN_MODES, ActuatorConfig
@@ -76,6 +81,7 @@ class VehicleSpec:
     guam_data: Path | None = None
     propulsor_model: str = "ideal"
     rotor_spin: str = "guam"
+    slow_rotor_blending: bool = False
 
 
 @dataclass(frozen=True)
@@ -131,6 +137,7 @@ class AbortLimits:
     max_body_rate_deg_s: float = 120.0
     max_path_deviation_ft: float = 1000.0
     min_altitude_ft: float = 0.0
+    outside_model_domain: str = "stop"
 
     def stop_limits(self) -> StopLimits:
         """The limits the plant checks every step (attitude, body rate, ground); path and altitude are the runner's."""
@@ -160,7 +167,8 @@ class Scenario:
 
     def plant_options(self) -> PlantOptions:
         return PlantOptions(
-            propulsor_model=self.vehicle.propulsor_model, wind_ned_ft_s=self.wind.steady_ned_ft_s, faults=self.faults
+            propulsor_model=self.vehicle.propulsor_model, wind_ned_ft_s=self.wind.steady_ned_ft_s, faults=self.faults,
+            outside_model_domain=self.abort.outside_model_domain,
         )
 
 
@@ -209,6 +217,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
     aero = sec.choice("aero", AERO_MODELS, "auto")
     propulsor_model = sec.choice("propulsor_model", PROPULSOR_MODELS, "ideal")
     rotor_spin = sec.choice("rotor_spin", ROTOR_SPIN_MODES, "guam")
+    slow_rotor_blending = sec.boolean("slow_rotor_blending", False)
     guam_data = sec.text("guam_data", None)
     resolved = None
     if guam_data is not None:
@@ -216,7 +225,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
         if not resolved.is_dir():
             sec.fail("guam_data", f"no such directory '{resolved}' (relative paths are read from the file's directory)")
     sec.done()
-    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin)
+    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin, slow_rotor_blending)
 
 
 def _abort(sec: Section) -> AbortLimits:
@@ -231,6 +240,7 @@ def _abort(sec: Section) -> AbortLimits:
         max_body_rate_deg_s=positive("max_body_rate_deg_s", 2000.0),
         max_path_deviation_ft=positive("max_path_deviation_ft", 1.0e6),
         min_altitude_ft=sec.number("min_altitude_ft", d.min_altitude_ft, lo=-1000.0, hi=30000.0),
+        outside_model_domain=sec.choice("outside_model_domain", OUTSIDE_MODEL_DOMAIN_ACTIONS, d.outside_model_domain),
     )
     sec.done()
     return limits

@@ -16,7 +16,16 @@ from guamtune.simulation.effectors import N_EFFECTORS, N_ROTORS, Fault, fault_ta
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant_kernels import (
     ACTUATORS,
+    D_EXIT_FLAG,
+    D_EXIT_T,
+    D_MODE,
+    D_OUTSIDE_S,
+    D_ROTORS,
+    D_X6,
+    DOMAIN_RECORD,
+    DOMAIN_STOP,
     FAULT_TIME_TOLERANCE_S,
+    N_DOMAIN,
     N_COMMANDS,
     N_RIGID_BODY,
     N_STATES,
@@ -26,6 +35,7 @@ from guamtune.simulation.plant_kernels import (
     RATES,
     ROTOR_RATES,
     STATUS_BAD_COMMAND,
+    STATUS_DOMAIN,
     STATUS_GROUND,
     STATUS_NONFINITE,
     STATUS_OK,
@@ -47,16 +57,22 @@ DEFAULT_DT_S = 0.005
 __all__ = ["Plant", "PlantOptions", "StopLimits", "DEFAULT_DT_S", "PROPULSOR_MODELS", "N_COMMANDS", "N_STATES",
            "N_RIGID_BODY", "POSITION", "VELOCITY", "RATES", "QUATERNION", "ACTUATORS", "ROTOR_RATES",
            "FAULT_TIME_TOLERANCE_S", "STATUS_OK", "STATUS_NONFINITE", "STATUS_GROUND", "STATUS_ROLL", "STATUS_PITCH",
-           "STATUS_RATE", "STATUS_SPEED", "STATUS_BAD_COMMAND", "STOP_REASONS"]
+           "STATUS_RATE", "STATUS_SPEED", "STATUS_BAD_COMMAND", "STATUS_DOMAIN", "STOP_REASONS",
+           "OUTSIDE_MODEL_DOMAIN_ACTIONS", "DomainReport"]
+
+#: What a run does when the vehicle model leaves its domain of validity: stop (GUAM's assertion), or record and fly on.
+OUTSIDE_MODEL_DOMAIN_ACTIONS = ("stop", "record")
 
 
 @dataclass(frozen=True)
 class PlantOptions:
-    """How the plant is built: propulsor dynamics, steady wind (NED, ft/s, the air's velocity), faults."""
+    """How the plant is built: propulsor dynamics, steady wind (NED, ft/s, the air's velocity), faults, and what a
+    run does outside the vehicle model's domain (``OUTSIDE_MODEL_DOMAIN_ACTIONS``)."""
 
     propulsor_model: str = "ideal"
     wind_ned_ft_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     faults: tuple[Fault, ...] = ()
+    outside_model_domain: str = "stop"
 
     def __post_init__(self) -> None:
         if self.propulsor_model not in PROPULSOR_MODELS:
@@ -71,6 +87,23 @@ class PlantOptions:
         if not all(isinstance(f, Fault) for f in faults):
             raise GuamtuneInputError("plant: faults must be Fault objects.")
         object.__setattr__(self, "faults", faults)
+        if self.outside_model_domain not in OUTSIDE_MODEL_DOMAIN_ACTIONS:
+            raise GuamtuneInputError(f"plant: outside_model_domain must be one of "
+                                     f"{', '.join(OUTSIDE_MODEL_DOMAIN_ACTIONS)}, got '{self.outside_model_domain}'.")
+
+
+@dataclass(frozen=True)
+class DomainReport:
+    """What a run's domain record says: the first exit from the vehicle model's domain (NaN: none), the time spent
+    outside it, and why the model was outside at the first exit (``Vehicle.domain_violation``; "" when never)."""
+
+    exit_time_s: float
+    time_outside_s: float
+    violation: str
+
+    @property
+    def left(self) -> bool:
+        return math.isfinite(self.exit_time_s)
 
 
 @dataclass(frozen=True)
@@ -152,6 +185,23 @@ class Plant:
         """Storage for the values stuck faults capture, one per physical effector (NaN: none yet)."""
         return np.full(N_EFFECTORS, np.nan)
 
+    def new_domain_record(self, outside_model_domain: str | None = None) -> np.ndarray:
+        """A run's domain record for ``integrate_into``, acting as ``outside_model_domain`` (default: the options')."""
+        action = self.options.outside_model_domain if outside_model_domain is None else outside_model_domain
+        if action not in OUTSIDE_MODEL_DOMAIN_ACTIONS:
+            raise ValueError(f"outside_model_domain must be one of {OUTSIDE_MODEL_DOMAIN_ACTIONS}, got {action!r}")
+        dom = np.zeros(N_DOMAIN)
+        dom[D_MODE] = DOMAIN_STOP if action == "stop" else DOMAIN_RECORD
+        dom[D_EXIT_T] = np.nan
+        return dom
+
+    def domain_report(self, domain_record: np.ndarray) -> DomainReport:
+        """The record read back, the vehicle saying why it was outside at the first exit."""
+        dom = np.asarray(domain_record, dtype=float)
+        left = math.isfinite(dom[D_EXIT_T]) and dom[D_EXIT_FLAG] != 0.0
+        why = self.vehicle.domain_violation(dom[D_X6], dom[D_ROTORS]) if left else ""
+        return DomainReport(float(dom[D_EXIT_T]), float(dom[D_OUTSIDE_S]), why)
+
     def _memory(self, fault_memory: np.ndarray | None) -> np.ndarray:
         return self.new_fault_memory() if fault_memory is None else fault_memory
 
@@ -189,7 +239,8 @@ class Plant:
         """``n_steps`` RK4 steps with ``commands13`` held; returns states (n+1, 36) and effector outputs (n+1, 14).
 
         ``wind_ned_ft_s`` (n_steps, 3), one row per step, replaces the steady wind (the turbulence hook).
-        Stops early, with fewer rows, if the state becomes non-finite.
+        Stops early, with fewer rows, if the state becomes non-finite; outside the vehicle model's domain it flies on
+        (``simulate`` is where the scenario's choice applies).
         """
         memory = self._memory(fault_memory)
         x_log = np.empty((n_steps + 1, N_STATES))
@@ -198,7 +249,7 @@ class Plant:
         eff_log[0] = self.effector_positions(x_log[0], t0_s, memory)
         n_done, _ = self.integrate_into(
             x_log, eff_log, 0, _vector(commands13, N_COMMANDS, "commands13"), t0_s, n_steps, dt_s, memory,
-            StopLimits().to_array(), wind_ned_ft_s,
+            StopLimits().to_array(), wind_ned_ft_s, self.new_domain_record("record"),
         )
         return x_log[: n_done + 1], eff_log[: n_done + 1]
 
@@ -226,11 +277,14 @@ class Plant:
         fault_memory: np.ndarray,
         stop: np.ndarray,
         wind_ned_ft_s: np.ndarray | None = None,
+        domain_record: np.ndarray | None = None,
     ) -> tuple[int, int]:
         """The fast path for loops that own their logs: integrate from row ``i0`` (time ``t0_s``) and log rows after it.
 
         Arrays must be float64 and C-contiguous: ``state_log`` (M, 36), ``effector_log`` (M, 14), ``commands13``
-        (13,), ``stop`` from ``StopLimits.to_array``.  Returns (steps done, status code; see ``STOP_REASONS``).
+        (13,), ``stop`` from ``StopLimits.to_array``, ``domain_record`` from ``new_domain_record`` (updated in place;
+        the run's own across calls; when omitted, a fresh one of the options' action).  Returns (steps done, status
+        code; see ``STOP_REASONS``).
         """
         if wind_ned_ft_s is None:
             wind = self._wind
@@ -241,7 +295,8 @@ class Plant:
         # plain int/float scalars: another numeric type would make numba compile a new specialisation
         return self._kernels.integrate(state_log, effector_log, int(i0), int(n_steps), commands13, float(t0_s),
                                        float(dt_s), self._consts, self._nominal, self._faults, fault_memory, wind,
-                                       stop, self._params)
+                                       stop, self.new_domain_record() if domain_record is None else domain_record,
+                                       self._params)
 
     def rigid_body_derivative(
         self,

@@ -30,6 +30,11 @@ the buildup model), and ``F, M`` from the vehicle kernel at the air-relative vel
 standard atmosphere at the current altitude.  Ideal propulsors change speed only at step boundaries, so they add no
 ``Hdot`` (GUAM's ideal propulsor has none either).
 
+Every evaluation of ``fm`` returns the vehicle model's validity flag (NASA's polynomial model has none outside its
+branches, and returns zero forces there); ``integrate`` notes it in the run's domain record (``D_*``, a few floats,
+no Python per step) and, unless the record says "record", stops the run with ``STATUS_DOMAIN`` as GUAM's
+simulation does.
+
 The kernels that call the vehicle's compiled ``fm`` take it as an argument; ``bind_kernels`` binds it in a generated
 module (``guamtune._jit.bind_kernel``) so that numba compiles them once per machine and vehicle kernel and
 caches them on disk, like every other kernel.
@@ -97,6 +102,7 @@ STATUS_PITCH = 4
 STATUS_RATE = 5
 STATUS_SPEED = 6
 STATUS_BAD_COMMAND = 7
+STATUS_DOMAIN = 8
 STOP_REASONS = {
     STATUS_OK: "completed",
     STATUS_NONFINITE: "non-finite state",
@@ -106,7 +112,19 @@ STOP_REASONS = {
     STATUS_RATE: "body rate limit exceeded",
     STATUS_SPEED: "speed limit exceeded",
     STATUS_BAD_COMMAND: "non-finite command",
+    STATUS_DOMAIN: "outside the aero model's domain",
 }
+
+# The domain record (``Plant.new_domain_record``), one per run, updated in place by ``integrate``: what to do
+# outside the vehicle model's domain (0 stop, 1 record), the time of the first exit (NaN: none; the end of the
+# first step any of whose four evaluations the vehicle kernel flagged), the time spent outside (steps with a
+# flagged evaluation), a scratch flag of the current step, the kernel's code and its inputs at the first exit.
+DOMAIN_STOP, DOMAIN_RECORD = 0.0, 1.0
+D_MODE, D_EXIT_T, D_OUTSIDE_S, D_STEP_FLAG, D_EXIT_FLAG = 0, 1, 2, 3, 4
+D_X6 = slice(5, 11)
+D_ROTORS = slice(11, 11 + N_ROTORS)
+D_SURFACES = slice(11 + N_ROTORS, 11 + N_ROTORS + N_SURFACES)
+N_DOMAIN = 11 + N_ROTORS + N_SURFACES
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -243,6 +261,20 @@ def _stop_status(x, stop):
 
 
 @njit(cache=True)
+def _note_outside(dom, flag, x6, rotors, surfaces):
+    """The vehicle kernel flagged an evaluation: mark the step; at the first exit keep the code and the inputs."""
+    dom[D_STEP_FLAG] = flag
+    if math.isnan(dom[D_EXIT_T]) and dom[D_EXIT_FLAG] == 0.0:
+        dom[D_EXIT_FLAG] = flag
+        for i in range(6):
+            dom[D_X6.start + i] = x6[i]
+        for k in range(N_ROTORS):
+            dom[D_ROTORS.start + k] = rotors[k]
+        for i in range(N_SURFACES):
+            dom[D_SURFACES.start + i] = surfaces[i]
+
+
+@njit(cache=True)
 def _workspace():
     """Scratch arrays of one derivative evaluation: rotors, rotor accelerations, surfaces, fm input, fm output."""
     return np.empty(N_ROTORS), np.empty(N_ROTORS), np.empty(N_SURFACES), np.empty(6), np.empty(6)
@@ -268,8 +300,8 @@ def effector_positions_at(x_in, t_s, consts, nominal, faults, memory):
 
 
 @njit(inline="always")
-def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dx):
-    """Write the 13 rigid-body derivatives into ``dx[:13]``."""
+def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dom, dx):
+    """Write the 13 rigid-body derivatives into ``dx[:13]``; a flagged vehicle evaluation is noted in ``dom``."""
     u, v, w = x[3], x[4], x[5]
     p, q, r = x[6], x[7], x[8]
     q0, q1, q2, q3 = x[9], x[10], x[11], x[12]
@@ -293,7 +325,9 @@ def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts,
     x6[3] = p
     x6[4] = q
     x6[5] = r
-    fm(x6, rotors, surfaces, rho, a, params, fm_out)
+    code = fm(x6, rotors, surfaces, rho, a, params, fm_out)
+    if code != 0:
+        _note_outside(dom, float(code), x6, rotors, surfaces)
 
     m, g = consts[_C_MASS], consts[_C_G]
     dx[3] = fm_out[0] / m + g * r20 + r * v - q * w
@@ -328,28 +362,28 @@ def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts,
 
 
 @njit(inline="always")
-def _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, dx):
+def _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, dom, dx):
     rotors, rotor_acc, surfaces, x6, fm_out = ws
     _effector_outputs(x, cmd_c, eff, consts, rotors, rotor_acc, surfaces)
     _, _, rho, a = standard_atmosphere_nb(-x[2])
-    _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dx)
+    _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dom, dx)
     _actuator_derivative(x, cmd_c, eff, consts, dx)
 
 
 @njit(inline="always")
-def _rk4_step(x, cmd_c, eff, consts, wind, dt, fm, params, ws, k, xt):
+def _rk4_step(x, cmd_c, eff, consts, wind, dt, fm, params, ws, dom, k, xt):
     """One classical RK4 step of ``x`` in place, commands and effector table held."""
     n = x.shape[0]
-    _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, k[0])
+    _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, dom, k[0])
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k[0, i]
-    _state_derivative(xt, cmd_c, eff, consts, wind, fm, params, ws, k[1])
+    _state_derivative(xt, cmd_c, eff, consts, wind, fm, params, ws, dom, k[1])
     for i in range(n):
         xt[i] = x[i] + 0.5 * dt * k[1, i]
-    _state_derivative(xt, cmd_c, eff, consts, wind, fm, params, ws, k[2])
+    _state_derivative(xt, cmd_c, eff, consts, wind, fm, params, ws, dom, k[2])
     for i in range(n):
         xt[i] = x[i] + dt * k[2, i]
-    _state_derivative(xt, cmd_c, eff, consts, wind, fm, params, ws, k[3])
+    _state_derivative(xt, cmd_c, eff, consts, wind, fm, params, ws, dom, k[3])
     h6 = dt / 6.0
     for i in range(n):
         x[i] += h6 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
@@ -360,10 +394,12 @@ def _rk4_step(x, cmd_c, eff, consts, wind, dt, fm, params, ws, k, xt):
 
 
 @njit(inline="always")
-def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, faults, memory, wind, stop, fm, params):
+def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, faults, memory, wind, stop, dom, fm,
+               params):
     """Run up to ``n_steps`` RK4 steps from row ``i0`` of ``x_log``, logging rows ``i0+1..``; return (steps, status).
 
-    ``t0_s`` is the time of row ``i0``; ``wind`` is (1, 3) steady or (n_steps, 3), one row per step.
+    ``t0_s`` is the time of row ``i0``; ``wind`` is (1, 3) steady or (n_steps, 3), one row per step; ``dom`` the
+    run's domain record (``D_*``), which says whether leaving the vehicle model's domain stops the run.
     """
     for c in range(N_COMMANDS):
         if not math.isfinite(cmd13[c]):
@@ -378,7 +414,13 @@ def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, 
     _effector_table(t0_s, x, nominal, faults, memory, eff)
     for s in range(n_steps):
         _apply_commands(x, cmd13, eff, consts, cmd_c)
-        _rk4_step(x, cmd_c, eff, consts, wind[0] if steady else wind[s], dt_s, fm, params, ws, k, xt)
+        _rk4_step(x, cmd_c, eff, consts, wind[0] if steady else wind[s], dt_s, fm, params, ws, dom, k, xt)
+        outside = dom[D_STEP_FLAG] != 0.0
+        if outside:
+            dom[D_STEP_FLAG] = 0.0
+            dom[D_OUTSIDE_S] += dt_s
+            if math.isnan(dom[D_EXIT_T]):
+                dom[D_EXIT_T] = t0_s + (s + 1) * dt_s
         for i in range(x.shape[0]):
             if not math.isfinite(x[i]):
                 return s, STATUS_NONFINITE
@@ -391,6 +433,8 @@ def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, 
         x_log[row, :] = x
         eff_log[row, :N_ROTORS] = rotors
         eff_log[row, N_ROTORS:] = surfaces
+        if outside and dom[D_MODE] == DOMAIN_STOP:
+            return s + 1, STATUS_DOMAIN
         status = _stop_status(x, stop)
         if status != STATUS_OK:
             return s + 1, status
@@ -405,7 +449,7 @@ def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, 
     _effector_table(t_s, x, nominal, faults, memory, eff)
     _apply_commands(x, cmd13, eff, consts, cmd_c)
     dx = np.empty(x.shape[0])
-    _state_derivative(x, cmd_c, eff, consts, wind, fm, params, _workspace(), dx)
+    _state_derivative(x, cmd_c, eff, consts, wind, fm, params, _workspace(), np.zeros(N_DOMAIN), dx)
     return dx
 
 
@@ -413,7 +457,8 @@ def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, 
 def _rigid_body_at(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, fm, params):
     dx = np.empty(N_RIGID_BODY)
     _rigid_body_derivative(
-        x_rb, rotors, rotor_acc, surfaces, rho, a, np.zeros(3), consts, fm, params, np.empty(6), np.empty(6), dx
+        x_rb, rotors, rotor_acc, surfaces, rho, a, np.zeros(3), consts, fm, params, np.empty(6), np.empty(6),
+        np.zeros(N_DOMAIN), dx
     )
     return dx
 

@@ -20,6 +20,7 @@ from guamtune.simulation.plant import (
     DEFAULT_DT_S,
     N_COMMANDS,
     N_STATES,
+    STATUS_DOMAIN,
     STATUS_GROUND,
     STATUS_OK,
     STOP_REASONS,
@@ -82,8 +83,10 @@ class SimulationResult:
     """Time histories of one closed-loop run, one row per plant step (row 0 is the initial state).
 
     ``commands[i]`` is what was applied from ``time_s[i]`` to the next row (the last row repeats the last one).
-    ``diverged`` is True when the state or a command became non-finite or an abort limit was exceeded; ground
-    contact stops a run without counting as divergence.
+    ``diverged`` is True when the state or a command became non-finite, an abort limit was exceeded or the vehicle
+    model left its domain (with the plant's ``outside_model_domain: stop``); ground contact stops a run without
+    counting as divergence.  ``model_domain_exit_time_s`` is the first time the vehicle model was outside its domain
+    (NaN: never), ``time_outside_model_domain_s`` the time spent there, ``model_domain_violation`` why, at the first exit.
     """
 
     time_s: np.ndarray  # (n+1,)
@@ -93,6 +96,9 @@ class SimulationResult:
     stop_reason: str
     diverged: bool
     wall_time_s: float
+    model_domain_exit_time_s: float = math.nan
+    time_outside_model_domain_s: float = 0.0
+    model_domain_violation: str = ""
 
     @property
     def completed(self) -> bool:
@@ -155,6 +161,7 @@ def simulate(
     eff_log = np.empty((n_total + 1, N_EFFECTORS))
     cmd_log = np.empty((n_total + 1, N_COMMANDS))
     memory = plant.new_fault_memory()
+    domain = plant.new_domain_record()
     stop = limits.to_array()
     x_log[0] = x0
     eff_log[0] = plant.effector_positions(x0, 0.0, memory)
@@ -168,7 +175,7 @@ def simulate(
         if u.shape != (N_COMMANDS,):
             raise ValueError(f"the controller returned commands of shape {u.shape}, expected ({N_COMMANDS},)")
         n = min(n_sub, n_total - i)
-        n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop)
+        n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop, domain_record=domain)
         cmd_log[i : i + n_done] = u
         i += n_done
         if progress is not None:
@@ -182,12 +189,19 @@ def simulate(
     cmd_log[i] = u  # held at the end, or being applied when the run stopped
 
     rows = i + 1
+    report = plant.domain_report(domain)
+    reason = abort if abort else STOP_REASONS[status]
+    if status == STATUS_DOMAIN:
+        reason = f"{reason} at t = {report.exit_time_s:.3f} s: {report.violation}"
     return SimulationResult(
         time_s=np.arange(rows) * dt_s,
         state=x_log[:rows],
         commands=cmd_log[:rows],
         effectors=eff_log[:rows],
-        stop_reason=abort if abort else STOP_REASONS[status],
+        stop_reason=reason,
         diverged=bool(abort) or status not in (STATUS_OK, STATUS_GROUND),
         wall_time_s=time.perf_counter() - wall0,
+        model_domain_exit_time_s=report.exit_time_s,
+        time_outside_model_domain_s=report.time_outside_s,
+        model_domain_violation=report.violation,
     )

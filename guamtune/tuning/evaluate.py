@@ -46,9 +46,10 @@ class FlightEvaluator:
             vehicles, lpvs, flights = {}, {}, {}
             for name, path, aero, data in self.scenarios:
                 sc = load_scenario(path)
-                key = (aero, data, sc.vehicle.rotor_spin)
+                key = (aero, data, sc.vehicle.rotor_spin, sc.vehicle.slow_rotor_blending)
                 if key not in vehicles:
-                    vehicles[key] = load_vehicle(aero=aero, guam_data=data, rotor_spin=sc.vehicle.rotor_spin)
+                    vehicles[key] = load_vehicle(aero=aero, guam_data=data, rotor_spin=sc.vehicle.rotor_spin,
+                                                 slow_rotor_blending=sc.vehicle.slow_rotor_blending)
                 veh = vehicles[key]
                 if veh.fingerprint not in lpvs:
                     lpvs[veh.fingerprint] = load_or_build_lpv(veh)[0]

@@ -51,21 +51,23 @@ def choose_model(aero: str, guam_data: str | os.PathLike[str] | None = None) -> 
 
 
 def load_vehicle(
-    aero: str = "polynomial", guam_data: str | os.PathLike[str] | None = None, rotor_spin: str = "guam"
+    aero: str = "polynomial", guam_data: str | os.PathLike[str] | None = None, rotor_spin: str = "guam",
+    slow_rotor_blending: bool = False,
 ) -> Vehicle:
     """Return the vehicle model ``aero`` ("polynomial", "buildup" or "auto"); ``vehicle.aero`` says which it is.
 
     NASA's data for the polynomial model is read from ``guam_data`` or ``$GUAMTUNE_GUAM_DATA`` (see
     :func:`choose_model`); the buildup model ships with guamtune.  ``rotor_spin`` (``ROTOR_SPIN_MODES``) is the
     polynomial model's sense of rotor angular momentum; the buildup model's rotors always turn the way of their
-    reaction torques.
+    reaction torques.  ``slow_rotor_blending`` is the polynomial model's optional extension for lift rotors below
+    550 RPM under 49 kt (``PolynomialVehicle``); the buildup model has no such limit and ignores it.
     """
     check_rotor_spin(rotor_spin)
     name, database = choose_model(aero, guam_data)
     if database is not None:
         from guamtune.vehicle.polynomial import PolynomialVehicle
 
-        return PolynomialVehicle(database, rotor_spin)
+        return PolynomialVehicle(database, rotor_spin, slow_rotor_blending)
     from guamtune.vehicle.buildup import BuildupVehicle
 
     return BuildupVehicle()

@@ -13,8 +13,9 @@ from guamtune.vehicle.config import VehicleConfig
 class VehicleKernel(NamedTuple):
     """A compiled forces-and-moments function for use inside other numba kernels (the plant's RK4 loop).
 
-    ``fm(x6, rotors9, surfaces5, rho, a, params, out6)`` writes ``[X, Y, Z, L, M, N]`` into ``out6``;
-    ``params`` is the tuple of arrays the model needs.  Rotors in paper order, rad/s; surfaces in rad.
+    ``fm(x6, rotors9, surfaces5, rho, a, params, out6)`` writes ``[X, Y, Z, L, M, N]`` into ``out6`` and returns
+    an int, 0 inside the model's domain (nonzero: its validity flag is set); ``params`` is the tuple of arrays the
+    model needs.  Rotors in paper order, rad/s; surfaces in rad.
     """
 
     fm: Callable[..., None]
@@ -68,3 +69,8 @@ class Vehicle(ABC):
     def is_valid(self, x: np.ndarray, rotors: np.ndarray, surfaces: np.ndarray, rho: float, a: float) -> bool:
         """Whether the model is inside its domain of validity at this point (always, unless a model says otherwise)."""
         return True
+
+    def domain_violation(self, x: np.ndarray, rotors: np.ndarray) -> str:
+        """Why the kernel flagged the point ``x`` (air-relative ``[u, v, w, p, q, r]``), rotors N1..N9 (rad/s) as
+        outside the model's domain: which flag, which rotor or speed.  A model with limits says more."""
+        return "the model's validity flag is set"

@@ -147,7 +147,7 @@ def surface(c, vx, vy, vz, delta, eps, rho):
 
 @njit
 def forces_moments(x, rotors, surfaces, rho, a, P, out):
-    """``[X, Y, Z, L, M, N]`` about the CG at ``x = [u, v, w, p, q, r]``, rotors N1..N9 rad/s, surfaces rad."""
+    """``[X, Y, Z, L, M, N]`` about the CG at ``x = [u, v, w, p, q, r]``, rotors N1..N9 rad/s, surfaces rad; returns 0."""
     prop, surf, body = P
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     fx = fy = fz = mx = my = mz = 0.0
@@ -198,6 +198,7 @@ def forces_moments(x, rotors, surfaces, rho, a, P, out):
     out[3] = mx + ry * az - rz * ay
     out[4] = my + rz * ax - rx * az + munk * vx * vz
     out[5] = mz + rx * ay - ry * ax - munk * vx * vy
+    return 0  # no branches, no domain: always valid
 
 
 @njit

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from guamtune.io.guam_data import GuamDatabase
 from guamtune.vehicle.base import Vehicle, VehicleKernel
+from guamtune.units import KNOT_FT_S
 from guamtune.vehicle.config import VehicleConfig, check_rotor_spin
+from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
+from guamtune.vehicle.polynomial import kernels
 from guamtune.vehicle.polynomial.codegen import database_key, load_specialised
 from guamtune.vehicle.polynomial.tables import PolynomialTables, compile_tables
 
@@ -20,16 +25,23 @@ class PolynomialVehicle(Vehicle):
 
     aero = "polynomial"
 
-    def __init__(self, database: GuamDatabase, rotor_spin: str = "guam"):
-        """``rotor_spin``: the sense of the rotors' angular momentum, one of ``config.ROTOR_SPIN_MODES`` (see there)."""
+    def __init__(self, database: GuamDatabase, rotor_spin: str = "guam", slow_rotor_blending: bool = False):
+        """``rotor_spin``: the sense of the rotors' angular momentum, one of ``config.ROTOR_SPIN_MODES`` (see there).
+
+        ``slow_rotor_blending``: the optional model extension for lift rotors below 550 RPM under 49 kt
+        (``kernels.static``); off, such points are outside the model's domain, as in NASA's model.
+        """
         check_rotor_spin(rotor_spin)
         self.database = database
         self.config = VehicleConfig.from_guam(database.vehicle)
-        self.tables: PolynomialTables = compile_tables(database.polynomial, database.vehicle)
-        self._params = self.tables.as_tuple()
+        tables = compile_tables(database.polynomial, database.vehicle)
         key = database_key(database.polynomial, database.vehicle)
-        self.fingerprint = "polynomial:" + key + ("" if rotor_spin == "guam" else f":{rotor_spin}")
-        self.kernels = load_specialised(self.tables, key)
+        self.kernels = load_specialised(tables, key)
+        self.slow_rotor_blending = bool(slow_rotor_blending)
+        self.tables: PolynomialTables = dataclasses.replace(tables, slow_rotor_blending=self.slow_rotor_blending)
+        self._params = self.tables.as_tuple()
+        self.fingerprint = ("polynomial:" + key + ("" if rotor_spin == "guam" else f":{rotor_spin}")
+                            + (":slow_rotor_blending" if self.slow_rotor_blending else ""))
         sign = np.asarray(self.config.rotor_spin, dtype=float).copy()
         if rotor_spin == "torque_consistent":
             sign[:8] = -sign[:8]  # the lift rotors N1..N8; the pusher N9 keeps GUAM's
@@ -45,10 +57,12 @@ class PolynomialVehicle(Vehicle):
 
     def forces_moments(self, x, rotors, surfaces, rho, a) -> np.ndarray:
         out = np.empty(6)
-        self.kernels.forces_moments_bound(
-            np.asarray(x, dtype=float), np.asarray(rotors, dtype=float), np.asarray(surfaces, dtype=float),
-            float(rho), float(a), out,
-        )
+        args = (np.asarray(x, dtype=float), np.asarray(rotors, dtype=float), np.asarray(surfaces, dtype=float),
+                float(rho), float(a))
+        if self.slow_rotor_blending:
+            self.kernels.forces_moments(*args, self._params, out)
+        else:
+            self.kernels.forces_moments_bound(*args, out)
         return out
 
     def evaluate_batch(self, X, R, S, rho, a) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -76,6 +90,30 @@ class PolynomialVehicle(Vehicle):
         """False where no branch of the polynomial model applies (GUAM's invalid-speed flags)."""
         inv = self.evaluate_batch(np.atleast_2d(x), np.atleast_2d(rotors), np.atleast_2d(surfaces), rho, a)[2]
         return not bool(inv[0])
+
+    def domain_violation(self, x, rotors) -> str:
+        """Which of NASA's limits the point breaks (GUAM sets ``invalid_speed`` and ``invalid_prop_speed`` together;
+        the one named is the kind of cause): the air-relative u outside -5.1..132.6 kt, lift rotors turning above
+        102 kt, a lift rotor below 550 RPM under 49 kt (unless the slow-rotor blending is on), else the inputs."""
+        u_kt = float(x[0]) / KNOT_FT_S
+        rpm = np.asarray(rotors, dtype=float) * 60.0 / (2.0 * np.pi)
+        at_u = f"at u = {u_kt:.1f} kt"
+        if u_kt < kernels.HOVER_U_LO:
+            return f"invalid_speed: u = {u_kt:.1f} kt below the model's {kernels.HOVER_U_LO:g} kt edge (air-relative)"
+        if u_kt > kernels.CRUISE_U_HI:
+            return f"invalid_speed: u = {u_kt:.1f} kt above the model's {kernels.CRUISE_U_HI:g} kt edge (air-relative)"
+        lift = rpm[:8]
+        if u_kt > kernels.TC_BLEND_U_HI and np.any(np.abs(lift) > 1.0):
+            k = int(np.argmax(np.abs(lift)))
+            return (f"invalid_speed: u = {u_kt:.1f} kt with lift rotors turning ({PAPER_ROTOR_NAMES[k]} at "
+                    f"{lift[k]:.0f} RPM; above {kernels.TC_BLEND_U_HI:g} kt the model knows them only stopped)")
+        floor = 0.0 if self.slow_rotor_blending else 550.0
+        slow = [k for k in range(8) if lift[k] < floor] if u_kt < kernels.CRUISE_U_LO else []
+        if slow:
+            names = ", ".join(f"{PAPER_ROTOR_NAMES[k]} at {lift[k]:.0f} RPM" for k in slow)
+            return f"invalid_prop_speed: {names} below the {floor:g} RPM floor {at_u}"
+        return (f"invalid_speed: no branch of the model {at_u} with the lift rotors at {lift.min():.0f}.."
+                f"{lift.max():.0f} RPM and N9 at {rpm[8]:.0f} RPM")
 
     @property
     def params(self) -> tuple:

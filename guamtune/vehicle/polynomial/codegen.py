@@ -10,6 +10,7 @@ its machine code beside it, so the cost of compiling is paid once per machine.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import inspect
 import json
@@ -98,7 +99,7 @@ def specialised_source(tables: PolynomialTables) -> str:
         "PARAMS = None\n\n\n"
         "@njit\n"
         "def forces_moments_bound(x, rotors, surfaces, rho, a, out):\n"
-        '    """``forces_moments`` with the tables built in: the cheapest call from Python."""\n'
+        '    """``forces_moments`` with the tables built in (NASA model, no extension): the cheapest call from Python."""\n'
         "    forces_moments(x, rotors, surfaces, rho, a, PARAMS, out)\n"
     )
     return header + source + bound
@@ -120,6 +121,6 @@ def load_specialised(tables: PolynomialTables, key: str) -> types.ModuleType:
     name = f"guamtune_polynomial_{key}"
     fresh = name not in sys.modules
     module = load_generated_module(name, specialised_source(tables)) if fresh else sys.modules[name]
-    if fresh:
-        module.PARAMS = tables.as_tuple()
+    if fresh:  # NASA's model: a vehicle with the slow-rotor blending passes its own tables
+        module.PARAMS = dataclasses.replace(tables, slow_rotor_blending=False).as_tuple()
     return module

@@ -14,6 +14,7 @@ import numpy as np
 
 from guamtune._jit import njit, njit_inline
 from guamtune.units import KNOT_FT_S
+from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER
 from guamtune.vehicle.polynomial.tables import MAX_POWER
 
 
@@ -267,7 +268,46 @@ def static(P, vel_fps, rho, a, g0, out):
     """Static aero-propulsive part ``[Faxial, Fside, Fnormal, Mroll, Mpitch, Myaw]``; returns 0 valid, 1 invalid.
 
     ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM).
+
+    With the slow-rotor blending on (``P[24]``, the option ``vehicle.slow_rotor_blending``), a point NASA's model
+    has no branch for because lift rotors turn below 550 RPM at ``u < 49 kt`` is evaluated as GUAM's
+    transition-cruise blend (branch 6b) treats such rotors: the branch the point would take with those rotors at
+    550 RPM (hover, transition, hover-transition), plus the isolated-rotor difference
+    ``props(N_slow, 550, 550)`` of those rotors with its pitching moment set to zero, as 6b does (the polynomial's
+    own pitching-moment arm of a lift rotor's thrust in hover is ~3 ft, the isolated model's geometric one 5-9 ft).
+    Unlike GUAM's ``props`` calls, the extension gives each slow rotor's speed to its own geometry (engine order),
+    so a rotor's lost thrust acts at that rotor; like them, it reads the clipped u, v, w in knots as if ft/s.
     """
+    g = np.empty(NSLOT)
+    if static_branches(P, vel_fps, rho, a, g0, g, out) == 0:
+        return 0
+    if P[24][0] == 0.0 or g0[U] >= CRUISE_U_LO:
+        return 1
+    rot = np.zeros(9)
+    rot_lim = np.zeros(9)
+    g1 = g0.copy()
+    for j in range(8):
+        n = g0[ROT0 + j]
+        if n < 0.0:
+            return 1
+        if n < 550.0:
+            e = ENGINE_INDEX_OF_PAPER[j]
+            rot[e] = n
+            rot_lim[e] = 550.0
+            g1[ROT0 + j] = 550.0
+    if static_branches(P, vel_fps, rho, a, g1, g, out) != 0:
+        return 1
+    tmp = np.empty(6)
+    props(P, g, rot, rot_lim, 550.0, rho, a, tmp)
+    tmp[4] = 0.0
+    add(out, tmp)
+    return 0
+
+
+@njit
+def static_branches(P, vel_fps, rho, a, g0, g, out):
+    """NASA's static model (MODEL.md's branches in order): ``static`` without the extension; ``g`` receives the
+    inputs as the branch taken clipped them.  Returns 0 valid, 1 invalid (GUAM's two flags)."""
     u = g0[U]
     rmin = g0[ROT0]
     rmax = g0[ROT0]
@@ -281,7 +321,8 @@ def static(P, vel_fps, rho, a, g0, out):
         rsum += x
     n9 = g0[N9]
     qbar = 0.5 * rho * vel_fps * vel_fps
-    g = g0.copy()
+    for j in range(NSLOT):
+        g[j] = g0[j]
     tmp = np.empty(6)
     m2 = np.empty(6)
     cr, gl = P[9][0], P[9][1]
@@ -457,9 +498,9 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
 
 @njit
 def forces_moments(x, rotors, surfaces, rho, a, P, out):
-    """The vehicle kernel: ``[X, Y, Z, L, M, N]`` into ``out`` (the plant calls this)."""
+    """The vehicle kernel: ``[X, Y, Z, L, M, N]`` into ``out``; returns 1 outside the model's domain (the plant calls this)."""
     st = np.empty(6)
-    forces_moments_full(x, rotors, surfaces, rho, a, P, out, st)
+    return forces_moments_full(x, rotors, surfaces, rho, a, P, out, st)
 
 
 @njit

@@ -110,6 +110,8 @@ class PolynomialTables:
     # reference geometry and airframe damping [Cyp, Clp, Cnp, Cxq, Czq, Cmq, Cyr, Clr, Cnr]
     ref: np.ndarray  # [S, cbar, b]
     damping: np.ndarray
+    #: The optional model extension ``vehicle.slow_rotor_blending`` (``kernels.static``); off is NASA's model.
+    slow_rotor_blending: bool = False
 
     def as_tuple(self) -> tuple[Any, ...]:
         """The ``params`` tuple of the kernels (the kernels index it by position)."""
@@ -119,6 +121,7 @@ class PolynomialTables:
             np.array([self.cruise_model, self.glider_model], dtype=np.int64),
             *self.rotor.as_tuple(), self.rotor_derived, self.rotor_negate, self.pusher,
             self.hub_matrix, self.arm_ft, self.diameter_ft, self.spin, self.ref, self.damping,
+            np.array([float(self.slow_rotor_blending)]),
         )
 
 
