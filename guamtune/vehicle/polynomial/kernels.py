@@ -269,7 +269,7 @@ def static(P, vel_fps, rho, a, g0, out):
 
     ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM).
 
-    With the slow-rotor blending on (``P[24]``, the option ``vehicle.slow_rotor_blending``), a point NASA's model
+    With the slow-rotor blending on (``P[9][2]``, the option ``vehicle.slow_rotor_blending``), a point NASA's model
     has no branch for because lift rotors turn below 550 RPM at ``u < 49 kt`` is evaluated as GUAM's
     transition-cruise blend (branch 6b) treats such rotors: the branch the point would take with those rotors at
     550 RPM (hover, transition, hover-transition), plus the isolated-rotor difference
@@ -279,29 +279,46 @@ def static(P, vel_fps, rho, a, g0, out):
     so a rotor's lost thrust acts at that rotor; like them, it reads the clipped u, v, w in knots as if ft/s.
     """
     g = np.empty(NSLOT)
-    if static_branches(P, vel_fps, rho, a, g0, g, out) == 0:
-        return 0
-    if P[24][0] == 0.0 or g0[U] >= CRUISE_U_LO:
-        return 1
+    slow = P[9][2] != 0 and g0[U] < CRUISE_U_LO and slow_lift_rotor(g0)
+    gin = g0
+    if slow:  # NASA's model has no branch for this point: evaluate it with the slow rotors at 550 RPM
+        gin = g0.copy()
+        for j in range(8):
+            gin[ROT0 + j] = max(gin[ROT0 + j], 550.0)
+    invalid = static_branches(P, vel_fps, rho, a, gin, g, out)
+    if slow and invalid == 0:
+        slow_rotor_difference(P, g0, g, rho, a, out)
+    return invalid
+
+
+@njit
+def slow_rotor_difference(P, g0, g, rho, a, out):
+    """Add ``props(N_slow, 550, 550)`` of the lift rotors of ``g0`` below 550 RPM, each at its own geometry, at the
+    clipped u, v, w of ``g``, with the pitching moment held (``static``)."""
     rot = np.zeros(9)
     rot_lim = np.zeros(9)
-    g1 = g0.copy()
     for j in range(8):
         n = g0[ROT0 + j]
-        if n < 0.0:
-            return 1
         if n < 550.0:
             e = ENGINE_INDEX_OF_PAPER[j]
             rot[e] = n
             rot_lim[e] = 550.0
-            g1[ROT0 + j] = 550.0
-    if static_branches(P, vel_fps, rho, a, g1, g, out) != 0:
-        return 1
     tmp = np.empty(6)
     props(P, g, rot, rot_lim, 550.0, rho, a, tmp)
     tmp[4] = 0.0
     add(out, tmp)
-    return 0
+
+
+@njit_inline
+def slow_lift_rotor(g0):
+    """Whether a lift rotor turns below 550 RPM and none backwards (a point for the slow-rotor blending)."""
+    slow = False
+    for j in range(8):
+        n = g0[ROT0 + j]
+        if n < 0.0:
+            return False
+        slow = slow or n < 550.0
+    return slow
 
 
 @njit
