@@ -264,31 +264,27 @@ def add(out, b):
 
 
 @njit
-def static(P, vel_fps, rho, a, g0, out):
-    """Static aero-propulsive part ``[Faxial, Fside, Fnormal, Mroll, Mpitch, Myaw]``; returns 0 valid, 1 invalid.
+def static_slow_rotors(P, vel_fps, rho, a, g0, out):
+    """The static part where NASA's model has none because lift rotors turn below 550 RPM at ``u < 49 kt``: the
+    optional slow-rotor blending (``P[9][2]``, the option ``vehicle.slow_rotor_blending``); returns 0 valid, 1 not.
 
-    ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM).
-
-    With the slow-rotor blending on (``P[9][2]``, the option ``vehicle.slow_rotor_blending``), a point NASA's model
-    has no branch for because lift rotors turn below 550 RPM at ``u < 49 kt`` is evaluated as GUAM's
-    transition-cruise blend (branch 6b) treats such rotors: the branch the point would take with those rotors at
-    550 RPM (hover, transition, hover-transition), plus the isolated-rotor difference
+    Evaluated as GUAM's transition-cruise blend (branch 6b) treats such rotors: the branch the point would take with
+    those rotors at 550 RPM (hover, transition, hover-transition), plus the isolated-rotor difference
     ``props(N_slow, 550, 550)`` of those rotors with its pitching moment set to zero, as 6b does (the polynomial's
     own pitching-moment arm of a lift rotor's thrust in hover is ~3 ft, the isolated model's geometric one 5-9 ft).
     Unlike GUAM's ``props`` calls, the extension gives each slow rotor's speed to its own geometry (engine order),
     so a rotor's lost thrust acts at that rotor; like them, it reads the clipped u, v, w in knots as if ft/s.
     """
+    if g0[U] >= CRUISE_U_LO or not slow_lift_rotor(g0):
+        return 1
+    g1 = g0.copy()
+    for j in range(8):
+        g1[ROT0 + j] = max(g1[ROT0 + j], 550.0)
     g = np.empty(NSLOT)
-    slow = P[9][2] != 0 and g0[U] < CRUISE_U_LO and slow_lift_rotor(g0)
-    gin = g0
-    if slow:  # NASA's model has no branch for this point: evaluate it with the slow rotors at 550 RPM
-        gin = g0.copy()
-        for j in range(8):
-            gin[ROT0 + j] = max(gin[ROT0 + j], 550.0)
-    invalid = static_branches(P, vel_fps, rho, a, gin, g, out)
-    if slow and invalid == 0:
-        slow_rotor_difference(P, g0, g, rho, a, out)
-    return invalid
+    if static(P, vel_fps, rho, a, g1, g, out) != 0:
+        return 1
+    slow_rotor_difference(P, g0, g, rho, a, out)
+    return 0
 
 
 @njit
@@ -322,9 +318,12 @@ def slow_lift_rotor(g0):
 
 
 @njit
-def static_branches(P, vel_fps, rho, a, g0, g, out):
-    """NASA's static model (MODEL.md's branches in order): ``static`` without the extension; ``g`` receives the
-    inputs as the branch taken clipped them.  Returns 0 valid, 1 invalid (GUAM's two flags)."""
+def static(P, vel_fps, rho, a, g0, g, out):
+    """Static aero-propulsive part ``[Faxial, Fside, Fnormal, Mroll, Mpitch, Myaw]``; returns 0 valid, 1 invalid.
+
+    ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM); ``g`` receives
+    them as the branch taken clipped them.
+    """
     u = g0[U]
     rmin = g0[ROT0]
     rmax = g0[ROT0]
@@ -481,7 +480,9 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
         rpm[j] = rotors[j] * 60.0 / (2.0 * math.pi)
         g[ROT0 + j] = rpm[j]
     g[N9OV] = 0.0
-    invalid = static(P, vel, rho, a, g, static_out)
+    invalid = static(P, vel, rho, a, g, np.empty(NSLOT), static_out)
+    if invalid != 0 and P[9][2] != 0:
+        invalid = static_slow_rotors(P, vel, rho, a, g, static_out)
     out[0] = -static_out[0]
     out[1] = static_out[1]
     out[2] = -static_out[2]

@@ -118,6 +118,7 @@ class PolynomialTables:
         return (
             *self.aero.as_tuple(),
             self.hover_models, self.hover_breaks_kt, self.trans_models, self.trans_breaks_kt,
+            # the static model's switches (P[9]): its cruise and glider models, the slow-rotor blending (0/1)
             np.array([self.cruise_model, self.glider_model, int(self.slow_rotor_blending)], dtype=np.int64),
             *self.rotor.as_tuple(), self.rotor_derived, self.rotor_negate, self.pusher,
             self.hub_matrix, self.arm_ft, self.diameter_ft, self.spin, self.ref, self.damping,
