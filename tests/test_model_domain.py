@@ -4,7 +4,6 @@ rotor below 550 RPM under 49 kt an answer, checked against the buildup model's r
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 
@@ -229,7 +228,7 @@ def test_blending_flies_n7_at_25_percent_at_hover(blended_vehicle, lpv, tmp_path
     assert sc.vehicle.slow_rotor_blending
     m = fly(sc, load_controller("rslqr"), blended_vehicle, lpv).metrics
     assert m["completed"], m["stop_reason"]
-    assert m["time_outside_model_domain_s"] == 0.0 and math.isnan(m["model_domain_exit_time_s"])
+    assert m["time_outside_model_domain_s"] == 0.0 and m["model_domain_exit_time_s"] == -1.0
 
 
 def test_scenario_domain_keys_are_strict(tmp_path):

@@ -16,10 +16,16 @@ TUNED = REPO / "configs" / "controllers" / "mpc_tuned.yaml"
 
 
 @pytest.mark.parametrize("name", ["all_regime", "all_regime_n7_50"])
-def test_tuned_mpc_tracks_within_three_quarters_of_the_rslqr(polynomial_vehicle, lpv, name):
+def test_tuned_mpc_tracks_within_three_quarters_of_the_rslqr(guam_db, polynomial_vehicle, lpv, name):
+    from guamtune.vehicle.polynomial import PolynomialVehicle
+
     scenario = load_scenario(REPO / "configs" / "scenarios" / f"{name}.yaml")
-    rslqr = fly(scenario, load_controller("rslqr"), polynomial_vehicle, lpv).metrics
-    tuned = fly(scenario, load_controller(TUNED), polynomial_vehicle, lpv).metrics
+    # N7 at 50% needs the slow-rotor blending for the RSLQR (the scenario says so); the LPV model is the same
+    vehicle = (PolynomialVehicle(guam_db, slow_rotor_blending=True) if scenario.vehicle.slow_rotor_blending
+               else polynomial_vehicle)
+    assert scenario.vehicle.slow_rotor_blending == (name == "all_regime_n7_50")
+    rslqr = fly(scenario, load_controller("rslqr"), vehicle, lpv).metrics
+    tuned = fly(scenario, load_controller(TUNED), vehicle, lpv).metrics
     assert rslqr["completed"] and tuned["completed"], (rslqr["stop_reason"], tuned["stop_reason"])
     assert tuned["constraints_satisfied"]
     assert tuned["max_path_deviation_ft"] <= 0.75 * rslqr["max_path_deviation_ft"], (

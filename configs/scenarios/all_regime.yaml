@@ -10,6 +10,8 @@ vehicle:
   aero: auto               # polynomial (NASA database) when found, else the built-in buildup model
   # guam_data: ../../../shared/guam   # database directory, relative to this file (or set GUAMTUNE_GUAM_DATA)
   propulsor_model: ideal   # ideal | first_order | second_order (GUAM's 4*pi rad/s, zeta 0.7)
+  # slow_rotor_blending: false   # true: the polynomial model's optional extension for lift rotors below
+  #                               # 550 RPM under 49 kt (NASA's model has no answer there; see README)
   # rotor_spin: guam       # guam (GUAM's 6-DOF) | torque_consistent: the polynomial model's rotor angular momentum
 
 initial:                   # trimmed hover here; u_fps, w_fps, turn_rate_deg_s default to the reference's
@@ -50,3 +52,4 @@ abort:                         # the run stops as failed beyond any of these
   max_body_rate_deg_s: 120.0
   max_path_deviation_ft: 500.0
   min_altitude_ft: 20.0
+  # outside_model_domain: stop   # stop (GUAM's choice) | record: fly on outside the aero model's domain

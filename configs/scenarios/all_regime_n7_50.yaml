@@ -10,6 +10,11 @@ vehicle:
   aero: auto               # polynomial (NASA database) when found, else the built-in buildup model
   # guam_data: ../../../shared/guam   # database directory, relative to this file (or set GUAMTUNE_GUAM_DATA)
   propulsor_model: ideal   # ideal | first_order | second_order (GUAM's 4*pi rad/s, zeta 0.7)
+  # The polynomial model's optional extension for lift rotors below 550 RPM under 49 kt (see README): a
+  # controller that does not know of the fault (the RSLQR baseline) starts from the nominal hover trim, where
+  # N7 at half its command turns at about 460 RPM, a point NASA's model has no answer for (the run would stop
+  # outside the aero model's domain). The MPC, told of the fault, commands N7 above 1100 RPM and never needs it.
+  slow_rotor_blending: true
 
 initial:                   # trimmed hover here; u_fps, w_fps, turn_rate_deg_s default to the reference's
   altitude_ft: 200.0
@@ -55,3 +60,4 @@ abort:                         # the run stops as failed beyond any of these
   max_body_rate_deg_s: 120.0
   max_path_deviation_ft: 500.0
   min_altitude_ft: 20.0
+  # outside_model_domain: stop   # stop (GUAM's choice) | record: fly on outside the aero model's domain

@@ -6,6 +6,8 @@ description: Hover, accelerate to 60 ft/s on a 1500 ft radius turn climbing at 2
 vehicle:
   aero: auto               # polynomial (NASA database) when found, else the built-in buildup model
   propulsor_model: ideal   # ideal | first_order | second_order
+  # slow_rotor_blending: false   # true: the polynomial model's optional extension for lift rotors below
+  #                               # 550 RPM under 49 kt (NASA's model has no answer there; see README)
 
 # A trimmed hover here; u_fps, w_fps and turn_rate_deg_s default to the reference's at t = 0.
 initial:
@@ -38,3 +40,4 @@ abort:                     # the run stops as failed beyond any of these
   max_body_rate_deg_s: 120.0
   max_path_deviation_ft: 300.0
   min_altitude_ft: 20.0
+  # outside_model_domain: stop   # stop (GUAM's choice) | record: fly on outside the aero model's domain

@@ -84,7 +84,7 @@ METRIC_LABELS = MappingProxyType({
     "n_samples": "logged samples",
     "n_nonfinite_samples": "non-finite samples",
     "time_outside_model_domain_s": "time outside the aero model's domain (s)",
-    "model_domain_exit_time_s": "first exit from the aero model's domain (s; NaN: none)",
+    "model_domain_exit_time_s": "first exit from the aero model's domain, -1 if none (s)",
     "model_domain_violation": "why the aero model was outside its domain (first exit)",
     # Added by the closed-loop runner.
     "flight_wall_time_s": "wall time of the flight (s)",

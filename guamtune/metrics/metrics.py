@@ -50,7 +50,7 @@ Run
     ``diverged``, ``completed``, ``stop_reason``, ``simulated_time_s``, ``wall_time_s``, ``realtime_factor``
     (0 when the wall time is unknown), ``n_samples``, ``n_nonfinite_samples``; ``time_outside_model_domain_s``
     (steps whose aero evaluations the vehicle model flagged as outside its domain), ``model_domain_exit_time_s``
-    (the first such, NaN when none) and ``model_domain_violation`` (why, then); ``solver_<key>`` for each
+    (the first such, ``NEVER_LEFT_MODEL_DOMAIN_S`` = -1 when none: the metrics are JSON numbers) and ``model_domain_violation`` (why, then); ``solver_<key>`` for each
     solver statistic (numbers and text as given; numeric sequences as ``_mean`` and ``_max``).
 """
 
@@ -87,6 +87,10 @@ LIFT_ROTOR_POWER_K = 0.054
 PUSHER_POWER_K = 0.063
 FT_LBF_TO_J = 1.3558179483314004
 _ROTORS, _PUSHER, _SURFACES = slice(0, 8), slice(8, 9), slice(9, 13)
+
+
+#: ``model_domain_exit_time_s`` of a run that never left the aero model's domain.
+NEVER_LEFT_MODEL_DOMAIN_S = -1.0
 
 
 def _saturation_limits(actuators: ActuatorConfig) -> np.ndarray:
@@ -320,7 +324,8 @@ def compute_metrics(
         "n_samples": int(len(log.time_s)),
         "n_nonfinite_samples": int(len(log.time_s) - _finite_rows(log)),
         "time_outside_model_domain_s": float(log.time_outside_model_domain_s),
-        "model_domain_exit_time_s": float(log.model_domain_exit_time_s),
+        "model_domain_exit_time_s": (float(log.model_domain_exit_time_s)
+                                     if math.isfinite(log.model_domain_exit_time_s) else NEVER_LEFT_MODEL_DOMAIN_S),
         "model_domain_violation": str(log.model_domain_violation),
     }
     out |= _solver_stats(log.solver_stats)

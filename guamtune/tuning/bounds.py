@@ -70,7 +70,7 @@ METRIC_NAMES = frozenset({
     "output_saturation_time_fraction", "most_saturated_output_fraction",
     "energy_estimate_kwh", "mean_power_kw",
     "diverged", "completed", "simulated_time_s", "wall_time_s", "realtime_factor", "n_samples",
-    "n_nonfinite_samples",
+    "n_nonfinite_samples", "time_outside_model_domain_s", "model_domain_exit_time_s",
 })
 SOLVER_PREFIX = "solver_"
 

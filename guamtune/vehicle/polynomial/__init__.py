@@ -7,9 +7,10 @@ import dataclasses
 import numpy as np
 
 from guamtune.io.guam_data import GuamDatabase
+from guamtune.units import KNOT_FT_S, RAD_S_TO_RPM
 from guamtune.vehicle.base import Vehicle, VehicleKernel
-from guamtune.units import KNOT_FT_S
 from guamtune.vehicle.config import VehicleConfig, check_rotor_spin
+from guamtune.vehicle.envelope import ROTOR_FLOOR_RPM
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 from guamtune.vehicle.polynomial import kernels
 from guamtune.vehicle.polynomial.codegen import database_key, load_specialised
@@ -96,7 +97,7 @@ class PolynomialVehicle(Vehicle):
         the one named is the kind of cause): the air-relative u outside -5.1..132.6 kt, lift rotors turning above
         102 kt, a lift rotor below 550 RPM under 49 kt (unless the slow-rotor blending is on), else the inputs."""
         u_kt = float(x[0]) / KNOT_FT_S
-        rpm = np.asarray(rotors, dtype=float) * 60.0 / (2.0 * np.pi)
+        rpm = np.asarray(rotors, dtype=float) * RAD_S_TO_RPM
         at_u = f"at u = {u_kt:.1f} kt"
         if u_kt < kernels.HOVER_U_LO:
             return f"invalid_speed: u = {u_kt:.1f} kt below the model's {kernels.HOVER_U_LO:g} kt edge (air-relative)"
@@ -107,7 +108,7 @@ class PolynomialVehicle(Vehicle):
             k = int(np.argmax(np.abs(lift)))
             return (f"invalid_speed: u = {u_kt:.1f} kt with lift rotors turning ({PAPER_ROTOR_NAMES[k]} at "
                     f"{lift[k]:.0f} RPM; above {kernels.TC_BLEND_U_HI:g} kt the model knows them only stopped)")
-        floor = 0.0 if self.slow_rotor_blending else 550.0
+        floor = 0.0 if self.slow_rotor_blending else ROTOR_FLOOR_RPM
         slow = [k for k in range(8) if lift[k] < floor] if u_kt < kernels.CRUISE_U_LO else []
         if slow:
             names = ", ".join(f"{PAPER_ROTOR_NAMES[k]} at {lift[k]:.0f} RPM" for k in slow)
