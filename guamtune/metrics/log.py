@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -49,6 +50,8 @@ class FlightLog:
     computed from the velocity when not given.  ``command_sample_time_s`` is the controller's sample time:
     command rates are taken between its samples (the log's step when None).  The air: ``wind_ned_ft_s`` (steady
     wind and gusts, NED) and the turbulence ``gust_body_ft_s`` (body axes); None: still air, no turbulence.
+    The ``model_domain`` fields say when the vehicle model first left its domain (NaN: never), for how long and
+    why (``SimulationResult``).
     """
 
     time_s: np.ndarray  # (N,)
@@ -67,6 +70,9 @@ class FlightLog:
     solver_stats: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     wind_ned_ft_s: np.ndarray | None = None  # (N, 3)
     gust_body_ft_s: np.ndarray | None = None  # (N, 3)
+    model_domain_exit_time_s: float = math.nan
+    time_outside_model_domain_s: float = 0.0
+    model_domain_violation: str = ""
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -111,4 +117,7 @@ class FlightLog:
             solver_stats=MappingProxyType(dict(solver_stats or {})),
             wind_ned_ft_s=result.wind_ned_ft_s,
             gust_body_ft_s=result.gust_body_ft_s,
+            model_domain_exit_time_s=result.model_domain_exit_time_s,
+            time_outside_model_domain_s=result.time_outside_model_domain_s,
+            model_domain_violation=result.model_domain_violation,
         )

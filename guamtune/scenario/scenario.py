@@ -4,7 +4,9 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
 
     name, description
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model,
-                rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES)
+                rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES),
+                slow_rotor_blending (default false: the polynomial model's optional extension for lift rotors
+                below 550 RPM under 49 kt, see ``guamtune.vehicle.polynomial.kernels.static``)
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv|waypoints) and that type's keys
                 (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``);
@@ -16,7 +18,9 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
                 turbulence: {model: dryden, intensity: light|moderate|severe, seed, specification: mil-f-8785c,
                 span_ft (the wingspan of the angular gusts; default the vehicle's)} (``guamtune.simulation.weather``)
     duration_s (default: the trajectory's), dt_s (default 0.005)
-    abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft
+    abort:      max_abs_roll_deg, max_abs_pitch_deg, max_body_rate_deg_s, max_path_deviation_ft, min_altitude_ft,
+                outside_model_domain (stop|record, default stop: a run whose aero model leaves its domain stops, as
+                GUAM's does, or flies on with the time outside in the metrics)
 
 A ``waypoints`` plan is GUAM's piecewise-Bernstein reference (``RefInput.Bezier``; ``waypoint_trajectory``):
 per axis, waypoint times (from 0, increasing, every axis ending together) and one ``[position, velocity,
@@ -61,7 +65,8 @@ from guamtune.scenario.trajectory import (
 )
 from guamtune.simulation.effectors import FAULT_KINDS, PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.kinematics import dcm_body_to_ned
-from guamtune.simulation.plant import DEFAULT_DT_S, PROPULSOR_MODELS, PlantOptions, StopLimits
+from guamtune.simulation.plant import (DEFAULT_DT_S, OUTSIDE_MODEL_DOMAIN_ACTIONS, PROPULSOR_MODELS, PlantOptions,
+                                       StopLimits)
 from guamtune.simulation.weather import (
     SPECIFICATIONS,
     TURBULENCE_INTENSITIES,
@@ -112,6 +117,7 @@ class VehicleSpec:
     guam_data: Path | None = None
     propulsor_model: str = "ideal"
     rotor_spin: str = "guam"
+    slow_rotor_blending: bool = False
 
 
 @dataclass(frozen=True)
@@ -195,6 +201,7 @@ class AbortLimits:
     max_body_rate_deg_s: float = 120.0
     max_path_deviation_ft: float = 1000.0
     min_altitude_ft: float = 0.0
+    outside_model_domain: str = "stop"
 
     def stop_limits(self) -> StopLimits:
         """The limits the plant checks every step (attitude, body rate, ground); path and altitude are the runner's."""
@@ -229,7 +236,8 @@ class Scenario:
 
     def plant_options(self) -> PlantOptions:
         return PlantOptions(
-            propulsor_model=self.vehicle.propulsor_model, wind_ned_ft_s=self.wind.steady_ned_ft_s, faults=self.faults
+            propulsor_model=self.vehicle.propulsor_model, wind_ned_ft_s=self.wind.steady_ned_ft_s, faults=self.faults,
+            outside_model_domain=self.abort.outside_model_domain,
         )
 
 
@@ -278,6 +286,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
     aero = sec.choice("aero", AERO_MODELS, "auto")
     propulsor_model = sec.choice("propulsor_model", PROPULSOR_MODELS, "ideal")
     rotor_spin = sec.choice("rotor_spin", ROTOR_SPIN_MODES, "guam")
+    slow_rotor_blending = sec.boolean("slow_rotor_blending", False)
     guam_data = sec.text("guam_data", None)
     resolved = None
     if guam_data is not None:
@@ -285,7 +294,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
         if not resolved.is_dir():
             sec.fail("guam_data", f"no such directory '{resolved}' (relative paths are read from the file's directory)")
     sec.done()
-    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin)
+    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin, slow_rotor_blending)
 
 
 def _abort(sec: Section) -> AbortLimits:
@@ -300,6 +309,7 @@ def _abort(sec: Section) -> AbortLimits:
         max_body_rate_deg_s=positive("max_body_rate_deg_s", 2000.0),
         max_path_deviation_ft=positive("max_path_deviation_ft", 1.0e6),
         min_altitude_ft=sec.number("min_altitude_ft", d.min_altitude_ft, lo=-1000.0, hi=30000.0),
+        outside_model_domain=sec.choice("outside_model_domain", OUTSIDE_MODEL_DOMAIN_ACTIONS, d.outside_model_domain),
     )
     sec.done()
     return limits

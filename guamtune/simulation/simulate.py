@@ -25,6 +25,7 @@ from guamtune.simulation.plant import (
     DEFAULT_DT_S,
     N_COMMANDS,
     N_STATES,
+    STATUS_DOMAIN,
     STATUS_GROUND,
     STATUS_OK,
     STOP_REASONS,
@@ -99,6 +100,9 @@ class SimulationResult:
     contact stops a run without counting as divergence.  The air over each step, like the commands:
     ``wind_ned_ft_s`` (steady wind and gusts), the turbulence ``gust_body_ft_s`` and ``gust_rates_rad_s``
     (body axes; the aerodynamics see ``v - R^T wind - gust`` and ``omega + gust_rates``).
+    The run stops, as diverged, when the vehicle model leaves its domain (with the plant's
+    ``outside_model_domain: stop``); ``model_domain_exit_time_s`` is the first time it was outside (NaN: never),
+    ``time_outside_model_domain_s`` the time spent there, ``model_domain_violation`` why, at the first exit.
     """
 
     time_s: np.ndarray  # (n+1,)
@@ -111,6 +115,9 @@ class SimulationResult:
     wind_ned_ft_s: np.ndarray | None = None  # (n+1, 3); None: still air
     gust_body_ft_s: np.ndarray | None = None  # (n+1, 3); None: none
     gust_rates_rad_s: np.ndarray | None = None  # (n+1, 3)
+    model_domain_exit_time_s: float = math.nan
+    time_outside_model_domain_s: float = 0.0
+    model_domain_violation: str = ""
 
     @property
     def completed(self) -> bool:
@@ -184,6 +191,7 @@ def simulate(
     wind_log[:] = steady
     gust_log = np.zeros((n_total + 1, 6))
     memory = plant.new_fault_memory()
+    domain = plant.new_domain_record()
     stop = limits.to_array()
     x_log[0] = x0
     eff_log[0] = plant.effector_positions(x0, 0.0, memory)
@@ -209,9 +217,10 @@ def simulate(
             gust_log[rows, :3], gust_log[rows, 3:] = turbulence.advance(n, airspeed, -float(x[2]))
         if gusty or turbulence is not None:
             n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop, wind_log[rows],
-                                                  gust_log[rows, :3], gust_log[rows, 3:])
+                                                  gust_log[rows, :3], gust_log[rows, 3:],
+                                                  domain_record=domain)
         else:
-            n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop)
+            n_done, status = plant.integrate_into(x_log, eff_log, i, u, t_s, n, dt_s, memory, stop, domain_record=domain)
         cmd_log[i : i + n_done] = u
         i += n_done
         if progress is not None:
@@ -227,15 +236,22 @@ def simulate(
         wind_log[i], gust_log[i] = wind_log[i - 1], gust_log[i - 1]
 
     rows = i + 1
+    report = plant.domain_report(domain)
+    reason = abort if abort else STOP_REASONS[status]
+    if status == STATUS_DOMAIN:
+        reason = f"{reason} at t = {report.exit_time_s:.3f} s: {report.violation}"
     return SimulationResult(
         time_s=np.arange(rows) * dt_s,
         state=x_log[:rows],
         commands=cmd_log[:rows],
         effectors=eff_log[:rows],
-        stop_reason=abort if abort else STOP_REASONS[status],
+        stop_reason=reason,
         diverged=bool(abort) or status not in (STATUS_OK, STATUS_GROUND),
         wall_time_s=time.perf_counter() - wall0,
         wind_ned_ft_s=wind_log[:rows],
         gust_body_ft_s=gust_log[:rows, :3],
         gust_rates_rad_s=gust_log[:rows, 3:],
+        model_domain_exit_time_s=report.exit_time_s,
+        time_outside_model_domain_s=report.time_outside_s,
+        model_domain_violation=report.violation,
     )

@@ -71,7 +71,7 @@ METRIC_NAMES = frozenset({
     "wind_max_ft_s", "turbulence_rms_ft_s", "airspeed_min_fps", "airspeed_max_fps",
     "energy_estimate_kwh", "mean_power_kw",
     "diverged", "completed", "simulated_time_s", "wall_time_s", "realtime_factor", "n_samples",
-    "n_nonfinite_samples",
+    "n_nonfinite_samples", "time_outside_model_domain_s", "model_domain_exit_time_s",
 })
 SOLVER_PREFIX = "solver_"
 

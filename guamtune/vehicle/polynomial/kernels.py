@@ -14,6 +14,7 @@ import numpy as np
 
 from guamtune._jit import njit, njit_inline
 from guamtune.units import KNOT_FT_S
+from guamtune.vehicle.numbering import ENGINE_INDEX_OF_PAPER
 from guamtune.vehicle.polynomial.tables import MAX_POWER
 
 
@@ -263,10 +264,65 @@ def add(out, b):
 
 
 @njit
-def static(P, vel_fps, rho, a, g0, out):
+def static_slow_rotors(P, vel_fps, rho, a, g0, out):
+    """The static part where NASA's model has none because lift rotors turn below 550 RPM at ``u < 49 kt``: the
+    optional slow-rotor blending (``P[9][2]``, the option ``vehicle.slow_rotor_blending``); returns 0 valid, 1 not.
+
+    Evaluated as GUAM's transition-cruise blend (branch 6b) treats such rotors: the branch the point would take with
+    those rotors at 550 RPM (hover, transition, hover-transition), plus the isolated-rotor difference
+    ``props(N_slow, 550, 550)`` of those rotors with its pitching moment set to zero, as 6b does (the polynomial's
+    own pitching-moment arm of a lift rotor's thrust in hover is ~3 ft, the isolated model's geometric one 5-9 ft).
+    Unlike GUAM's ``props`` calls, the extension gives each slow rotor's speed to its own geometry (engine order),
+    so a rotor's lost thrust acts at that rotor; like them, it reads the clipped u, v, w in knots as if ft/s.
+    """
+    if g0[U] >= CRUISE_U_LO or not slow_lift_rotor(g0):
+        return 1
+    g1 = g0.copy()
+    for j in range(8):
+        g1[ROT0 + j] = max(g1[ROT0 + j], 550.0)
+    g = np.empty(NSLOT)
+    if static(P, vel_fps, rho, a, g1, g, out) != 0:
+        return 1
+    slow_rotor_difference(P, g0, g, rho, a, out)
+    return 0
+
+
+@njit
+def slow_rotor_difference(P, g0, g, rho, a, out):
+    """Add ``props(N_slow, 550, 550)`` of the lift rotors of ``g0`` below 550 RPM, each at its own geometry, at the
+    clipped u, v, w of ``g``, with the pitching moment held (``static``)."""
+    rot = np.zeros(9)
+    rot_lim = np.zeros(9)
+    for j in range(8):
+        n = g0[ROT0 + j]
+        if n < 550.0:
+            e = ENGINE_INDEX_OF_PAPER[j]
+            rot[e] = n
+            rot_lim[e] = 550.0
+    tmp = np.empty(6)
+    props(P, g, rot, rot_lim, 550.0, rho, a, tmp)
+    tmp[4] = 0.0
+    add(out, tmp)
+
+
+@njit_inline
+def slow_lift_rotor(g0):
+    """Whether a lift rotor turns below 550 RPM and none backwards (a point for the slow-rotor blending)."""
+    slow = False
+    for j in range(8):
+        n = g0[ROT0 + j]
+        if n < 0.0:
+            return False
+        slow = slow or n < 550.0
+    return slow
+
+
+@njit
+def static(P, vel_fps, rho, a, g0, g, out):
     """Static aero-propulsive part ``[Faxial, Fside, Fnormal, Mroll, Mpitch, Myaw]``; returns 0 valid, 1 invalid.
 
-    ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM).
+    ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM); ``g`` receives
+    them as the branch taken clipped them.
     """
     u = g0[U]
     rmin = g0[ROT0]
@@ -281,7 +337,8 @@ def static(P, vel_fps, rho, a, g0, out):
         rsum += x
     n9 = g0[N9]
     qbar = 0.5 * rho * vel_fps * vel_fps
-    g = g0.copy()
+    for j in range(NSLOT):
+        g[j] = g0[j]
     tmp = np.empty(6)
     m2 = np.empty(6)
     cr, gl = P[9][0], P[9][1]
@@ -423,7 +480,9 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
         rpm[j] = rotors[j] * 60.0 / (2.0 * math.pi)
         g[ROT0 + j] = rpm[j]
     g[N9OV] = 0.0
-    invalid = static(P, vel, rho, a, g, static_out)
+    invalid = static(P, vel, rho, a, g, np.empty(NSLOT), static_out)
+    if invalid != 0 and P[9][2] != 0:
+        invalid = static_slow_rotors(P, vel, rho, a, g, static_out)
     out[0] = -static_out[0]
     out[1] = static_out[1]
     out[2] = -static_out[2]
@@ -457,9 +516,9 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
 
 @njit
 def forces_moments(x, rotors, surfaces, rho, a, P, out):
-    """The vehicle kernel: ``[X, Y, Z, L, M, N]`` into ``out`` (the plant calls this)."""
+    """The vehicle kernel: ``[X, Y, Z, L, M, N]`` into ``out``; returns 1 outside the model's domain (the plant calls this)."""
     st = np.empty(6)
-    forces_moments_full(x, rotors, surfaces, rho, a, P, out, st)
+    return forces_moments_full(x, rotors, surfaces, rho, a, P, out, st)
 
 
 @njit
