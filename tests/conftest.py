@@ -45,6 +45,15 @@ def polynomial_vehicle(guam_db: GuamDatabase):
 
 
 @pytest.fixture(scope="session")
+def blended_vehicle(guam_db: GuamDatabase):
+    """The polynomial model with the slow-rotor blending (``vehicle.slow_rotor_blending``), for rotor faults that take
+    a lift rotor below 550 RPM at low speed; where NASA's model has an answer it is the same, and so is its LPV model."""
+    from guamtune.vehicle.polynomial import PolynomialVehicle
+
+    return PolynomialVehicle(guam_db, slow_rotor_blending=True)
+
+
+@pytest.fixture(scope="session")
 def lpv(polynomial_vehicle):
     """The LPV model of the polynomial vehicle (built and cached on disk the first time)."""
     from guamtune.trim.lpv import load_or_build_lpv

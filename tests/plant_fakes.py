@@ -54,6 +54,7 @@ def probe_fm(x6, rotors, surfaces, rho, a, params, out):
     for i in range(6):
         params[0][i] = x6[i]
         out[i] = 0.0
+    return 0
 
 
 @njit(cache=True)

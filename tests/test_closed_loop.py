@@ -46,14 +46,15 @@ def test_controllers_fly_the_short_scenario(polynomial_vehicle, lpv, short, cont
     assert np.all(np.abs(eff[:, 9:]) <= math.radians(30) + 1e-9)
 
 
-def test_rotor_fault_is_applied_and_flown(polynomial_vehicle, lpv, tmp_path):
-    """N7 at 50% from the start: the logged N7 turns at half its command, and the MPC still tracks."""
+def test_rotor_fault_is_applied_and_flown(blended_vehicle, lpv, tmp_path):
+    """N7 at 50% from the start: the logged N7 turns at half its command, and the MPC still tracks (at hover N7
+    then turns below NASA's 550 RPM floor: the slow-rotor blending flies it)."""
     text = SHORT.read_text().replace("faults: []", "faults:\n  - {effector: N7, kind: scale, factor: 0.5, start_time_s: 0.0}")
     assert "N7" in text
     path = tmp_path / "short_n7.yaml"
     path.write_text(text)
     sc = load_scenario(path)
-    flight = fly(sc, load_controller("mpc"), polynomial_vehicle, lpv)
+    flight = fly(sc, load_controller("mpc"), blended_vehicle, lpv)
     log = flight.log
     # row i holds the output after the step that applied command row i-1 (ideal propulsors)
     np.testing.assert_allclose(log.effectors[1:, 6], 0.5 * log.commands[:-1, 6], rtol=1e-12)

@@ -42,12 +42,12 @@ def test_the_shipped_rslqrs_say_their_knowledge():
 
 
 def test_rslqr_told_nothing_flies_a_nominal_flight_as_the_measured_one_and_a_faulted_one_worse(
-        polynomial_vehicle, lpv, hover):
+        blended_vehicle, lpv, hover):
     measured, none = load_controller("rslqr"), load_controller("rslqr_paper")
-    a, b = (fly(hover, spec, polynomial_vehicle, lpv) for spec in (measured, none))
+    a, b = (fly(hover, spec, blended_vehicle, lpv) for spec in (measured, none))
     np.testing.assert_array_equal(a.log.commands, b.log.commands)  # nominal: no rotor is seen below its command
     faulted = dataclasses.replace(hover, faults=(N7_HALF,))
-    a, b = (fly(faulted, spec, polynomial_vehicle, lpv) for spec in (measured, none))
+    a, b = (fly(faulted, spec, blended_vehicle, lpv) for spec in (measured, none))
     assert (a.metrics["fault_knowledge"], b.metrics["fault_knowledge"]) == ("measured", "none")
     after = a.log.time_s > 5.0
     # measured: N7 is commanded about twice what the one told nothing asks of it, and so turns as fast as N8 does
@@ -103,7 +103,8 @@ def _short_faulted(tmp_path: Path, name: str) -> Path:
     """hover_to_60's first 3 s, N7 at half its speed from 1 s."""
     path = tmp_path / f"{name}.yaml"
     path.write_text(HOVER.read_text().replace("name: hover_to_60", f"name: {name}").replace(
-        "faults: []", "faults: [{effector: N7, kind: scale, factor: 0.5, start_time_s: 1.0}]\nduration_s: 3.0"))
+        "faults: []", "faults: [{effector: N7, kind: scale, factor: 0.5, start_time_s: 1.0}]\nduration_s: 3.0").replace(
+        "propulsor_model: ideal", "propulsor_model: ideal\n  slow_rotor_blending: true"))
     return path
 
 

@@ -164,11 +164,11 @@ def short():
 
 @pytest.mark.parametrize("controller", ["rslqr", "mpc_tuned"])
 @pytest.mark.parametrize("case", list(FLIGHT_FAULTS))
-def test_the_issues_faults_fly(polynomial_vehicle, lpv, short, controller, case):
+def test_the_issues_faults_fly(blended_vehicle, lpv, short, controller, case):
     fault = FLIGHT_FAULTS[case]
     scenario = dataclasses.replace(short, faults=(fault,))
     spec = load_controller(controller)
-    flight = fly(scenario, spec, polynomial_vehicle, lpv)
+    flight = fly(scenario, spec, blended_vehicle, lpv)  # N7 at half turns below 550 RPM at hover
     m = flight.metrics
     assert m["completed"] and not m["diverged"], m["stop_reason"]
     assert m["constraints_satisfied"]

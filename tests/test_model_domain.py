@@ -26,13 +26,6 @@ RHO0, A0 = 0.0023769, 1116.45
 N7 = 6  # paper rotor N7, 0-based
 
 
-@pytest.fixture(scope="module")
-def blended_vehicle(guam_db):
-    from guamtune.vehicle.polynomial import PolynomialVehicle
-
-    return PolynomialVehicle(guam_db, slow_rotor_blending=True)
-
-
 def short_variant(tmp_path: Path, duration_s: float, faults: str = "[]", wind=(0.0, 0.0, 0.0),
                   outside: str | None = None, blending: bool = False) -> Path:
     """hover_to_60 shortened, with faults, a steady wind and the domain keys."""

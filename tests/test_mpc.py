@@ -289,7 +289,7 @@ def test_told_nothing_the_mpc_keeps_its_nominal_model_through_a_declared_fault(h
     np.testing.assert_allclose(columns["none"], 1.0, rtol=1e-3)
 
 
-def test_the_measured_mpc_sees_a_rotor_turn_at_half_its_command(hover, polynomial_vehicle):
+def test_the_measured_mpc_sees_a_rotor_turn_at_half_its_command(hover, blended_vehicle):
     """The plant's N7 turns at half its command from 0.3 s (nothing is declared): the rotor monitor sees it and the
     model's N7 column is scaled to within the monitor's tolerance of 0.5; before, and on a nominal plant, it is
     exactly the nominal model."""
@@ -304,7 +304,7 @@ def test_the_measured_mpc_sees_a_rotor_turn_at_half_its_command(hover, polynomia
     nominal = MPCController(lpv, MPCConfig(), Hover())
     simulate(plant, nominal, x0, 1.5)
     assert nominal._model_faults == [] and nominal.monitor.faulted() == {}
-    faulted_plant = Plant(polynomial_vehicle, PlantOptions(faults=(Fault("N7", "scale", start_time_s=0.3, factor=0.5),)))
+    faulted_plant = Plant(blended_vehicle, PlantOptions(faults=(Fault("N7", "scale", start_time_s=0.3, factor=0.5),)))
     ctrl = MPCController(lpv, MPCConfig(), Hover())
     simulate(faulted_plant, ctrl, x0, 0.3)
     np.testing.assert_array_equal(ctrl._Bd, nominal._Bd)  # before the fault: the nominal model (the same hover)
