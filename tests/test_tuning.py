@@ -295,8 +295,8 @@ def test_a_worker_killed_once_is_run_again_not_infeasible(tmp_path):
 def test_a_worker_that_keeps_dying_stops_the_search_as_interrupted(tmp_path):
     from guamtune.tuning.backends import InfrastructureError
 
-    with pytest.raises(InfrastructureError, match=r"evaluation s0-g\d{3}-i\d{3}: the worker process died evaluating "
-                                                  r"it alone \(TerminatedWorkerError\), 2 times \(--retries 1\)"):
+    with pytest.raises(InfrastructureError, match=r"evaluation s0-g\d{3}-i\d{3}, flight hover_to_60: the worker "
+                                                  r"process died evaluating it alone \(TerminatedWorkerError\), 2 times \(--retries 1\)"):
         run(tmp_path, jobs=2, retries=1, crash_above=("kx", 0.49))
     bounds = load_bounds(write_bounds(tmp_path))
     h = history_frame(tmp_path / "run", RunSpec.from_bounds(bounds))

@@ -5,7 +5,7 @@ tracking metric grows with the first variable, the effort metric is ZDT1's secon
 front is known.  Options make it sleep, raise, diverge or kill its own process above a parameter value, or
 kill its process once (a worker lost to the infrastructure, not to the candidate).
 
-    python tests/tuning_fakes.py BOUNDS OUT [--sleep S] [--jobs N] [--resume]
+    python tests/tuning_fakes.py BOUNDS OUT [--sleep S] [--jobs N] [--resume] [--flown-log FILE]
     python tests/tuning_fakes.py guamtune optimize ...   # the CLI, flying this evaluator ($FAKE_SLEEP_S per run)
 """
 
@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
+
+from guamtune.tuning.history import param_hash
 
 Threshold = tuple[str, float] | None
 HOVER = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "hover_to_60.yaml"
@@ -52,12 +54,16 @@ class AnalyticEvaluator:
 
     def __init__(self, variables: Sequence[tuple[str, float, float, str]], sleep_s: float = 0.0,
                  raise_above: Threshold = None, diverge_above: Threshold = None, crash_above: Threshold = None,
-                 aero: str = "analytic", crash_once: str | None = None) -> None:
+                 aero: str = "analytic", crash_once: str | None = None,
+                 fail_flights: Sequence[tuple[str, str, float]] = (), flown_log: str | None = None) -> None:
         self.variables = [tuple(v) for v in variables]
         self.sleep_s = sleep_s
         self.raise_above, self.diverge_above, self.crash_above = raise_above, diverge_above, crash_above
         self.aero = aero
         self.crash_once = crash_once  # a file: the first run that creates it kills its process
+        # (flight name part, param, threshold): such a flight diverges when param > threshold
+        self.fail_flights = [tuple(f) for f in fail_flights]
+        self.flown_log = flown_log  # a file: one line "param hash|flight" appended per flight begun
 
     @classmethod
     def for_bounds(cls, bounds, **kw) -> "AnalyticEvaluator":
@@ -88,19 +94,26 @@ class AnalyticEvaluator:
                 os._exit(3)
         if self._above(params, self.raise_above):
             raise ValueError(f"analytic evaluator refuses {self.raise_above[0]} = {params[self.raise_above[0]]}")
+        if self.flown_log:
+            with open(self.flown_log, "a") as f:
+                f.write(f"{param_hash({v[0]: params[v[0]] for v in self.variables})}|{','.join(scenario_names)}\n")
         u = self._unit(params)
         f1 = u[0]
         g = 1.0 + 9.0 * (sum(u[1:]) / max(len(u) - 1, 1))
         f2 = g * (1.0 - math.sqrt(f1 / g))
         metrics = {}
         for k, name in enumerate(scenario_names):
+            offset = sum(map(ord, name)) % 10 if "/" in name else 2.0 * k  # a set's flights differ by name
             metrics[name] = {
-                "max_path_deviation_ft": 10.0 + 40.0 * f1 + 2.0 * k,
+                "max_path_deviation_ft": 10.0 + 40.0 * f1 + offset,
                 "control_effort_rms": f2,
                 "rms_jerk_g_s": 0.1 * (1.0 + f1 * f2),
                 "attitude_violation_time_s": max(0.0, u[-1] - 0.95) * 10.0,
                 "diverged": False,
             }
+        failing = [n for n in scenario_names for part, p, t in self.fail_flights if part in n and params[p] > t]
+        if failing:
+            return {"metrics": metrics, "status": "diverged", "error": f"{failing[0]} left the envelope"}
         if self._above(params, self.diverge_above):
             return {"metrics": metrics, "status": "diverged", "error": "left the envelope at t = 3.2 s"}
         return {"metrics": metrics, "status": "ok", "error": "", "aero": self.aero}
@@ -119,9 +132,10 @@ def main(argv: Sequence[str]) -> None:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--searches", type=int, default=1)
     ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--flown-log")
     a = ap.parse_args(argv)
     bounds = load_bounds(a.bounds)
-    optimize(bounds, Importable.for_bounds(bounds, sleep_s=a.sleep),
+    optimize(bounds, Importable.for_bounds(bounds, sleep_s=a.sleep, flown_log=a.flown_log),
              RunOptions(Path(a.out), searches=a.searches, jobs=a.jobs, resume=a.resume))
 
 

@@ -19,7 +19,10 @@ with its worker, cancelled, or cut off from the scheduler) says nothing of the c
 again, up to ``retries`` times, and then raises ``InfrastructureError`` (the search stops, resumable).  A Dask
 cluster left without workers is waited for, up to ``worker_timeout_s``.  Backends yield outcomes as they
 finish, tagged with their task's index, so that the caller records each at once and orders them by index,
-not by completion.
+not by completion.  A task is one flight of one candidate (the search's ``guamtune.tuning.flights``), so a
+candidate's flights spread over every worker.  ``run(tasks, skip)`` asks ``skip(index)`` just before it would
+start a task (tasks start in order, as workers come free): a task skipped is yielded as ``(index, None)``, never
+run (racing: a candidate already failed flies no more).
 """
 
 from __future__ import annotations
@@ -154,6 +157,11 @@ def run_task(shipped: ShippedEvaluator, index: int, params: Mapping[str, Any],
 
 
 Task = tuple[Mapping[str, Any], Sequence[str]]
+Skip = Callable[[int], bool]
+
+
+def _never(index: int) -> bool:
+    return False
 
 
 class Backend(Protocol):
@@ -165,7 +173,7 @@ class Backend(Protocol):
     description: str
     lost: int
 
-    def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]: ...
+    def run(self, tasks: Sequence[Task], skip: Skip = _never) -> Iterator[tuple[int, Outcome | None]]: ...
 
     def close(self) -> None: ...
 
@@ -179,9 +187,9 @@ class SerialBackend:
     def __init__(self, evaluator: Evaluator) -> None:
         self.evaluator = evaluator
 
-    def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]:
+    def run(self, tasks: Sequence[Task], skip: Skip = _never) -> Iterator[tuple[int, Outcome | None]]:
         for i, (params, names) in enumerate(tasks):
-            yield i, evaluate_candidate(self.evaluator, params, names)
+            yield i, None if skip(i) else evaluate_candidate(self.evaluator, params, names)
 
     def close(self) -> None:
         pass
@@ -231,25 +239,54 @@ class JoblibBackend:
         self.jobs, self.retries, self.lost = jobs, retries, 0
         self.description = f"joblib (loky), {jobs} processes"
 
-    def _parallel(self, indexed: Sequence[tuple[int, Task]]) -> Iterator[tuple[int, Outcome]]:
+    def _parallel(self, indexed: Sequence[tuple[int, Task]], skip: Skip,
+                  skipped: "queue.Queue[int]") -> Iterator[tuple[int, Outcome]]:
+        """The outcomes of the tasks not skipped; joblib takes the tasks from a generator as workers come free,
+        and the skipped ones go to ``skipped`` (asked in joblib's dispatching thread)."""
         from joblib import Parallel, delayed
 
-        parallel = Parallel(n_jobs=self.jobs, backend="loky", return_as="generator_unordered")
-        return parallel(delayed(run_local_task)(self.shipped, i, p, n) for i, (p, n) in indexed)
+        def started() -> Iterator[Any]:
+            for i, (p, n) in indexed:
+                if skip(i):
+                    skipped.put(i)
+                else:
+                    yield delayed(run_local_task)(self.shipped, i, p, n)
 
-    def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]:
+        # one flight per dispatch, one waiting: a flight takes seconds, and racing wants to decide late
+        parallel = Parallel(n_jobs=self.jobs, backend="loky", return_as="generator_unordered", batch_size=1,
+                            pre_dispatch="n_jobs + 1")
+        return parallel(started())
+
+    def run(self, tasks: Sequence[Task], skip: Skip = _never) -> Iterator[tuple[int, Outcome | None]]:
         pending = dict(enumerate(tasks))
+        skipped: queue.Queue[int] = queue.Queue()
+
+        def drain() -> Iterator[tuple[int, None]]:
+            while not skipped.empty():
+                j = skipped.get()
+                if pending.pop(j, None) is not None:
+                    yield j, None
+
         try:
-            for i, outcome in self._parallel(list(pending.items())):
+            for i, outcome in self._parallel(list(pending.items()), skip, skipped):
+                yield from drain()
                 del pending[i]
                 yield i, outcome
+            yield from drain()
         except BrokenProcessPool:
             self.lost += 1
             attempts: dict[int, int] = {}
-            for i, task in list(pending.items()):
+            yield from drain()
+            for i in list(pending):
+                if i not in pending:  # skipped meanwhile
+                    continue
+                task = pending[i]
                 while True:
                     try:
-                        yield from self._parallel([(i, task)])
+                        for item in self._parallel([(i, task)], skip, skipped):
+                            pending.pop(i, None)
+                            yield item
+                        yield from drain()
                         break
                     except BrokenProcessPool as exc:
                         self.lost += 1
@@ -303,15 +340,24 @@ class DaskBackend:
         pending[future.key] = future, i
         future.add_done_callback(finished.put)
 
-    def run(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Outcome]]:
+    def run(self, tasks: Sequence[Task], skip: Skip = _never) -> Iterator[tuple[int, Outcome | None]]:
+        """Tasks are submitted as workers come free (two per worker in flight), so that ``skip`` is asked late."""
         finished: queue.Queue[Any] = queue.Queue()
         pending: dict[Any, tuple[Any, int]] = {}
-        for i, task in enumerate(tasks):
-            self._submit(i, task, finished, pending)
+        waiting = list(range(len(tasks)))[::-1]  # the next task last
         attempts: dict[int, int] = {}
         waiting_since: float | None = None
         try:
-            while pending:
+            while True:
+                in_flight = 2 * max(self._workers(), 1) if waiting else 0
+                while waiting and len(pending) < in_flight:
+                    i = waiting.pop()
+                    if skip(i):
+                        yield i, None
+                    else:
+                        self._submit(i, tasks[i], finished, pending)
+                if not pending:
+                    break
                 if self._scheduler_lost():
                     raise InfrastructureError(f"lost the Dask scheduler at {self.address}")
                 try:

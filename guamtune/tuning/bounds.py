@@ -5,6 +5,9 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     name, description
     controller:  the kind of controller tuned: mpc (default) or rslqr
     scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
+    sets:        [{name, seed, base, vehicle, faults, wind, turbulence, train, validate}]: scenario sets, each
+                 with a train split (flown by the search) and a validate split (``guamtune validate``); see
+                 ``guamtune.tuning.sets``.  ``scenarios`` may be left out when there are sets.
     variables:   {param: {lower, upper, scale: linear|log (default linear), integer: bool (default false)}}
     fixed:       {param: value}   (each checked as a controller file's value of that parameter)
     objectives:  [{name, metric, scenario, reference (> 0), sense: minimise|maximise (default minimise)}], two or more
@@ -12,6 +15,14 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     initial:     [{param: value, ...}]   candidates of the first generation (each names every variable; the rest
                  of the first generation is random; duplicates are flown once), e.g. the paper's defaults
     population, generations, seed, hypervolume_reference (default 2.0)
+    racing:      true (default) | false: stop flying a candidate once its flights so far make it fail
+
+An objective or constraint may be of a set instead of a scenario: ``set: NAME`` and ``aggregate: max | min |
+mean | quantile(q) | cvar(alpha)`` (default max) of the metric over the set's train flights (those with a
+finite value; a flight that failed counts with the metric of its partial run).  A constraint
+``{name, set, max_failures: k}`` (or ``all_complete: true``, which is ``max_failures: 0``, the default of every
+set) lets k train flights fail (not complete, or an error): a candidate with more fails, like one with a failed
+flight of a scenario, whatever its other flights (so racing can stop flying it and lose nothing).
 
 An objective is ``metric / reference`` (negated when maximised): objectives of different units become
 comparable numbers near 1 at the reference.  A constraint ``metric <= max`` is satisfied when
@@ -38,6 +49,7 @@ from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.control.specs import controller_from_document
 from guamtune.errors import GuamtuneInputError
 from guamtune.io.strict_yaml import REQUIRED, Document, Section, describe
+from guamtune.tuning.sets import ScenarioSet, check_aggregate, load_set
 
 SCALES = ("linear", "log")
 SENSES = {"minimise": 1.0, "minimize": 1.0, "maximise": -1.0, "maximize": -1.0}
@@ -45,8 +57,8 @@ ALL_SCENARIOS = "all"
 #: The constraint every search has: a run that diverged or failed is infeasible.
 NO_DIVERGENCE = "no_divergence"
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-TOP_KEYS = ("name", "description", "controller", "scenarios", "variables", "fixed", "objectives", "constraints",
-            "initial", "population", "generations", "seed", "hypervolume_reference")
+TOP_KEYS = ("name", "description", "controller", "scenarios", "sets", "variables", "fixed", "objectives",
+            "constraints", "initial", "population", "generations", "seed", "hypervolume_reference", "racing")
 
 #: The numeric metrics of ``guamtune.metrics.compute_metrics`` a search may use (booleans count 0/1);
 #: ``solver_*`` statistics are accepted too (their keys depend on the controller).
@@ -108,6 +120,7 @@ class Objective:
     scenario: str
     reference: float
     sense: str = "minimise"
+    aggregate: str = ""  # of the metric over the train flights of the set ``scenario`` names ("": one scenario)
 
     @property
     def sign(self) -> float:
@@ -131,6 +144,7 @@ class Constraint:
     upper: float | None = None
     lower: float | None = None
     scale: float = 1.0
+    aggregate: str = ""  # of the metric over the train flights of the set ``scenario`` names ("": scenarios)
 
 
 @dataclass(frozen=True)
@@ -143,6 +157,7 @@ class ConstraintTerm:
     bound: float
     sign: float
     scale: float
+    aggregate: str = ""
 
     def g(self, metric_value: float) -> float:
         return self.sign * (metric_value - self.bound) / self.scale
@@ -176,10 +191,20 @@ class TuningBounds:
     initial: tuple[tuple[float, ...], ...] = ()  # first-generation candidates, in the variables' order
     initial_files: tuple[Path, ...] = ()  # controller files some of them came from (``with_initial_controllers``)
     controller: str = "mpc"  # the kind tuned: a key of CONTROLLER_KINDS
+    sets: tuple[ScenarioSet, ...] = ()
+    racing: bool = True  # stop flying a candidate once its flights make it fail (``guamtune.tuning.flights``)
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.scenarios)
+
+    @property
+    def flight_names(self) -> tuple[str, ...]:
+        """What a candidate flies: the scenarios, then the train flights of every set."""
+        return self.scenario_names + tuple(f.name for s in self.sets for f in s.train)
+
+    def set_named(self, name: str) -> ScenarioSet:
+        return next(s for s in self.sets if s.name == name)
 
     @property
     def constraint_terms(self) -> tuple[ConstraintTerm, ...]:
@@ -191,10 +216,10 @@ class TuningBounds:
                 label = f"{c.name}@{s}" if c.scenario == ALL_SCENARIOS else c.name
                 if c.upper is not None:
                     terms.append(ConstraintTerm(label + ("" if c.lower is None else ":max"), c.metric, s, c.upper,
-                                                1.0, c.scale))
+                                                1.0, c.scale, c.aggregate))
                 if c.lower is not None:
                     terms.append(ConstraintTerm(label + ("" if c.upper is None else ":min"), c.metric, s, c.lower,
-                                                -1.0, c.scale))
+                                                -1.0, c.scale, c.aggregate))
         return tuple(terms)
 
     @property
@@ -223,13 +248,16 @@ class TuningBounds:
         """What makes a search what it is (all but its length): a resumed search must have the same.  The kind
         tuned is recorded when it is not the MPC (so that searches from before kinds were named resume)."""
         kind = {} if self.controller == "mpc" else {"controller": self.controller}
+        sets = {"sets": {s.name: s.max_failures for s in self.sets}} if self.sets else {}
         return {
             **kind,
+            **sets,
             "variables": [vars(v) for v in self.variables],
             "fixed": dict(self.fixed),
-            "objectives": [vars(o) for o in self.objectives],
-            "constraints": [vars(c) for c in self.constraints],
-            "scenarios": {s.name: s.sha256 for s in self.scenarios},
+            "objectives": [_without_default_aggregate(o) for o in self.objectives],
+            "constraints": [_without_default_aggregate(c) for c in self.constraints],
+            "scenarios": {s.name: s.sha256 for s in self.scenarios}
+            | {f.name: f.sha256 for s in self.sets for f in (*s.train, *s.validate)},
             "initial": [list(c) for c in self.initial],
             "population": self.population,
             "seed": self.seed,
@@ -238,6 +266,12 @@ class TuningBounds:
     def initial_search_points(self) -> list[list[float]]:
         """The ``initial`` candidates as search coordinates (log10 on a log scale)."""
         return [[v.encode(x) for v, x in zip(self.variables, c)] for c in self.initial]
+
+
+def _without_default_aggregate(item: Objective | Constraint) -> dict[str, Any]:
+    """An objective's or constraint's fields, ``aggregate`` left out when it is not one (so that searches from
+    before sets resume)."""
+    return {k: v for k, v in vars(item).items() if not (k == "aggregate" and v == "")}
 
 
 def load_bounds(
@@ -254,13 +288,16 @@ def load_bounds(
     name = root.text("name", Path(path).stem)
     description = root.text("description", "")
     controller = root.choice("controller", tuple(CONTROLLER_KINDS), "mpc")
-    files = _scenario_files(root, scenarios, add_scenarios)
+    sets = _sets(root)
+    files = _scenario_files(root, scenarios, add_scenarios, required=not sets)
     variables = _variables(root, controller)
     fixed = _fixed(root, {v.name for v in variables}, controller)
     known = {f.name for f in files}
     replaced = " (--scenario replaced the file's list)" if scenarios is not None else ""
-    objectives = _objectives(root, known, replaced)
-    constraints = _constraints(root, known, replaced)
+    objectives = _objectives(root, known, replaced, {s.name for s in sets})
+    constraints, limits = _constraints(root, known, replaced, {s.name for s in sets})
+    sets = tuple(replace(s, max_failures=limits.get(s.name, 0)) for s in sets)
+    racing = root.boolean("racing", True)
     population = root.integer("population", lo=2, hi=100000)
     initial = _initial(root, variables, population)
     generations = root.integer("generations", lo=1, hi=100000)
@@ -268,7 +305,17 @@ def load_bounds(
     hv_ref = root.number("hypervolume_reference", 2.0, lo=0.0, lo_open=True)
     root.done(TOP_KEYS)
     return TuningBounds(Path(path), name, description, variables, fixed, objectives, constraints, files, population,
-                        generations, seed, hv_ref, initial, controller=controller)
+                        generations, seed, hv_ref, initial, controller=controller, sets=sets, racing=racing)
+
+
+def _sets(root: Section) -> tuple[ScenarioSet, ...]:
+    out: list[ScenarioSet] = []
+    for sec in root.sections("sets"):
+        s = load_set(sec)
+        if any(o.name == s.name for o in out):
+            sec.fail("name", f"'{s.name}' is the name of another set")
+        out.append(s)
+    return tuple(out)
 
 
 def _identifier(sec: Section, key: str, value: Any) -> str:
@@ -278,13 +325,13 @@ def _identifier(sec: Section, key: str, value: Any) -> str:
 
 
 def _scenario_files(root: Section, override: Sequence[str | Path] | None,
-                    extra: Sequence[str | Path]) -> tuple[ScenarioFile, ...]:
+                    extra: Sequence[str | Path], required: bool = True) -> tuple[ScenarioFile, ...]:
     from guamtune.scenario import load_scenario
 
     doc = root.doc
     if override is None:
-        entries = root.raw("scenarios")
-        if not isinstance(entries, list) or not entries:
+        entries = root.raw("scenarios", REQUIRED if required else [])
+        if not isinstance(entries, list) or (required and not entries):
             root.fail("scenarios", f"must be a non-empty list of scenario files, got {describe(entries)}")
         paths = []
         for i, entry in enumerate(entries):
@@ -298,7 +345,7 @@ def _scenario_files(root: Section, override: Sequence[str | Path] | None,
         root.raw("scenarios", None)  # replaced: not read
         paths = [Path(p) for p in override]
     paths += [Path(p) for p in extra]
-    if not paths:
+    if not paths and required:
         raise GuamtuneInputError(f"{doc.file}: no scenario to fly (--scenario was given no file).")
     out: list[ScenarioFile] = []
     for p in paths:
@@ -409,8 +456,24 @@ def _metric(sec: Section, key: str = "metric") -> str:
     return metric
 
 
-def _scenario_ref(sec: Section, known: set[str], replaced: str, allow_all: bool) -> str:
+def _scenario_ref(sec: Section, known: set[str], replaced: str, allow_all: bool,
+                  sets: set[str] = frozenset()) -> tuple[str, str]:
+    """The scenario (or ``set``) an objective or constraint is of, and its aggregate ("" for a scenario)."""
+    if sec.has("set"):
+        if sec.has("scenario"):
+            sec.fail("set", "an objective or constraint is of a scenario or of a set, not both")
+        name = sec.text("set")
+        if name not in sets:
+            sec.fail("set", f"no set named '{name}' (sets: {', '.join(sorted(sets)) or 'none'})")
+        return name, check_aggregate(sec)
+    return _scenario_name(sec, known, replaced, allow_all), ""
+
+
+def _scenario_name(sec: Section, known: set[str], replaced: str, allow_all: bool) -> str:
     name = sec.text("scenario", ALL_SCENARIOS if allow_all else REQUIRED)
+    if name == ALL_SCENARIOS and allow_all and not known:
+        sec.fail("scenario", f"is '{ALL_SCENARIOS}' (the default), but the search flies no scenario file: name a set "
+                             "(set: NAME, aggregate: ...)")
     if (name == ALL_SCENARIOS and allow_all) or name in known:
         return name
     choices = ", ".join(sorted(known)) + (f", or {ALL_SCENARIOS}" if allow_all else "")
@@ -429,7 +492,7 @@ def _unique_names(root: Section, key: str, items: list[Section]) -> list[str]:
     return names
 
 
-def _objectives(root: Section, known: set[str], replaced: str) -> tuple[Objective, ...]:
+def _objectives(root: Section, known: set[str], replaced: str, sets: set[str]) -> tuple[Objective, ...]:
     items = root.sections("objectives")
     if len(items) < 2:
         root.fail("objectives", f"must list at least two objectives (a Pareto front, its knee and its figures "
@@ -437,26 +500,42 @@ def _objectives(root: Section, known: set[str], replaced: str) -> tuple[Objectiv
     out = []
     for item, name in zip(items, _unique_names(root, "objectives", items)):
         metric = _metric(item)
-        scenario = _scenario_ref(item, known, replaced, allow_all=False)
+        scenario, agg = _scenario_ref(item, known, replaced, False, sets)
         reference = item.number("reference", lo=0.0, lo_open=True)
         sense = item.choice("sense", tuple(SENSES), "minimise")
-        item.done(("name", "metric", "scenario", "reference", "sense"))
-        out.append(Objective(name, metric, scenario, reference, sense.replace("ize", "ise")))
+        item.done(("name", "metric", "scenario", "set", "aggregate", "reference", "sense"))
+        out.append(Objective(name, metric, scenario, reference, sense.replace("ize", "ise"), agg))
     return tuple(out)
 
 
-def _constraints(root: Section, known: set[str], replaced: str) -> tuple[Constraint, ...]:
+def _constraints(root: Section, known: set[str], replaced: str,
+                 sets: set[str]) -> tuple[tuple[Constraint, ...], dict[str, int]]:
+    """The metric constraints, and the failure limits of the sets (``all_complete`` / ``max_failures: k``)."""
     items = root.sections("constraints")
-    out = []
+    out, limits = [], {}
     for item, name in zip(items, _unique_names(root, "constraints", items)):
+        if item.has("max_failures") or item.has("all_complete"):
+            set_name = item.text("set")
+            if set_name not in sets:
+                item.fail("set", f"no set named '{set_name}' (sets: {', '.join(sorted(sets)) or 'none'})")
+            if set_name in limits:
+                item.fail("set", f"set '{set_name}' has another failure limit")
+            if item.has("all_complete"):
+                if not item.boolean("all_complete") or item.has("max_failures"):
+                    item.fail("all_complete", "must be true, and without max_failures (all_complete is max_failures: 0)")
+                limits[set_name] = 0
+            else:
+                limits[set_name] = item.integer("max_failures", lo=0, hi=100000)
+            item.done(("name", "set", "all_complete", "max_failures"))
+            continue
         metric = _metric(item)
-        scenario = _scenario_ref(item, known, replaced, allow_all=True)
+        scenario, agg = _scenario_ref(item, known, replaced, True, sets)
         upper, lower = item.number("max", None), item.number("min", None)
         if upper is None and lower is None:
             item.fail("max", "missing: a constraint needs max, min or both")
         if upper is not None and lower is not None and lower > upper:
             item.fail("min", f"must not exceed max ({upper:g}), got {lower:g}")
         scale = item.number("scale", 1.0, lo=0.0, lo_open=True)
-        item.done(("name", "metric", "scenario", "max", "min", "scale"))
-        out.append(Constraint(name, metric, scenario, upper, lower, scale))
-    return tuple(out)
+        item.done(("name", "metric", "scenario", "set", "aggregate", "max", "min", "scale"))
+        out.append(Constraint(name, metric, scenario, upper, lower, scale, agg))
+    return tuple(out), limits

@@ -36,7 +36,10 @@ from pymoo.core.population import Population
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.backends import RETRIES, WORKER_TIMEOUT_S, Evaluator, InfrastructureError, evaluator_fingerprint, \
     make_backend
+from guamtune.tuning.backends import Outcome
 from guamtune.tuning.bounds import TuningBounds
+from guamtune.tuning.flights import FLIGHTS_FILE, SKIPPED, FlightLog, FlightRecord, combine, hardest_first, \
+    over_limits
 from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, eval_id, param_hash, read_history_rows, \
     record_from_row
 from guamtune.tuning.problem import IntegerRepair, Score, StartingSampling, TuningProblem, score, score_outcome
@@ -163,6 +166,8 @@ class _Run:
         self.generation_records: list[EvaluationRecord] = []
         self.previous: dict[Key, EvaluationRecord] = {}
         self.writer: HistoryWriter | None = None
+        self.flight_log: FlightLog | None = None
+        self.flights_flown = self.flights_skipped = self.flights_replayed = 0
 
     # ------------------------------------------------------------------ evaluation of a batch
 
@@ -207,11 +212,38 @@ class _Run:
             scores[pos] = s
             self.replayed += 1
             self._finished(old, s, replayed=True)
-        names = self.bounds.scenario_names
-        try:
-            for i, outcome in self.backend.run([(p, names) for *_, p in todo]):
-                pos, key, variables, h, _ = todo[i]
-                s = score_outcome(self.bounds, outcome)
+        self._fly(todo, scores)
+        return scores  # type: ignore[return-value]
+
+    def _fly(self, todo: list[tuple[int, Key, dict[str, Any], str, dict[str, Any]]],
+             scores: list[Score | None]) -> None:
+        """Fly the flights of the candidates ``todo`` (one task each, hardest flights first, every candidate's
+        first flight before any second one), those in the flight log taken from it; each candidate recorded once
+        its last flight is in (flown, or skipped by racing)."""
+        b, log = self.bounds, self.flight_log
+        flights = hardest_first(b, log.records)
+        positions: dict[str, list[int]] = {}
+        for j, (_, _, _, h, _) in enumerate(todo):
+            positions.setdefault(h, []).append(j)
+        outcomes: dict[str, dict[str, Outcome]] = {h: {} for h in positions}
+        skipped: dict[str, list[str]] = {h: [] for h in positions}
+        tasks, owners = [], []
+        for f in flights:
+            for h, js in positions.items():
+                old = log.flown.get((h, f))
+                if old is not None:
+                    outcomes[h][f] = old.outcome
+                    self.flights_replayed += 1
+                else:
+                    tasks.append((todo[js[0]][4], (f,)))
+                    owners.append((h, f))
+        left = {h: sum(o[0] == h for o in owners) for h in positions}
+
+        def finish(h: str) -> None:
+            outcome = combine(b, outcomes[h], skipped[h])
+            s = score_outcome(b, outcome)
+            for j in positions[h]:
+                pos, key, variables, _, _ = todo[j]
                 record = EvaluationRecord(*key, h, variables, s.status, s.error, s.objectives, s.constraints,
                                           s.feasible, outcome.metrics, outcome.wall_time_s, outcome.worker,
                                           outcome.aero, _now())
@@ -219,11 +251,34 @@ class _Run:
                 scores[pos] = s
                 self.evaluated += 1
                 self._finished(record, s, replayed=False)
+
+        def raced_out(i: int) -> bool:
+            return b.racing and bool(over_limits(b, outcomes[owners[i][0]]))
+
+        for h, n in left.items():
+            if n == 0:
+                finish(h)
+        try:
+            for i, outcome in self.backend.run(tasks, skip=raced_out):
+                h, f = owners[i]
+                if outcome is None:
+                    reason = "; ".join(f"{what}: {len(failed)} failed (limit {limit})"
+                                       for what, failed, limit in over_limits(b, outcomes[h]))
+                    log.append(FlightRecord(h, f, SKIPPED, f"racing: {reason}", {}, finished_at=_now()))
+                    skipped[h].append(f)
+                    self.flights_skipped += 1
+                else:
+                    log.append(FlightRecord.of(h, f, outcome, _now()))
+                    outcomes[h][f] = outcome
+                    self.flights_flown += 1
+                left[h] -= 1
+                if left[h] == 0:
+                    finish(h)
         except InfrastructureError as exc:
             if exc.index is None:
                 raise
-            raise InfrastructureError(f"evaluation {eval_id(todo[exc.index][1])}: {exc}") from None
-        return scores  # type: ignore[return-value]
+            h, f = owners[exc.index]
+            raise InfrastructureError(f"evaluation {eval_id(todo[positions[h][0]][1])}, flight {f}: {exc}") from None
 
     # ------------------------------------------------------------------ the search
 
@@ -236,6 +291,7 @@ class _Run:
                 self.previous = self._load_previous() if o.resume else {}
                 self.writer = HistoryWriter(self.out / HISTORY_FILE, self.variable_names, self.objective_names,
                                             b.constraint_labels)
+                self.flight_log = FlightLog(self.out / FLIGHTS_FILE, resume=o.resume)
                 try:
                     self._generations()
                     return self._finish()
@@ -247,6 +303,7 @@ class _Run:
                     raise
                 finally:
                     self.writer.close()
+                    self.flight_log.close()
             finally:
                 lock.close()
         finally:
@@ -334,6 +391,8 @@ class _Run:
             "evaluations": {"finished": sum(s.evaluated + s.replayed for s in self.stats),
                             "evaluated_this_session": self.evaluated, "replayed": self.replayed,
                             "failed": self.failed_total, "lost_to_infrastructure": self.backend.lost},
+            "flights": {"flown_this_session": self.flights_flown, "skipped_this_session": self.flights_skipped,
+                        "from_the_flight_log": self.flights_replayed, "racing": b.racing},
             "per_generation": [s.as_dict() for s in self.stats],
             "chosen": dict(chosen or {}),
             "sessions": sessions,

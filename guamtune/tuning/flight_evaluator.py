@@ -24,6 +24,7 @@ from guamtune.control.specs import ControllerSpec
 from guamtune.errors import GuamtuneInputError
 from guamtune.flight.setup import FlightSetup, vehicle_request
 from guamtune.scenario.scenario import load_scenario
+from guamtune.tuning.sets import flight_scenario
 from guamtune.vehicle import choose_model
 
 _WORKER: dict[Any, Any] = {}
@@ -31,32 +32,34 @@ _WORKER: dict[Any, Any] = {}
 
 @dataclass(frozen=True)
 class FlightEvaluator:
-    """Fly candidates' MPC parameters on scenarios: ``scenarios`` holds ``(name, path, aero, guam_data)``.
+    """Fly candidates' MPC parameters on scenarios: ``scenarios`` holds ``(name, path, aero, guam_data)``, and a
+    fifth item for the flight of a set: its ``guamtune.tuning.sets.Flight`` (materialised in each worker).
 
     ``aero`` is "polynomial" or "buildup" (never "auto"), ``guam_data`` the absolute database directory of the
     polynomial model (``None`` for buildup); ``controller`` the kind of controller the parameters are of.
     """
 
-    scenarios: tuple[tuple[str, str, str, str | None], ...]
+    scenarios: tuple[tuple[Any, ...], ...]
     controller: str = "mpc"
 
     def _setup(self) -> FlightSetup:
         """The scenarios, vehicles and LPV models of this process, loaded on first use."""
         setup = _WORKER.get(self)
         if setup is None:
-            scenarios = [load_scenario(path) for _, path, _, _ in self.scenarios]
-            setup = _WORKER[self] = FlightSetup.load(scenarios, [(aero, data) for _, _, aero, data in self.scenarios])
+            bases: dict[Any, Any] = {}
+            scenarios = [load_scenario(e[1]) if len(e) == 4 else flight_scenario(e[4], bases) for e in self.scenarios]
+            setup = _WORKER[self] = FlightSetup.load(scenarios, [(e[2], e[3]) for e in self.scenarios])
         return setup
 
     def fingerprint(self) -> dict[str, Any]:
         """The vehicle each scenario flies: recorded with the search, and a resumed search must fly the same."""
-        return {"vehicles": {name: {"aero": aero, "guam_data": data} for name, _, aero, data in self.scenarios}}
+        return {"vehicles": {e[0]: {"aero": e[2], "guam_data": e[3]} for e in self.scenarios}}
 
     def prepare(self) -> dict[str, str]:
         """Load everything here (building and caching the LPV models), so that workers only read caches; returns
         the vehicle of each scenario: its aero model, and the database directory of the polynomial one."""
         vehicles = self._setup().vehicles
-        return {name: vehicles[name].aero + (f" ({data})" if data else "") for name, _, _, data in self.scenarios}
+        return {e[0]: vehicles[e[0]].aero + (f" ({e[3]})" if e[3] else "") for e in self.scenarios}
 
     def __call__(self, params: Mapping[str, Any], scenario_names: Sequence[str]) -> dict[str, Any]:
         try:
@@ -88,10 +91,17 @@ def make_evaluator(bounds, scenarios: Sequence[Any], aero: str | None = None,
     ``--aero`` and ``--guam-data`` options); ``$GUAMTUNE_GUAM_DATA`` is read here, in the main process, last.
     """
     entries, chosen = [], {}
-    for s, sc in zip(bounds.scenarios, scenarios, strict=True):
+
+    def vehicle(sc) -> tuple[str, str | None]:
         request = vehicle_request(sc, aero, guam_data)
         if request not in chosen:
             name, database = choose_model(*request)
             chosen[request] = (name, str(database.path.absolute()) if database is not None else None)
-        entries.append((s.name, str(s.path), *chosen[request]))
+        return chosen[request]
+
+    for s, sc in zip(bounds.scenarios, scenarios, strict=True):
+        entries.append((s.name, str(s.path), *vehicle(sc)))
+    bases: dict[Any, Any] = {}
+    for flight in (f for s in bounds.sets for f in (*s.train, *s.validate)):
+        entries.append((flight.name, str(flight.path), *vehicle(flight_scenario(flight, bases)), flight))
     return FlightEvaluator(scenarios=tuple(entries), controller=bounds.controller)

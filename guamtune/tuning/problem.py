@@ -21,6 +21,7 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.backends import Outcome
 from guamtune.tuning.history import Key
+from guamtune.tuning.sets import aggregate
 
 FAIL_F = 1.0e6
 FAIL_G = 1.0e6
@@ -63,18 +64,26 @@ def score(bounds: TuningBounds, status: str, error: str, metrics: Mapping[str, M
     """The objectives and constraints of an evaluation's metrics; a run without a finite needed metric fails."""
     if status != "ok":
         return Score(status, error or f"the run {status}", None, None)
-    values: dict[tuple[str, str], float] = {}
-    needed = [(o.scenario, o.metric) for o in bounds.objectives] + [(t.scenario, t.metric)
-                                                                     for t in bounds.constraint_terms]
-    for scenario, metric in needed:
+    values: dict[tuple[str, str, str], float] = {}
+    needed = [(o.scenario, o.metric, o.aggregate) for o in bounds.objectives] + [
+        (t.scenario, t.metric, t.aggregate) for t in bounds.constraint_terms]
+    for scenario, metric, agg in needed:
+        if agg:
+            flights = [f.name for f in bounds.set_named(scenario).train]
+            finite = [v for v in (_number(metrics.get(f, {}).get(metric)) for f in flights) if v is not None]
+            if not finite:
+                return Score("error", f"metric '{metric}' is a finite number on no flight of set '{scenario}'",
+                             None, None)
+            values[scenario, metric, agg] = aggregate(agg, finite)
+            continue
         value = _number(metrics.get(scenario, {}).get(metric))
         if value is None:
             got = metrics.get(scenario, {}).get(metric, "nothing")
             return Score("error", f"metric '{metric}' of scenario '{scenario}' is not a finite number (got {got})",
                          None, None)
-        values[scenario, metric] = value
-    F = tuple(o.value(values[o.scenario, o.metric]) for o in bounds.objectives)
-    G = tuple(t.g(values[t.scenario, t.metric]) for t in bounds.constraint_terms) + (0.0,)
+        values[scenario, metric, agg] = value
+    F = tuple(o.value(values[o.scenario, o.metric, o.aggregate]) for o in bounds.objectives)
+    G = tuple(t.g(values[t.scenario, t.metric, t.aggregate]) for t in bounds.constraint_terms) + (0.0,)
     return Score("ok", "", F, G)
 
 

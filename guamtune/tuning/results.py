@@ -10,6 +10,7 @@ others, scaled).  All of it works on a running search: it reads ``history.csv`` 
 from __future__ import annotations
 
 import datetime as dt
+import json
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -20,7 +21,9 @@ from pymoo.indicators.hv import HV
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from guamtune.control.registry import CONTROLLER_KINDS
+from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.history import read_history_rows
+from guamtune.tuning.problem import score
 from guamtune.tuning.rundir import HISTORY_FILE, RunSpec
 
 KNEE = "knee"
@@ -48,6 +51,25 @@ def history_frame(out_dir: Path, spec: RunSpec) -> pd.DataFrame:
     df["feasible"] = df["feasible"] == "True"
     df = df.sort_values(["search", "generation", "index"], kind="stable")
     return df.drop_duplicates(["search", "generation", "index"]).reset_index(drop=True)
+
+
+def rescore(out_dir: Path, bounds: TuningBounds) -> pd.DataFrame:
+    """A search's history scored by other objectives and constraints, from the per-flight metrics it recorded:
+    nothing flies (e.g. the same set with ``aggregate: cvar(0.9)`` instead of ``max``).  ``bounds`` must have
+    the run's variables; a candidate lacking a metric the new scores need is an error row.  Failures and
+    racing are the run's: a candidate the run failed stays failed.  Columns as ``history_frame``'s."""
+    spec = RunSpec.from_bounds(bounds)
+    rows = []
+    for row in read_history_rows(out_dir / HISTORY_FILE):
+        s = score(bounds, row["status"], row["error"], json.loads(row["metrics"]))
+        F = s.objectives or (np.nan,) * len(spec.objectives)
+        G = s.constraints or (np.nan,) * len(spec.constraint_labels)
+        rows.append({**{k: row[k] for k in ("eval_id", "param_hash", "metrics")},
+                     **{k: int(row[k]) for k in ("search", "generation", "index")},
+                     "status": s.status, "error": s.error, "feasible": s.feasible,
+                     **{c: float(row[c]) for c in param_columns(spec)},
+                     **dict(zip(obj_columns(spec), F)), **{f"con.{c}": g for c, g in zip(spec.constraint_labels, G)}})
+    return pd.DataFrame(rows).sort_values(["search", "generation", "index"], kind="stable").reset_index(drop=True)
 
 
 def nondominated(F: np.ndarray) -> np.ndarray:

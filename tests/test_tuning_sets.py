@@ -1,0 +1,233 @@
+"""Scenario sets: deterministic sampling, disjoint splits, aggregates, racing, re-scoring, flight-level resume."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.tuning import RunOptions, RunSpec, history_frame, load_bounds, optimize, score
+from guamtune.tuning.flights import FLIGHTS_FILE, FlightRecord, hardest_first, read_flights
+from guamtune.tuning.results import pareto_front, rescore
+from guamtune.tuning.sets import aggregate, flight_scenario
+from tuning_fakes import HOVER, AnalyticEvaluator, write_bounds
+
+REPO = Path(__file__).resolve().parents[1]
+ALL_REGIME = REPO / "configs" / "scenarios" / "all_regime.yaml"
+FAKES = Path(__file__).with_name("tuning_fakes.py")
+
+SET = f"""
+name: robust_small
+sets:
+  - name: rob
+    seed: 5
+    base: [{HOVER}, {ALL_REGIME}]
+    vehicle: [polynomial, buildup]
+    faults: {{probability: 0.8, effectors: [N1, N7, left_elevator], kinds: [scale, stuck], factor: [0.3, 0.9],
+              start_time_s: [2, 20]}}
+    wind: {{probability: 0.5, speed_ft_s: [0, 15]}}
+    train: {{count: 6}}
+    validate: {{count: 4, files: [{HOVER}]}}
+variables:
+  w_u: {{lower: 1.0, upper: 100.0, scale: log}}
+  kx: {{lower: 0.02, upper: 0.5}}
+  hp: {{lower: 20, upper: 80, integer: true}}
+fixed: {{hc: 10, solver: daqp}}
+objectives:
+  - {{name: tracking, metric: max_path_deviation_ft, set: rob, aggregate: max, reference: 50.0}}
+  - {{name: effort, metric: control_effort_rms, set: rob, aggregate: mean, reference: 1.0}}
+constraints:
+  - {{name: attitude, metric: attitude_violation_time_s, set: rob, aggregate: max, max: 0.0}}
+  - {{name: completes, set: rob, max_failures: 1}}
+population: 8
+generations: 4
+seed: 7
+"""
+#: Flights that diverge above a value of kx: two of them exceed the set's max_failures (1).
+FAILS = (("rob/train/001", "kx", 0.3), ("rob/train/004", "kx", 0.25), ("rob/train/002", "w_u", 60.0))
+
+
+def _bounds(tmp_path: Path, text: str = SET, name: str = "set.yaml"):
+    return load_bounds(write_bounds(tmp_path, text, name))
+
+
+def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
+    a, b = _bounds(tmp_path).sets[0], _bounds(tmp_path, name="again.yaml").sets[0]
+    assert a == dataclasses.replace(b)  # same seed, same flights
+    assert [f.name for f in a.train] == [f"rob/train/{i:03d}" for i in range(6)]
+    assert [f.name for f in a.validate] == [f"rob/validate/{i:03d}" for i in range(5)]
+    assert a.validate[0].variation == type(a.validate[0].variation)()  # the file, flown as it is
+    assert not {f.sha256 for f in a.train} & {f.sha256 for f in a.validate}
+    assert len({f.sha256 for f in a.train + a.validate}) == 11
+    other = _bounds(tmp_path, SET.replace("seed: 5", "seed: 6"), "seed6.yaml").sets[0]
+    assert [f.sha256 for f in other.train] != [f.sha256 for f in a.train]
+    more = _bounds(tmp_path, SET.replace("count: 4,", "count: 9,"), "more.yaml").sets[0]
+    assert more.train == a.train  # train is drawn first: the validate count leaves it alone
+    variations = [f.variation for f in a.train + a.validate[1:]]
+    assert {v.aero for v in variations} == {"polynomial", "buildup"}
+    faults = [v.fault for v in variations if v.fault]
+    assert faults and all(e in ("N1", "N7", "left_elevator") and k in ("scale", "stuck") and 0.3 <= x <= 0.9
+                          and 2 <= t <= 20 for e, k, x, t in faults)
+    winds = [v.wind_ned_ft_s for v in variations if v.wind_ned_ft_s]
+    assert winds and all(math.hypot(n, e) <= 15.0 + 1e-6 and d == 0.0 for n, e, d in winds)
+    # materialised: the base scenario with the variation, named by the flight
+    flight = next(f for f in a.train if f.variation.fault and f.variation.wind_ned_ft_s)
+    sc = flight_scenario(flight)
+    effector, kind, factor, start = flight.variation.fault
+    assert sc.name == flight.name and sc.vehicle.aero == flight.variation.aero
+    assert (sc.faults[-1].effector, sc.faults[-1].kind, sc.faults[-1].start_time_s) == (effector, kind, start)
+    assert sc.wind.steady_ned_ft_s == flight.variation.wind_ned_ft_s
+
+
+@pytest.mark.parametrize("change, message", [
+    ("effectors: [N1, N7, left_elevator]", "effectors: [N1, N17]"),
+    ("train: {count: 6}", "train: {count: 6, files: [HOVER]}"),
+    ("kinds: [scale, stuck]", "kinds: [limits]"),
+    ("aggregate: mean", "aggregate: cvar(1.5)"),
+    ("count: 4, ", "count: 4, extra: 1, "),
+])
+def test_bad_sets_name_the_file_and_key(tmp_path, change, message):
+    text = SET.replace(change, message.replace("HOVER", str(HOVER)))
+    expected = {"effectors: [N1, N17]": r"sets\[0\]\.faults\.effectors\[1\]",
+                "train: {count: 6, files: [HOVER]}": r"sets\[0\]\.validate.*in both splits",
+                "kinds: [limits]": r"sets\[0\]\.faults\.kinds\[0\]",
+                "aggregate: cvar(1.5)": r"objectives\[1\]\.aggregate",
+                "count: 4, extra: 1, ": r"sets\[0\]\.validate\.extra"}[message]
+    with pytest.raises(GuamtuneInputError, match=r"bad\.yaml.*" + expected):
+        _bounds(tmp_path, text, "bad.yaml")
+
+
+def test_aggregates_by_hand():
+    x = [1.0, 2.0, 3.0, 4.0, 10.0]
+    assert aggregate("max", x) == 10.0 and aggregate("min", x) == 1.0 and aggregate("mean", x) == 4.0
+    assert aggregate("quantile(0.5)", x) == 3.0
+    assert aggregate("quantile(0.9)", x) == pytest.approx(4.0 + 0.6 * 6.0)  # linear between the 4th and 5th
+    assert aggregate("cvar(0.8)", x) == 10.0  # the worst 20 %: one flight of five
+    assert aggregate("cvar(0.6)", x) == 7.0  # the worst two
+    assert aggregate("cvar(0)", x) == 4.0  # all of them: the mean
+
+
+def test_score_aggregates_hand_made_per_flight_metrics(tmp_path):
+    b = _bounds(tmp_path)
+    tracking = [12.0, 30.0, 18.0, 25.0, 40.0, 16.0]
+    metrics = {f"rob/train/{i:03d}": {"max_path_deviation_ft": t, "control_effort_rms": 0.1 * (i + 1),
+                                      "attitude_violation_time_s": 0.0}
+               for i, t in enumerate(tracking)}
+    s = score(b, "ok", "", metrics)
+    assert s.objectives == pytest.approx((40.0 / 50.0, 0.35))
+    assert s.constraints == (0.0, 0.0)
+    metrics["rob/train/002"]["attitude_violation_time_s"] = 0.7
+    assert not score(b, "ok", "", metrics).feasible
+    cvar = load_bounds(write_bounds(tmp_path, SET.replace("aggregate: max, reference", "aggregate: cvar(0.5), "
+                                                          "reference"), "cvar.yaml"))
+    assert score(cvar, "ok", "", metrics).objectives[0] == pytest.approx((40.0 + 30.0 + 25.0) / 3 / 50.0)
+
+
+def _run(bounds, out: Path, **kw):
+    evaluator = AnalyticEvaluator.for_bounds(bounds, fail_flights=FAILS, **kw)
+    return optimize(bounds, evaluator, RunOptions(out))
+
+
+def test_racing_skips_flights_and_changes_no_score(tmp_path):
+    b = _bounds(tmp_path)
+    raced = _run(b, tmp_path / "raced")
+    full = _run(dataclasses.replace(b, racing=False), tmp_path / "full")
+    spec = RunSpec.from_bounds(b)
+    cols = ["eval_id", "param_hash", "status", "feasible", "obj.tracking", "obj.effort", "con.attitude",
+            "con.no_divergence"]
+    hr, hf = history_frame(tmp_path / "raced", spec), history_frame(tmp_path / "full", spec)
+    pd.testing.assert_frame_equal(hr[cols], hf[cols])
+    pd.testing.assert_frame_equal(raced.front[cols], full.front[cols])
+    assert raced.chosen == full.chosen
+    fr, ff = read_flights(tmp_path / "raced" / FLIGHTS_FILE), read_flights(tmp_path / "full" / FLIGHTS_FILE)
+    flown_r = [r for r in fr if r.status != "skipped"]
+    skipped = [r for r in fr if r.status == "skipped"]
+    assert not any(r.status == "skipped" for r in ff)
+    assert skipped and len(flown_r) + len(skipped) == len(ff)
+    assert all(r.error == "racing: set rob: 2 failed (limit 1)" for r in skipped)
+    # a candidate that failed by racing: its history says so, and names the flights that failed
+    failed = hr[hr["status"] == "diverged"]
+    assert failed["error"].str.contains("set rob: 2 train flights failed \\(max_failures 1\\)").all()
+    assert failed["error"].str.contains("racing skipped").any()
+    # one failure within the limit does not fail the candidate: kx in (0.25, 0.3] flies on
+    kx = hr["param.kx"]
+    assert (hr.loc[(kx > 0.25) & (kx <= 0.3) & (hr["param.w_u"] <= 60), "status"] == "ok").all()
+    print(f"racing: {len(flown_r)} flights flown, {len(skipped)} skipped, of {len(ff)} without racing")
+
+
+def test_flights_run_hardest_first(tmp_path):
+    b = _bounds(tmp_path)
+    log = [FlightRecord("h1", "rob/train/003", "ok", "", {"max_path_deviation_ft": 30.0}),
+           FlightRecord("h1", "rob/train/005", "diverged", "", {"max_path_deviation_ft": 300.0}),
+           FlightRecord("h2", "rob/train/005", "ok", "", {"max_path_deviation_ft": 10.0}),
+           FlightRecord("h1", "rob/train/001", "ok", "", {"max_path_deviation_ft": 50.0}),
+           FlightRecord("h2", "rob/train/002", "skipped", "racing", {})]
+    assert hardest_first(b, log) == ["rob/train/005", "rob/train/001", "rob/train/003", "rob/train/000",
+                                     "rob/train/002", "rob/train/004"]
+
+
+def test_rescore_with_another_aggregate_flies_nothing(tmp_path):
+    b = _bounds(tmp_path)
+    _run(b, tmp_path / "run")
+    flights_before = (tmp_path / "run" / FLIGHTS_FILE).read_text()
+    mean = load_bounds(write_bounds(tmp_path, SET.replace("aggregate: max, reference", "aggregate: mean, "
+                                                          "reference"), "mean.yaml"))
+    df = rescore(tmp_path / "run", mean)
+    assert (tmp_path / "run" / FLIGHTS_FILE).read_text() == flights_before
+    import json
+
+    ok = df[df["status"] == "ok"]
+    assert len(ok) > 5
+    for _, row in ok.iterrows():
+        m = json.loads(row["metrics"])
+        by_hand = np.mean([m[f"rob/train/{i:03d}"]["max_path_deviation_ft"] for i in range(6)]) / 50.0
+        assert row["obj.tracking"] == pytest.approx(by_hand)
+    original = history_frame(tmp_path / "run", RunSpec.from_bounds(b))
+    assert (df["obj.tracking"][df["status"] == "ok"] < original["obj.tracking"][df["status"] == "ok"]).all()
+    assert len(pareto_front(df, RunSpec.from_bounds(mean))) > 0
+
+
+def test_kill_9_then_resume_flies_no_flight_twice(tmp_path):
+    bounds_path = write_bounds(tmp_path, SET, "set.yaml")
+    out, flown = tmp_path / "killed", tmp_path / "flown.log"
+    proc = subprocess.Popen([sys.executable, str(FAKES), str(bounds_path), str(out), "--sleep", "0.05", "--jobs", "2",
+                             "--flown-log", str(flown)], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    log = out / FLIGHTS_FILE
+    deadline = time.monotonic() + 60.0
+    while not log.exists() or log.read_text().count("\n") < 40:  # into generation 0's flights, not finished
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.monotonic() < deadline, "the search did not get going"
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    proc.stderr.close()
+    time.sleep(1.5)  # its workers notice within 0.5 s, and exit
+    before = log.read_text()
+    before = before[: before.rfind("\n") + 1]
+    recorded = {(r.param_hash, r.flight) for r in read_flights(log) if r.status != "skipped"}
+    n_killed = len(flown.read_text().splitlines())
+    b = load_bounds(bounds_path)
+    optimize(b, AnalyticEvaluator.for_bounds(b, flown_log=str(flown)), RunOptions(out, resume=True))
+    straight = optimize(b, AnalyticEvaluator.for_bounds(b), RunOptions(tmp_path / "straight"))
+    assert log.read_text().startswith(before)  # nothing recorded is lost
+    records = read_flights(log)
+    keys = [(r.param_hash, r.flight) for r in records if r.status != "skipped"]
+    assert len(keys) == len(set(keys))  # no flight recorded twice
+    spec = RunSpec.from_bounds(b)
+    cols = ["eval_id", "param_hash", "obj.tracking", "obj.effort", "con.attitude"]
+    pd.testing.assert_frame_equal(history_frame(out, spec)[cols], history_frame(tmp_path / "straight", spec)[cols])
+    resumed = [tuple(line.split("|")) for line in flown.read_text().splitlines()[n_killed:]]
+    assert recorded and not recorded & set(resumed)  # nothing recorded before the kill flew again
+    assert sorted(resumed) == sorted(set(keys) - recorded)  # the rest flew once each
+    assert straight.evaluated == len(history_frame(out, spec))
