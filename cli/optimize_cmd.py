@@ -95,7 +95,10 @@ def optimize_command(
     names = [o.name for o in bounds.objectives]
     err = console(stderr=True)
     err.print(f"search '{bounds.name}': {len(bounds.variables)} variables, objectives {', '.join(names)}; "
-              f"scenarios {', '.join(bounds.scenario_names)}; {searches} x population {bounds.population} x "
+              f"scenarios {', '.join(bounds.scenario_names) or 'none'}"
+              + "".join(f"; set {st.name} ({len(st.train)} train, {len(st.validate)} validate flights)"
+                        for st in bounds.sets)
+              + f"; {searches} x population {bounds.population} x "
               f"{bounds.generations} generations (seed {bounds.seed})"
               + (f"; {len(bounds.initial)} initial candidates" if bounds.initial else ""))
 

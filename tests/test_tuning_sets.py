@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import signal
@@ -184,8 +185,6 @@ def test_rescore_with_another_aggregate_flies_nothing(tmp_path):
                                                           "reference"), "mean.yaml"))
     df = rescore(tmp_path / "run", mean)
     assert (tmp_path / "run" / FLIGHTS_FILE).read_text() == flights_before
-    import json
-
     ok = df[df["status"] == "ok"]
     assert len(ok) > 5
     for _, row in ok.iterrows():
@@ -231,3 +230,84 @@ def test_kill_9_then_resume_flies_no_flight_twice(tmp_path):
     assert recorded and not recorded & set(resumed)  # nothing recorded before the kill flew again
     assert sorted(resumed) == sorted(set(keys) - recorded)  # the rest flew once each
     assert straight.evaluated == len(history_frame(out, spec))
+
+
+TINY = """
+name: tiny
+sets:
+  - name: tiny
+    seed: 3
+    base: [short.yaml]
+    vehicle: [buildup]
+    faults: {probability: 1.0, effectors: [N1, left_elevator], kinds: [scale], factor: [0.5, 0.9],
+             start_time_s: [1, 3]}
+    wind: {probability: 1.0, speed_ft_s: [0, 10]}
+    train: {count: 3}
+    validate: {count: 2}
+variables:
+  kx: {lower: 0.05, upper: 0.3}
+  w_u: {lower: 5.0, upper: 20.0, scale: log}
+objectives:
+  - {name: tracking, metric: max_path_deviation_ft, set: tiny, aggregate: max, reference: 10.0}
+  - {name: comfort, metric: rms_jerk_g_s, set: tiny, aggregate: mean, reference: 0.01}
+population: 4
+generations: 1
+seed: 1
+"""
+
+
+def test_real_flights_kill_9_then_resume_at_flight_granularity(tmp_path):
+    """The closed-loop evaluator on three 20 s hover_to_60 variations (buildup model, faults, wind): a search
+    killed mid-run keeps every flight it recorded, and the resumed one flies each missing flight once."""
+    from guamtune.scenario import load_scenario
+    from guamtune.tuning.flight_evaluator import make_evaluator
+
+    text = HOVER.read_text().replace("name: hover_to_60", "name: hover_short")
+    (tmp_path / "short.yaml").write_text(text.replace("# duration_s defaults", "duration_s: 20.0\n#"))
+    bounds_path = write_bounds(tmp_path, TINY, "tiny.yaml")
+    out = tmp_path / "run"
+    log = out / FLIGHTS_FILE
+    guamtune = Path(sys.executable).with_name("guamtune")
+    proc = subprocess.Popen([str(guamtune), "optimize", "--bounds", str(bounds_path), "--out", str(out)],
+                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120.0
+    while not log.exists() or log.read_text().count("\n") < 4:  # 3 of the 12 flights recorded
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.monotonic() < deadline, "the search did not get going"
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    proc.stderr.close()
+    before = log.read_text()
+    before = before[: before.rfind("\n") + 1]
+    n_before = before.count("\n") - 1
+    assert 3 <= n_before < 12 and not (out / "history.csv").read_text().count("\n") > 1 + n_before // 3
+
+    b = load_bounds(bounds_path)
+    evaluator = make_evaluator(b, [load_scenario(s.path) for s in b.scenarios])
+    result = optimize(b, evaluator, RunOptions(out, resume=True))
+    records = read_flights(log)
+    assert log.read_text().startswith(before)
+    keys = [(r.param_hash, r.flight) for r in records]
+    assert len(keys) == len(set(keys)) == 12  # 4 candidates x 3 flights, each flown once over both sessions
+    assert all(r.status == "ok" and r.aero == "buildup" for r in records)
+    assert result.evaluated + result.replayed == 4 and len(result.front) > 0
+    h = history_frame(out, RunSpec.from_bounds(b))
+    assert [sorted(json.loads(m)) for m in h["metrics"]] == [[f"tiny/train/{i:03d}" for i in range(3)]] * 4
+
+
+def test_shipped_robust_bounds_load():
+    from guamtune.simulation.effectors import SURFACE_NAMES
+
+    b = load_bounds(REPO / "configs" / "bounds" / "mpc_robust.yaml")
+    (s,) = b.sets
+    assert len(s.train) >= 16 and len(s.validate) >= 16 and s.max_failures == 0
+    for split in (s.train, s.validate):
+        v = [f.variation for f in split]
+        assert {x.aero for x in v} >= {"polynomial", "buildup"}
+        assert {f.path.name for f in split} >= {"all_regime.yaml", "hover_to_60.yaml"}
+        effectors = {x.fault[0] for x in v if x.fault}
+        assert effectors & set(SURFACE_NAMES) and effectors - set(SURFACE_NAMES)  # surfaces and rotors
+        assert sum(x.wind_ned_ft_s is not None for x in v) >= 4
+    assert not {f.sha256 for f in s.train} & {f.sha256 for f in s.validate}
+    assert b.flight_names == tuple(f.name for f in s.train) and b.racing
