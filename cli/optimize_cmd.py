@@ -124,6 +124,8 @@ def optimize_command(
     if not result.controllers:
         err.print("error: no feasible controller was found (every run failed or violated a constraint).")
         raise typer.Exit(1)
+    if any(s.validate for s in bounds.sets):
+        _validate(out, bounds, evaluator, jobs, scheduler)
 
 
 @contextmanager
@@ -217,3 +219,47 @@ def plot_pareto_command(
         check_writable(directory / "figures", "the figures folder", directory=True)
     for path in plot_pareto(directory, names, out):
         console().print(str(path))
+
+
+def _validate(directory: Path, bounds, evaluator, jobs: int, scheduler: Optional[str]) -> None:
+    """Fly the search's chosen controllers on the validate splits; print and write the table and the figure."""
+    from guamtune.plotting.validation import plot_validation
+    from guamtune.tuning.validate import validate_run
+
+    err = console(stderr=True)
+    n = sum(len(s.validate) for s in bounds.sets)
+    err.print(f"validate: the chosen controllers fly the {n} validate flights of {directory}")
+    v = validate_run(directory, bounds, evaluator, jobs=jobs, scheduler=scheduler)
+    figure = plot_validation(v.table, v.csv.with_name("validation.png"))
+    con = console()
+    table = Table(title=f"train vs validate ({v.flights_flown} flights flown)")
+    for col in v.table.columns:
+        table.add_column(col, justify="right" if v.table[col].dtype.kind in "fi" else "left")
+    for _, r in v.table.iterrows():
+        table.add_row(*(f"{x:.4g}" if isinstance(x, float) else str(x) for x in r))
+    con.print(table)
+    con.print(f"validation: {v.markdown}, {v.csv}, {figure}")
+
+
+def validate_command(
+    directory: Annotated[Path, typer.Argument(help="A finished search directory.")],
+    bounds_file: Annotated[Optional[Path], typer.Option(
+        "--bounds", help="The search's bounds file (default: the one it ran with, from run.json).")] = None,
+    jobs: Annotated[int, typer.Option("--jobs", help="Parallel flights on this machine (joblib, loky).")] = 1,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="Dask scheduler address (tcp://HOST:PORT): fly on its cluster.")] = None,
+    aero: ScenarioAeroOption = None,
+    guam_data: ScenarioGuamDataOption = None,
+) -> None:
+    """Fly a search's chosen controllers (knee, best of each objective) on its sets' validate flights, never flown
+    in the search; write DIR/validate/validation.{md,csv,png} (train against validate)."""
+    from guamtune.errors import GuamtuneInputError
+    from guamtune.tuning import load_bounds
+    from guamtune.tuning.rundir import read_run_file
+
+    if scheduler and jobs != 1:
+        raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
+    path = bounds_file or Path(read_run_file(directory)["bounds"])
+    bounds = load_bounds(path)
+    check_writable(directory / "validate", "the validate folder", directory=True)
+    _validate(directory, bounds, _make_evaluator(bounds, aero, guam_data), jobs, scheduler)

@@ -311,3 +311,44 @@ def test_shipped_robust_bounds_load():
         assert sum(x.wind_ned_ft_s is not None for x in v) >= 4
     assert not {f.sha256 for f in s.train} & {f.sha256 for f in s.validate}
     assert b.flight_names == tuple(f.name for f in s.train) and b.racing
+
+
+def test_validate_flies_the_chosen_controllers_on_the_validate_split(tmp_path):
+    from guamtune.plotting.validation import plot_validation
+    from guamtune.tuning.validate import validate_run
+
+    b = _bounds(tmp_path)
+    result = _run(b, tmp_path / "run")
+    evaluator = AnalyticEvaluator.for_bounds(b, fail_flights=(("rob/validate/003", "kx", 0.0),))
+    v = validate_run(tmp_path / "run", b, evaluator)
+    unique = len({result.chosen[k] for k in result.chosen})
+    assert v.flights_flown == 5 * unique
+    t = v.table
+    assert list(t["split"]) == ["train", "validate"] * len(result.chosen)
+    assert (t.loc[t["split"] == "validate", "failed"] == 1).all()  # rob/validate/003 fails for every controller
+    assert (t.loc[t["split"] == "train", ["failed", "violating"]] == 0).all().all()
+    knee = result.front[result.front["eval_id"] == result.chosen["knee"]].iloc[0]
+    train = t[(t["controller"] == "knee") & (t["split"] == "train")].iloc[0]
+    assert train["max max_path_deviation_ft"] == pytest.approx(knee["obj.tracking"] * 50.0)
+    assert train["mean control_effort_rms"] == pytest.approx(knee["obj.effort"])
+    md = v.markdown.read_text()
+    assert "| knee | " in md and "validate" in md and v.csv.is_file()
+    assert plot_validation(t, tmp_path / "v.png").stat().st_size > 1000
+    assert validate_run(tmp_path / "run", b, evaluator).flights_flown == 0  # all in validate/flights.csv already
+    other = _bounds(tmp_path, SET.replace("seed: 5", "seed: 9"), "other.yaml")
+    with pytest.raises(GuamtuneInputError, match="set flights differ from the search's"):
+        validate_run(tmp_path / "run", other, evaluator)
+
+
+def test_validate_command(tmp_path):
+    b = _bounds(tmp_path)
+    _run(b, tmp_path / "run")
+    env = {**os.environ, "PYTHONPATH": str(FAKES.parent)}
+    done = subprocess.run([sys.executable, str(FAKES), "guamtune", "validate", str(tmp_path / "run")],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "train vs validate (" in done.stdout
+    assert all((tmp_path / "run" / "validate" / f"validation.{x}").is_file() for x in ("md", "csv", "png"))
+    bad = subprocess.run([sys.executable, str(FAKES), "guamtune", "validate", str(tmp_path / "nothing")],
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert bad.returncode == 2 and "not a guamtune search directory" in bad.stderr + bad.stdout
