@@ -16,7 +16,8 @@ from rich.text import Text
 from guamtune.cli.controllers_cmd import controllers_command
 from guamtune.cli.guam import guam_app
 from guamtune.cli.evaluate_cmd import evaluate_command
-from guamtune.cli.optimize_cmd import optimize_command, plot_pareto_command, validate_command
+from guamtune.cli.optimize_cmd import optimize_command, plot_pareto_command, rescore_command, \
+    validate_command
 from guamtune.cli.trim_cmd import lpv_app, trim_command
 from guamtune.errors import GuamtuneInputError
 
@@ -35,6 +36,7 @@ app.command("controllers")(controllers_command)
 app.command("optimize")(optimize_command)
 app.command("plot-pareto")(plot_pareto_command)
 app.command("validate")(validate_command)
+app.command("rescore")(rescore_command)
 
 #: Packages whose versions ``guamtune info`` reports.
 REPORTED_PACKAGES = ("numpy", "numba", "scipy", "osqp", "pymoo")

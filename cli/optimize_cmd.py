@@ -263,3 +263,28 @@ def validate_command(
     bounds = load_bounds(path)
     check_writable(directory / "validate", "the validate folder", directory=True)
     _validate(directory, bounds, _make_evaluator(bounds, aero, guam_data), jobs, scheduler)
+
+
+def rescore_command(
+    directory: Annotated[Path, typer.Argument(help="A search directory.")],
+    bounds_file: Annotated[Path, typer.Option("--bounds", help="Bounds of the same variables and flights, scored "
+                                                               "otherwise (e.g. another aggregate).")],
+    out: Annotated[Path, typer.Option("--out", help="Where the re-scored front goes (a CSV file).")],
+) -> None:
+    """Re-score a search's history with other objectives or constraints, from its recorded per-flight metrics
+    (nothing flies); write the new front (pareto.csv's columns) and print its chosen controllers."""
+    from guamtune.tuning import load_bounds
+    from guamtune.tuning.results import choose, pareto_front, rescore, write_pareto
+    from guamtune.tuning.rundir import RunSpec
+
+    check_writable(out, "--out", directory=False)
+    bounds = load_bounds(bounds_file)
+    spec = RunSpec.from_bounds(bounds)
+    front = pareto_front(rescore(directory, bounds), spec)
+    chosen = choose(front, spec)
+    write_pareto(front, spec, chosen, out)
+    con = console()
+    for label, i in chosen.items():
+        con.print(f"{label}: {front.iloc[i]['eval_id']} " + ", ".join(
+            f"{o.name} {front.iloc[i][f'obj.{o.name}']:.4g}" for o in spec.objectives))
+    con.print(f"front of {len(front)}: {out}")

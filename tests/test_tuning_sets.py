@@ -193,7 +193,18 @@ def test_rescore_with_another_aggregate_flies_nothing(tmp_path):
         assert row["obj.tracking"] == pytest.approx(by_hand)
     original = history_frame(tmp_path / "run", RunSpec.from_bounds(b))
     assert (df["obj.tracking"][df["status"] == "ok"] < original["obj.tracking"][df["status"] == "ok"]).all()
-    assert len(pareto_front(df, RunSpec.from_bounds(mean))) > 0
+    front = pareto_front(df, RunSpec.from_bounds(mean))
+    assert len(front) > 0
+    env = {**os.environ, "PYTHONPATH": str(FAKES.parent)}
+    done = subprocess.run([sys.executable, str(FAKES), "guamtune", "rescore", str(tmp_path / "run"), "--bounds",
+                           str(mean.path), "--out", str(tmp_path / "front.csv")], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert list(pd.read_csv(tmp_path / "front.csv")["eval_id"]) == list(front["eval_id"])
+    assert "knee: " in done.stdout
+    other = load_bounds(write_bounds(tmp_path, SET.replace("kx: {lower: 0.02", "kx: {lower: 0.03"), "other.yaml"))
+    with pytest.raises(GuamtuneInputError, match="variables are not those of the search"):
+        rescore(tmp_path / "run", other)
 
 
 def test_kill_9_then_resume_flies_no_flight_twice(tmp_path):

@@ -21,10 +21,11 @@ from pymoo.indicators.hv import HV
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from guamtune.control.registry import CONTROLLER_KINDS
+from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.history import read_history_rows
 from guamtune.tuning.problem import score
-from guamtune.tuning.rundir import HISTORY_FILE, RunSpec
+from guamtune.tuning.rundir import HISTORY_FILE, RunSpec, read_run_file
 
 KNEE = "knee"
 
@@ -53,12 +54,26 @@ def history_frame(out_dir: Path, spec: RunSpec) -> pd.DataFrame:
     return df.drop_duplicates(["search", "generation", "index"]).reset_index(drop=True)
 
 
+def check_same_sets(out_dir: Path, bounds: TuningBounds) -> None:
+    """``bounds`` must have the run's set flights (the same seed and ranges): the train split is what it was scored on."""
+    stored = read_run_file(out_dir)["fingerprint"]["scenarios"]
+    ours = bounds.fingerprint()["scenarios"]
+    changed = sorted(n for n in set(stored) | set(ours) if "/" in n and stored.get(n) != ours.get(n))
+    if changed:
+        raise GuamtuneInputError(f"{out_dir}: the bounds' set flights differ from the search's ({', '.join(changed[:3])}"
+                                 f"{', ...' if len(changed) > 3 else ''}): validate with the bounds it ran with.")
+
+
 def rescore(out_dir: Path, bounds: TuningBounds) -> pd.DataFrame:
     """A search's history scored by other objectives and constraints, from the per-flight metrics it recorded:
     nothing flies (e.g. the same set with ``aggregate: cvar(0.9)`` instead of ``max``).  ``bounds`` must have
     the run's variables; a candidate lacking a metric the new scores need is an error row.  Failures and
     racing are the run's: a candidate the run failed stays failed.  Columns as ``history_frame``'s."""
+    check_same_sets(out_dir, bounds)
     spec = RunSpec.from_bounds(bounds)
+    if RunSpec.load(out_dir).variables != spec.variables:
+        raise GuamtuneInputError(f"{bounds.path}: its variables are not those of the search in {out_dir}: re-score "
+                                 "with bounds of the same variables.")
     rows = []
     for row in read_history_rows(out_dir / HISTORY_FILE):
         s = score(bounds, row["status"], row["error"], json.loads(row["metrics"]))

@@ -26,8 +26,8 @@ from guamtune.tuning.engine import _now
 from guamtune.tuning.flights import FlightLog, FlightRecord
 from guamtune.tuning.history import param_hash
 from guamtune.tuning.problem import _number
-from guamtune.tuning.results import choose, controller_parameters, history_frame, pareto_front
-from guamtune.tuning.rundir import RunSpec, read_run_file
+from guamtune.tuning.results import check_same_sets, choose, controller_parameters, history_frame, pareto_front
+from guamtune.tuning.rundir import RunSpec
 from guamtune.tuning.sets import aggregate
 
 VALIDATE_DIR = "validate"
@@ -42,16 +42,6 @@ class Validation:
     csv: Path
     markdown: Path
     flights_flown: int
-
-
-def check_same_sets(out_dir: Path, bounds: TuningBounds) -> None:
-    """``bounds`` must have the run's set flights (the same seed and ranges): the train split is what it was scored on."""
-    stored = read_run_file(out_dir)["fingerprint"]["scenarios"]
-    ours = bounds.fingerprint()["scenarios"]
-    changed = sorted(n for n in set(stored) | set(ours) if "/" in n and stored.get(n) != ours.get(n))
-    if changed:
-        raise GuamtuneInputError(f"{out_dir}: the bounds' set flights differ from the search's ({', '.join(changed[:3])}"
-                                 f"{', ...' if len(changed) > 3 else ''}): validate with the bounds it ran with.")
 
 
 def _rows(label: str, eval_id: str, set_name: str, split: str, metrics: Mapping[str, Mapping[str, Any]],
