@@ -522,7 +522,8 @@ def _constraints(root: Section, known: set[str], replaced: str,
                 item.fail("set", f"set '{set_name}' has another failure limit")
             if item.has("all_complete"):
                 if not item.boolean("all_complete") or item.has("max_failures"):
-                    item.fail("all_complete", "must be true, and without max_failures (all_complete is max_failures: 0)")
+                    item.fail("all_complete", "must be true, and without max_failures "
+                                              "(all_complete is max_failures: 0)")
                 limits[set_name] = 0
             else:
                 limits[set_name] = item.integer("max_failures", lo=0, hi=100000)

@@ -385,6 +385,8 @@ class _Run:
             "population": b.population,
             "generations": b.generations,
             "scenarios": list(b.scenario_names),
+            "sets": {st.name: {"train": len(st.train), "validate": len(st.validate), "max_failures": st.max_failures}
+                     for st in b.sets},
             "objectives": [vars(x) for x in b.objectives],
             "constraints": list(b.constraint_labels),
             "hypervolume_reference": b.hypervolume_reference,

@@ -55,13 +55,14 @@ def history_frame(out_dir: Path, spec: RunSpec) -> pd.DataFrame:
 
 
 def check_same_sets(out_dir: Path, bounds: TuningBounds) -> None:
-    """``bounds`` must have the run's set flights (the same seed and ranges): the train split is what it was scored on."""
+    """``bounds`` must have the run's set flights (the same seed and ranges): the train split it was scored on."""
     stored = read_run_file(out_dir)["fingerprint"]["scenarios"]
     ours = bounds.fingerprint()["scenarios"]
     changed = sorted(n for n in set(stored) | set(ours) if "/" in n and stored.get(n) != ours.get(n))
     if changed:
-        raise GuamtuneInputError(f"{out_dir}: the bounds' set flights differ from the search's ({', '.join(changed[:3])}"
-                                 f"{', ...' if len(changed) > 3 else ''}): validate with the bounds it ran with.")
+        raise GuamtuneInputError(f"{out_dir}: the bounds' set flights differ from the search's "
+                                 f"({', '.join(changed[:3])}{', ...' if len(changed) > 3 else ''}): use the bounds "
+                                 "it ran with.")
 
 
 def rescore(out_dir: Path, bounds: TuningBounds) -> pd.DataFrame:

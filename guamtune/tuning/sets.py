@@ -256,7 +256,8 @@ def load_set(sec: Section) -> ScenarioSet:
 
 
 def check_aggregate(sec: Section, key: str = "aggregate") -> str:
-    """An aggregate's text, checked (``max``, ``min``, ``mean``, ``quantile(q)``, ``cvar(alpha)``, 0 <= q, alpha < 1)."""
+    """An aggregate's text, checked: ``max``, ``min``, ``mean``, ``quantile(q)`` (0 <= q <= 1), ``cvar(alpha)``
+    (0 <= alpha < 1)."""
     text = sec.text(key, "max").replace(" ", "")
     m = _AGGREGATE.match(text)
     if not m:

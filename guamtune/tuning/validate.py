@@ -1,4 +1,4 @@
-"""Validation of a finished search: its chosen controllers fly the validate split of every set, never seen in the search.
+"""Validation of a finished search: its chosen controllers fly every set's validate split, never seen in the search.
 
 ``validate_run`` takes the front's chosen controllers (the knee, the best of each objective; one flight per
 controller and flight even when a point is chosen twice), flies them on each set's validate flights (one task per
