@@ -134,19 +134,24 @@ def test_score_aggregates_hand_made_per_flight_metrics(tmp_path):
     assert score(cvar, "ok", "", metrics).objectives[0] == pytest.approx((40.0 + 30.0 + 25.0) / 3 / 50.0)
 
 
-def _run(bounds, out: Path, **kw):
+def _run(bounds, out: Path, jobs: int = 1, **kw):
     evaluator = AnalyticEvaluator.for_bounds(bounds, fail_flights=FAILS, **kw)
-    return optimize(bounds, evaluator, RunOptions(out))
+    return optimize(bounds, evaluator, RunOptions(out, jobs=jobs))
 
 
-def test_racing_skips_flights_and_changes_no_score(tmp_path):
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_racing_skips_flights_and_changes_no_score(tmp_path, jobs):
     b = _bounds(tmp_path)
-    raced = _run(b, tmp_path / "raced")
+    # flights of 20 ms on two processes: joblib starts a flight when one finishes, before this process has seen
+    # the result, so racing decides a flight or two late (flights of seconds make that nothing)
+    raced = _run(b, tmp_path / "raced", jobs=jobs, sleep_s=0.02 if jobs > 1 else 0.0)
     full = _run(dataclasses.replace(b, racing=False), tmp_path / "full")
     spec = RunSpec.from_bounds(b)
     cols = ["eval_id", "param_hash", "status", "feasible", "obj.tracking", "obj.effort", "con.attitude",
             "con.no_divergence"]
     hr, hf = history_frame(tmp_path / "raced", spec), history_frame(tmp_path / "full", spec)
+    if jobs > 1:
+        assert hr["worker"].str.contains(";").any()  # a candidate's flights flew on both worker processes
     pd.testing.assert_frame_equal(hr[cols], hf[cols])
     pd.testing.assert_frame_equal(raced.front[cols], full.front[cols])
     assert raced.chosen == full.chosen

@@ -22,7 +22,8 @@ finish, tagged with their task's index, so that the caller records each at once 
 not by completion.  A task is one flight of one candidate (the search's ``guamtune.tuning.flights``), so a
 candidate's flights spread over every worker.  ``run(tasks, skip)`` asks ``skip(index)`` just before it would
 start a task (tasks start in order, as workers come free): a task skipped is yielded as ``(index, None)``, never
-run (racing: a candidate already failed flies no more).
+run (racing: a candidate already failed flies no more).  joblib starts the next task as a worker finishes
+one, before the caller has the result: a decision may be a task or two late (nothing, for flights of seconds).
 """
 
 from __future__ import annotations
