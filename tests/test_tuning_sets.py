@@ -37,6 +37,7 @@ sets:
     faults: {{probability: 0.8, effectors: [N1, N7, left_elevator], kinds: [scale, stuck], factor: [0.3, 0.9],
               start_time_s: [2, 20]}}
     wind: {{probability: 0.5, speed_ft_s: [0, 15]}}
+    initial_altitude_ft: [150, 400]
     train: {{count: 6}}
     validate: {{count: 4, files: [{HOVER}]}}
 variables:
@@ -88,6 +89,13 @@ def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
     assert sc.name == flight.name and sc.vehicle.aero == flight.variation.aero
     assert (sc.faults[-1].effector, sc.faults[-1].kind, sc.faults[-1].start_time_s) == (effector, kind, start)
     assert sc.wind.steady_ned_ft_s == flight.variation.wind_ned_ft_s
+    # moved to its initial altitude: the whole reference with it
+    base = flight_scenario(dataclasses.replace(flight, variation=dataclasses.replace(flight.variation,
+                                                                                       altitude_ft=None)))
+    up = flight.variation.altitude_ft - base.initial.altitude_ft
+    assert 150 <= flight.variation.altitude_ft <= 400 and sc.initial.altitude_ft == flight.variation.altitude_ft
+    t = np.linspace(0.0, sc.duration_s, 7)
+    assert np.allclose(sc.trajectory.position_ned_ft(t) - base.trajectory.position_ned_ft(t), [0.0, 0.0, -up])
 
 
 @pytest.mark.parametrize("change, message", [
@@ -96,6 +104,7 @@ def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
     ("kinds: [scale, stuck]", "kinds: [limits]"),
     ("aggregate: mean", "aggregate: cvar(1.5)"),
     ("count: 4, ", "count: 4, extra: 1, "),
+    ("initial_altitude_ft: [150, 400]", "initial_altitude_ft: [5, 10]"),
 ])
 def test_bad_sets_name_the_file_and_key(tmp_path, change, message):
     text = SET.replace(change, message.replace("HOVER", str(HOVER)))
@@ -103,7 +112,8 @@ def test_bad_sets_name_the_file_and_key(tmp_path, change, message):
                 "train: {count: 6, files: [HOVER]}": r"sets\[0\]\.validate.*in both splits",
                 "kinds: [limits]": r"sets\[0\]\.faults\.kinds\[0\]",
                 "aggregate: cvar(1.5)": r"objectives\[1\]\.aggregate",
-                "count: 4, extra: 1, ": r"sets\[0\]\.validate\.extra"}[message]
+                "count: 4, extra: 1, ": r"sets\[0\]\.validate\.extra",
+                "initial_altitude_ft: [5, 10]": r"sets\[0\]\.initial_altitude_ft.*below its abort"}[message]
     with pytest.raises(GuamtuneInputError, match=r"bad\.yaml.*" + expected):
         _bounds(tmp_path, text, "bad.yaml")
 
@@ -258,6 +268,7 @@ sets:
     faults: {probability: 1.0, effectors: [N1, left_elevator], kinds: [scale], factor: [0.5, 0.9],
              start_time_s: [1, 3]}
     wind: {probability: 1.0, speed_ft_s: [0, 10]}
+    initial_altitude_ft: [150, 400]
     train: {count: 3}
     validate: {count: 2}
 variables:

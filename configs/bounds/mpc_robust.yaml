@@ -31,6 +31,7 @@ sets:
       probability: 0.67
       speed_ft_s: [0.0, 20.0]
       direction_deg: [0.0, 360.0]
+    initial_altitude_ft: [150.0, 500.0]    # the whole flight moved to start there (the bases start at 200 ft)
     train:
       files: [../scenarios/all_regime.yaml, ../scenarios/all_regime_n7_50.yaml]   # the shipped tuning's two flights
       count: 14

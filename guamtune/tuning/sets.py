@@ -11,6 +11,7 @@ scenarios::
                     start_time_s: [lo, hi]}          # one fault on an effector drawn from the list
       wind:        {probability, speed_ft_s: [lo, hi], direction_deg: [lo, hi]}   # steady, horizontal, "from"
       turbulence:  {probability, intensities: [light|moderate|severe], seeds: [lo, hi]}
+      initial_altitude_ft: [lo, hi]     # the whole flight moved up or down to start there (absent: the base's)
       train:    {count: 16, files: [..]}
       validate: {count: 16, files: [..]}
 
@@ -45,7 +46,8 @@ VEHICLES = ("polynomial", "buildup")
 #: Fault kinds a set draws (those without values to choose besides a factor).
 SET_FAULT_KINDS = ("scale", "prescale", "stuck")
 MAX_DRAWS = 1000
-SET_KEYS = ("name", "seed", "base", "vehicle", "faults", "wind", "turbulence", "train", "validate")
+SET_KEYS = ("name", "seed", "base", "vehicle", "faults", "wind", "turbulence", "initial_altitude_ft", "train",
+            "validate")
 _AGGREGATE = re.compile(r"^(max|min|mean)$|^(quantile|cvar)\(\s*([0-9.eE+-]+)\s*\)$")
 
 
@@ -57,6 +59,7 @@ class Variation:
     fault: tuple[str, str, float, float] | None = None  # effector, kind, factor, start_time_s
     wind_ned_ft_s: tuple[float, float, float] | None = None
     turbulence: tuple[str, int] | None = None  # intensity, seed
+    altitude_ft: float | None = None  # initial altitude: the reference shifted vertically with it
 
 
 @dataclass(frozen=True)
@@ -95,12 +98,26 @@ def materialise(base, variation: Variation):
         fault = Fault(effector=effector, kind=kind, start_time_s=min(start, sc.duration_s),
                       **({} if kind == "stuck" else {"factor": factor}))
         sc = replace(sc, faults=tuple(f for f in sc.faults if (f.effector, f.kind) != (effector, kind)) + (fault,))
+    if variation.altitude_ft is not None:
+        sc = _at_altitude(sc, variation.altitude_ft)
     wind = sc.wind
     if variation.wind_ned_ft_s is not None:
         wind = replace(wind, steady_ned_ft_s=variation.wind_ned_ft_s)
     if variation.turbulence is not None:
         wind = replace(wind, turbulence=Turbulence(intensity=variation.turbulence[0], seed=variation.turbulence[1]))
     return replace(sc, wind=wind) if wind is not sc.wind else sc
+
+
+def _at_altitude(sc, altitude_ft: float):
+    """``sc`` moved vertically to start at ``altitude_ft``: its initial condition and its whole reference."""
+    from scipy.interpolate import PPoly
+
+    down_ft = sc.initial.altitude_ft - altitude_ft  # NED: up is negative down
+    table = sc.trajectory.table
+    c = table.c.copy()
+    c[-1, :, 2] += down_ft  # the constant term of the down position
+    trajectory = replace(sc.trajectory, table=PPoly(c, table.x, extrapolate=table.extrapolate))
+    return replace(sc, initial=replace(sc.initial, altitude_ft=altitude_ft), trajectory=trajectory)
 
 
 def flight_scenario(flight: Flight, cache: dict[Path, object] | None = None):
@@ -169,6 +186,7 @@ class _Sampler:
         self.bases = _files(sec, "base")
         self.vehicles = _choices(sec, "vehicle", VEHICLES, None)
         self.fault = self.wind = self.turbulence = None
+        self.altitude = _range(sec, "initial_altitude_ft", 0.0, 30000.0, None)
         if sec.has("faults"):
             f = sec.section("faults")
             self.fault = (f.number("probability", 1.0, lo=0.0, hi=1.0),
@@ -207,7 +225,8 @@ class _Sampler:
         if self.turbulence is not None and self.rng.random() < self.turbulence[0]:
             lo, hi = self.turbulence[2]
             turbulence = (self._pick(self.turbulence[1]), int(self.rng.integers(lo, hi + 1)))
-        return path, sha, Variation(aero, fault, wind, turbulence)
+        altitude = self._uniform(self.altitude) if self.altitude is not None else None
+        return path, sha, Variation(aero, fault, wind, turbulence, altitude)
 
 
 def load_set(sec: Section) -> ScenarioSet:
@@ -246,10 +265,27 @@ def load_set(sec: Section) -> ScenarioSet:
             seen[fp] = split
             flights.append(Flight(f"{name}/{split}/{len(flights):03d}", path, fp, variation))
         splits[split] = tuple(flights)
+    if sampler is not None and sampler.altitude is not None:
+        _check_altitudes(sec, splits)
     train_fp, validate_fp = ({f.sha256 for f in splits[s]} for s in SPLITS)
     assert not train_fp & validate_fp, "the splits of a set share a flight"
     sec.done(SET_KEYS)
     return ScenarioSet(name, splits["train"], splits["validate"])
+
+
+def _check_altitudes(sec: Section, splits: dict[str, tuple[Flight, ...]]) -> None:
+    """Every flight moved to its initial altitude keeps its reference above its abort altitude."""
+    bases: dict[Path, object] = {}
+    for flights in splits.values():
+        for f in flights:
+            if f.variation.altitude_ft is None:
+                continue
+            sc = flight_scenario(f, bases)
+            t = np.linspace(0.0, sc.trajectory.duration_s, 200)
+            lowest = float(np.min(-sc.trajectory.position_ned_ft(t)[:, 2]))
+            if lowest <= sc.abort.min_altitude_ft:
+                sec.fail("initial_altitude_ft", f"takes {f.name} ({f.path.name} from {f.variation.altitude_ft:g} ft) "
+                         f"down to {lowest:.0f} ft, below its abort.min_altitude_ft ({sc.abort.min_altitude_ft:g})")
 
 
 # ------------------------------------------------------------------------------------------------ aggregates
