@@ -6,8 +6,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     controller:  the kind of controller tuned: mpc (default) or rslqr
     scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
     sets:        [{name, seed, base, vehicle, faults, wind, turbulence, initial_altitude_ft, train, validate}]:
-                 scenario sets, each
-                 with a train split (flown by the search) and a validate split (``guamtune validate``); see
+                 scenario sets, each with a train split (flown by the search) and a validate split
+                 (``guamtune validate``); see
                  ``guamtune.tuning.sets``.  ``scenarios`` may be left out when there are sets.
     variables:   {param: {lower, upper, scale: linear|log (default linear), integer: bool (default false)}}
     fixed:       {param: value}   (each checked as a controller file's value of that parameter)
