@@ -87,7 +87,7 @@ class ScenarioSet:
 
 def materialise(base, variation: Variation):
     """The in-memory scenario of a variation of ``base`` (a loaded ``Scenario``)."""
-    from guamtune.scenario.scenario import Turbulence, Wind
+    from guamtune.scenario.scenario import Turbulence
     from guamtune.simulation.effectors import Fault
 
     sc = base
@@ -243,7 +243,7 @@ def load_set(sec: Section) -> ScenarioSet:
         count = s.integer("count", 0, lo=0, hi=100000)
         s.done(("files", "count"))
         if count and sampler is None:
-            s.fail("count", f"draws variations of the set's base scenarios, but the set has no 'base'")
+            s.fail("count", "draws variations of the set's base scenarios, but the set has no 'base'")
         if not files and not count:
             s.fail("count", "the split has no flight: give files, or a count of variations")
         flights = []

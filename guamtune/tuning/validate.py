@@ -20,7 +20,7 @@ from typing import Any, Mapping
 import pandas as pd
 
 from guamtune.errors import GuamtuneInputError
-from guamtune.tuning.backends import Evaluator, Outcome, make_backend
+from guamtune.tuning.backends import Evaluator, make_backend
 from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.engine import _now
 from guamtune.tuning.flights import FlightLog, FlightRecord
@@ -101,7 +101,7 @@ def validate_run(out_dir: Path, bounds: TuningBounds, evaluator: Evaluator, jobs
     try:
         for i, outcome in backend.run(tasks):
             h, name = owners[i]
-            log.append(FlightRecord.of(h, name, outcome or Outcome("error", "not flown"), _now()))
+            log.append(FlightRecord.of(h, name, outcome, _now()))  # never skipped: no skip given
     finally:
         backend.close()
         log.close()
