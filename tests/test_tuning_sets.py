@@ -1,0 +1,381 @@
+"""Scenario sets: deterministic sampling, disjoint splits, aggregates, racing, re-scoring, flight-level resume."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from guamtune.errors import GuamtuneInputError
+from guamtune.tuning import RunOptions, RunSpec, history_frame, load_bounds, optimize, score
+from guamtune.tuning.flights import FLIGHTS_FILE, FlightRecord, hardest_first, read_flights
+from guamtune.tuning.results import pareto_front, rescore
+from guamtune.tuning.sets import aggregate, flight_scenario
+from tuning_fakes import HOVER, AnalyticEvaluator, write_bounds
+
+REPO = Path(__file__).resolve().parents[1]
+ALL_REGIME = REPO / "configs" / "scenarios" / "all_regime.yaml"
+FAKES = Path(__file__).with_name("tuning_fakes.py")
+
+SET = f"""
+name: robust_small
+sets:
+  - name: rob
+    seed: 5
+    base: [{HOVER}, {ALL_REGIME}]
+    vehicle: [polynomial, buildup]
+    faults: {{probability: 0.8, effectors: [N1, N7, left_elevator], kinds: [scale, stuck], factor: [0.3, 0.9],
+              start_time_s: [2, 20]}}
+    wind: {{probability: 0.5, speed_ft_s: [0, 15]}}
+    initial_altitude_ft: [150, 400]
+    train: {{count: 6}}
+    validate: {{count: 4, files: [{HOVER}]}}
+variables:
+  w_u: {{lower: 1.0, upper: 100.0, scale: log}}
+  kx: {{lower: 0.02, upper: 0.5}}
+  hp: {{lower: 20, upper: 80, integer: true}}
+fixed: {{hc: 10, solver: daqp}}
+objectives:
+  - {{name: tracking, metric: max_path_deviation_ft, set: rob, aggregate: max, reference: 50.0}}
+  - {{name: effort, metric: control_effort_rms, set: rob, aggregate: mean, reference: 1.0}}
+constraints:
+  - {{name: attitude, metric: attitude_violation_time_s, set: rob, aggregate: max, max: 0.0}}
+  - {{name: completes, set: rob, max_failures: 1}}
+population: 8
+generations: 4
+seed: 7
+"""
+#: Flights that diverge above a value of kx: two of them exceed the set's max_failures (1).
+FAILS = (("rob/train/001", "kx", 0.3), ("rob/train/004", "kx", 0.25), ("rob/train/002", "w_u", 60.0))
+
+
+def _bounds(tmp_path: Path, text: str = SET, name: str = "set.yaml"):
+    return load_bounds(write_bounds(tmp_path, text, name))
+
+
+def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
+    a, b = _bounds(tmp_path).sets[0], _bounds(tmp_path, name="again.yaml").sets[0]
+    assert a == dataclasses.replace(b)  # same seed, same flights
+    assert [f.name for f in a.train] == [f"rob/train/{i:03d}" for i in range(6)]
+    assert [f.name for f in a.validate] == [f"rob/validate/{i:03d}" for i in range(5)]
+    assert a.validate[0].variation == type(a.validate[0].variation)()  # the file, flown as it is
+    assert not {f.sha256 for f in a.train} & {f.sha256 for f in a.validate}
+    assert len({f.sha256 for f in a.train + a.validate}) == 11
+    other = _bounds(tmp_path, SET.replace("seed: 5", "seed: 6"), "seed6.yaml").sets[0]
+    assert [f.sha256 for f in other.train] != [f.sha256 for f in a.train]
+    more = _bounds(tmp_path, SET.replace("count: 4,", "count: 9,"), "more.yaml").sets[0]
+    assert more.train == a.train  # train is drawn first: the validate count leaves it alone
+    variations = [f.variation for f in a.train + a.validate[1:]]
+    assert {v.aero for v in variations} == {"polynomial", "buildup"}
+    faults = [v.fault for v in variations if v.fault]
+    assert faults and all(e in ("N1", "N7", "left_elevator") and k in ("scale", "stuck") and 0.3 <= x <= 0.9
+                          and 2 <= t <= 20 for e, k, x, t in faults)
+    winds = [v.wind_ned_ft_s for v in variations if v.wind_ned_ft_s]
+    assert winds and all(math.hypot(n, e) <= 15.0 + 1e-6 and d == 0.0 for n, e, d in winds)
+    # materialised: the base scenario with the variation, named by the flight
+    flight = next(f for f in a.train if f.variation.fault and f.variation.wind_ned_ft_s)
+    sc = flight_scenario(flight)
+    effector, kind, factor, start = flight.variation.fault
+    assert sc.name == flight.name and sc.vehicle.aero == flight.variation.aero
+    assert (sc.faults[-1].effector, sc.faults[-1].kind, sc.faults[-1].start_time_s) == (effector, kind, start)
+    assert sc.wind.steady_ned_ft_s == flight.variation.wind_ned_ft_s
+    # moved to its initial altitude: the whole reference with it
+    base = flight_scenario(dataclasses.replace(flight, variation=dataclasses.replace(flight.variation,
+                                                                                       altitude_ft=None)))
+    up = flight.variation.altitude_ft - base.initial.altitude_ft
+    assert 150 <= flight.variation.altitude_ft <= 400 and sc.initial.altitude_ft == flight.variation.altitude_ft
+    t = np.linspace(0.0, sc.duration_s, 7)
+    assert np.allclose(sc.trajectory.position_ned_ft(t) - base.trajectory.position_ned_ft(t), [0.0, 0.0, -up])
+
+
+@pytest.mark.parametrize("change, message", [
+    ("effectors: [N1, N7, left_elevator]", "effectors: [N1, N17]"),
+    ("train: {count: 6}", "train: {count: 6, files: [HOVER]}"),
+    ("kinds: [scale, stuck]", "kinds: [limits]"),
+    ("aggregate: mean", "aggregate: cvar(1.5)"),
+    ("count: 4, ", "count: 4, extra: 1, "),
+    ("initial_altitude_ft: [150, 400]", "initial_altitude_ft: [5, 10]"),
+])
+def test_bad_sets_name_the_file_and_key(tmp_path, change, message):
+    text = SET.replace(change, message.replace("HOVER", str(HOVER)))
+    expected = {"effectors: [N1, N17]": r"sets\[0\]\.faults\.effectors\[1\]",
+                "train: {count: 6, files: [HOVER]}": r"sets\[0\]\.validate.*in both splits",
+                "kinds: [limits]": r"sets\[0\]\.faults\.kinds\[0\]",
+                "aggregate: cvar(1.5)": r"objectives\[1\]\.aggregate",
+                "count: 4, extra: 1, ": r"sets\[0\]\.validate\.extra",
+                "initial_altitude_ft: [5, 10]": r"sets\[0\]\.initial_altitude_ft.*below its abort"}[message]
+    with pytest.raises(GuamtuneInputError, match=r"bad\.yaml.*" + expected):
+        _bounds(tmp_path, text, "bad.yaml")
+
+
+def test_aggregates_by_hand():
+    x = [1.0, 2.0, 3.0, 4.0, 10.0]
+    assert aggregate("max", x) == 10.0 and aggregate("min", x) == 1.0 and aggregate("mean", x) == 4.0
+    assert aggregate("quantile(0.5)", x) == 3.0
+    assert aggregate("quantile(0.9)", x) == pytest.approx(4.0 + 0.6 * 6.0)  # linear between the 4th and 5th
+    assert aggregate("cvar(0.8)", x) == 10.0  # the worst 20 %: one flight of five
+    assert aggregate("cvar(0.6)", x) == 7.0  # the worst two
+    assert aggregate("cvar(0)", x) == 4.0  # all of them: the mean
+
+
+def test_score_aggregates_hand_made_per_flight_metrics(tmp_path):
+    b = _bounds(tmp_path)
+    tracking = [12.0, 30.0, 18.0, 25.0, 40.0, 16.0]
+    metrics = {f"rob/train/{i:03d}": {"max_path_deviation_ft": t, "control_effort_rms": 0.1 * (i + 1),
+                                      "attitude_violation_time_s": 0.0}
+               for i, t in enumerate(tracking)}
+    s = score(b, "ok", "", metrics)
+    assert s.objectives == pytest.approx((40.0 / 50.0, 0.35))
+    assert s.constraints == (0.0, 0.0)
+    metrics["rob/train/002"]["attitude_violation_time_s"] = 0.7
+    assert not score(b, "ok", "", metrics).feasible
+    cvar = load_bounds(write_bounds(tmp_path, SET.replace("aggregate: max, reference", "aggregate: cvar(0.5), "
+                                                          "reference"), "cvar.yaml"))
+    assert score(cvar, "ok", "", metrics).objectives[0] == pytest.approx((40.0 + 30.0 + 25.0) / 3 / 50.0)
+
+
+def _run(bounds, out: Path, jobs: int = 1, **kw):
+    evaluator = AnalyticEvaluator.for_bounds(bounds, fail_flights=FAILS, **kw)
+    return optimize(bounds, evaluator, RunOptions(out, jobs=jobs))
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_racing_skips_flights_and_changes_no_score(tmp_path, jobs):
+    b = _bounds(tmp_path)
+    # flights of 20 ms on two processes: joblib starts a flight when one finishes, before this process has seen
+    # the result, so racing decides a flight or two late (flights of seconds make that nothing)
+    raced = _run(b, tmp_path / "raced", jobs=jobs, sleep_s=0.02 if jobs > 1 else 0.0)
+    full = _run(dataclasses.replace(b, racing=False), tmp_path / "full")
+    spec = RunSpec.from_bounds(b)
+    cols = ["eval_id", "param_hash", "status", "feasible", "obj.tracking", "obj.effort", "con.attitude",
+            "con.no_divergence"]
+    hr, hf = history_frame(tmp_path / "raced", spec), history_frame(tmp_path / "full", spec)
+    if jobs > 1:
+        assert hr["worker"].str.contains(";").any()  # a candidate's flights flew on both worker processes
+    pd.testing.assert_frame_equal(hr[cols], hf[cols])
+    pd.testing.assert_frame_equal(raced.front[cols], full.front[cols])
+    assert raced.chosen == full.chosen
+    fr, ff = read_flights(tmp_path / "raced" / FLIGHTS_FILE), read_flights(tmp_path / "full" / FLIGHTS_FILE)
+    flown_r = [r for r in fr if r.status != "skipped"]
+    skipped = [r for r in fr if r.status == "skipped"]
+    assert not any(r.status == "skipped" for r in ff)
+    assert skipped and len(flown_r) + len(skipped) == len(ff)
+    assert all(r.error == "racing: set rob: 2 failed (limit 1)" for r in skipped)
+    # a candidate that failed by racing: its history says so, and names the flights that failed
+    failed = hr[hr["status"] == "diverged"]
+    assert failed["error"].str.contains("set rob: 2 train flights failed \\(max_failures 1\\)").all()
+    assert failed["error"].str.contains("racing skipped").any()
+    # one failure within the limit does not fail the candidate: kx in (0.25, 0.3] flies on
+    kx = hr["param.kx"]
+    assert (hr.loc[(kx > 0.25) & (kx <= 0.3) & (hr["param.w_u"] <= 60), "status"] == "ok").all()
+    print(f"racing: {len(flown_r)} flights flown, {len(skipped)} skipped, of {len(ff)} without racing")
+
+
+def test_flights_run_hardest_first(tmp_path):
+    b = _bounds(tmp_path)
+    log = [FlightRecord("h1", "rob/train/003", "ok", "", {"max_path_deviation_ft": 30.0}),
+           FlightRecord("h1", "rob/train/005", "diverged", "", {"max_path_deviation_ft": 300.0}),
+           FlightRecord("h2", "rob/train/005", "ok", "", {"max_path_deviation_ft": 10.0}),
+           FlightRecord("h1", "rob/train/001", "ok", "", {"max_path_deviation_ft": 50.0}),
+           FlightRecord("h2", "rob/train/002", "skipped", "racing", {})]
+    assert hardest_first(b, log) == ["rob/train/005", "rob/train/001", "rob/train/003", "rob/train/000",
+                                     "rob/train/002", "rob/train/004"]
+
+
+def test_rescore_with_another_aggregate_flies_nothing(tmp_path):
+    b = _bounds(tmp_path)
+    _run(b, tmp_path / "run")
+    flights_before = (tmp_path / "run" / FLIGHTS_FILE).read_text()
+    mean = load_bounds(write_bounds(tmp_path, SET.replace("aggregate: max, reference", "aggregate: mean, "
+                                                          "reference"), "mean.yaml"))
+    df = rescore(tmp_path / "run", mean)
+    assert (tmp_path / "run" / FLIGHTS_FILE).read_text() == flights_before
+    ok = df[df["status"] == "ok"]
+    assert len(ok) > 5
+    for _, row in ok.iterrows():
+        m = json.loads(row["metrics"])
+        by_hand = np.mean([m[f"rob/train/{i:03d}"]["max_path_deviation_ft"] for i in range(6)]) / 50.0
+        assert row["obj.tracking"] == pytest.approx(by_hand)
+    original = history_frame(tmp_path / "run", RunSpec.from_bounds(b))
+    assert (df["obj.tracking"][df["status"] == "ok"] < original["obj.tracking"][df["status"] == "ok"]).all()
+    front = pareto_front(df, RunSpec.from_bounds(mean))
+    assert len(front) > 0
+    env = {**os.environ, "PYTHONPATH": str(FAKES.parent)}
+    done = subprocess.run([sys.executable, str(FAKES), "guamtune", "rescore", str(tmp_path / "run"), "--bounds",
+                           str(mean.path), "--out", str(tmp_path / "front.csv")], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert list(pd.read_csv(tmp_path / "front.csv")["eval_id"]) == list(front["eval_id"])
+    assert "knee: " in done.stdout
+    other = load_bounds(write_bounds(tmp_path, SET.replace("kx: {lower: 0.02", "kx: {lower: 0.03"), "other.yaml"))
+    with pytest.raises(GuamtuneInputError, match="variables are not those of the search"):
+        rescore(tmp_path / "run", other)
+
+
+def test_kill_9_then_resume_flies_no_flight_twice(tmp_path):
+    bounds_path = write_bounds(tmp_path, SET, "set.yaml")
+    out, flown = tmp_path / "killed", tmp_path / "flown.log"
+    proc = subprocess.Popen([sys.executable, str(FAKES), str(bounds_path), str(out), "--sleep", "0.05", "--jobs", "2",
+                             "--flown-log", str(flown)], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    log = out / FLIGHTS_FILE
+    deadline = time.monotonic() + 60.0
+    while not log.exists() or log.read_text().count("\n") < 40:  # into generation 0's flights, not finished
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.monotonic() < deadline, "the search did not get going"
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    proc.stderr.close()
+    time.sleep(1.5)  # its workers notice within 0.5 s, and exit
+    before = log.read_text()
+    before = before[: before.rfind("\n") + 1]
+    recorded = {(r.param_hash, r.flight) for r in read_flights(log) if r.status != "skipped"}
+    n_killed = len(flown.read_text().splitlines())
+    b = load_bounds(bounds_path)
+    optimize(b, AnalyticEvaluator.for_bounds(b, flown_log=str(flown)), RunOptions(out, resume=True))
+    straight = optimize(b, AnalyticEvaluator.for_bounds(b), RunOptions(tmp_path / "straight"))
+    assert log.read_text().startswith(before)  # nothing recorded is lost
+    records = read_flights(log)
+    keys = [(r.param_hash, r.flight) for r in records if r.status != "skipped"]
+    assert len(keys) == len(set(keys))  # no flight recorded twice
+    spec = RunSpec.from_bounds(b)
+    cols = ["eval_id", "param_hash", "obj.tracking", "obj.effort", "con.attitude"]
+    pd.testing.assert_frame_equal(history_frame(out, spec)[cols], history_frame(tmp_path / "straight", spec)[cols])
+    resumed = [tuple(line.split("|")) for line in flown.read_text().splitlines()[n_killed:]]
+    assert recorded and not recorded & set(resumed)  # nothing recorded before the kill flew again
+    assert sorted(resumed) == sorted(set(keys) - recorded)  # the rest flew once each
+    assert straight.evaluated == len(history_frame(out, spec))
+
+
+TINY = """
+name: tiny
+sets:
+  - name: tiny
+    seed: 3
+    base: [short.yaml]
+    vehicle: [buildup]
+    faults: {probability: 1.0, effectors: [N1, left_elevator], kinds: [scale], factor: [0.5, 0.9],
+             start_time_s: [1, 3]}
+    wind: {probability: 1.0, speed_ft_s: [0, 10]}
+    initial_altitude_ft: [150, 400]
+    train: {count: 3}
+    validate: {count: 2}
+variables:
+  kx: {lower: 0.05, upper: 0.3}
+  w_u: {lower: 5.0, upper: 20.0, scale: log}
+objectives:
+  - {name: tracking, metric: max_path_deviation_ft, set: tiny, aggregate: max, reference: 10.0}
+  - {name: comfort, metric: rms_jerk_g_s, set: tiny, aggregate: mean, reference: 0.01}
+population: 4
+generations: 1
+seed: 1
+"""
+
+
+def test_real_flights_kill_9_then_resume_at_flight_granularity(tmp_path):
+    """The closed-loop evaluator on three 20 s hover_to_60 variations (buildup model, faults, wind): a search
+    killed mid-run keeps every flight it recorded, and the resumed one flies each missing flight once."""
+    from guamtune.scenario import load_scenario
+    from guamtune.tuning.flight_evaluator import make_evaluator
+
+    text = HOVER.read_text().replace("name: hover_to_60", "name: hover_short")
+    (tmp_path / "short.yaml").write_text(text.replace("# duration_s defaults", "duration_s: 20.0\n#"))
+    bounds_path = write_bounds(tmp_path, TINY, "tiny.yaml")
+    out = tmp_path / "run"
+    log = out / FLIGHTS_FILE
+    guamtune = Path(sys.executable).with_name("guamtune")
+    proc = subprocess.Popen([str(guamtune), "optimize", "--bounds", str(bounds_path), "--out", str(out)],
+                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120.0
+    while not log.exists() or log.read_text().count("\n") < 4:  # 3 of the 12 flights recorded
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.monotonic() < deadline, "the search did not get going"
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    proc.stderr.close()
+    before = log.read_text()
+    before = before[: before.rfind("\n") + 1]
+    n_before = before.count("\n") - 1
+    assert 3 <= n_before < 12 and not (out / "history.csv").read_text().count("\n") > 1 + n_before // 3
+
+    b = load_bounds(bounds_path)
+    evaluator = make_evaluator(b, [load_scenario(s.path) for s in b.scenarios])
+    result = optimize(b, evaluator, RunOptions(out, resume=True))
+    records = read_flights(log)
+    assert log.read_text().startswith(before)
+    keys = [(r.param_hash, r.flight) for r in records]
+    assert len(keys) == len(set(keys)) == 12  # 4 candidates x 3 flights, each flown once over both sessions
+    assert all(r.status == "ok" and r.aero == "buildup" for r in records)
+    assert result.evaluated + result.replayed == 4 and len(result.front) > 0
+    h = history_frame(out, RunSpec.from_bounds(b))
+    assert [sorted(json.loads(m)) for m in h["metrics"]] == [[f"tiny/train/{i:03d}" for i in range(3)]] * 4
+
+
+def test_shipped_robust_bounds_load():
+    from guamtune.simulation.effectors import SURFACE_NAMES
+
+    b = load_bounds(REPO / "configs" / "bounds" / "mpc_robust.yaml")
+    (s,) = b.sets
+    assert len(s.train) >= 16 and len(s.validate) >= 16 and s.max_failures == 0
+    for split in (s.train, s.validate):
+        v = [f.variation for f in split]
+        assert {x.aero for x in v} >= {"polynomial", "buildup"}
+        assert {f.path.name for f in split} >= {"all_regime.yaml", "hover_to_60.yaml"}
+        effectors = {x.fault[0] for x in v if x.fault}
+        assert effectors & set(SURFACE_NAMES) and effectors - set(SURFACE_NAMES)  # surfaces and rotors
+        assert sum(x.wind_ned_ft_s is not None for x in v) >= 4
+    assert not {f.sha256 for f in s.train} & {f.sha256 for f in s.validate}
+    assert b.flight_names == tuple(f.name for f in s.train) and b.racing
+
+
+def test_validate_flies_the_chosen_controllers_on_the_validate_split(tmp_path):
+    from guamtune.plotting.validation import plot_validation
+    from guamtune.tuning.validate import validate_run
+
+    b = _bounds(tmp_path)
+    result = _run(b, tmp_path / "run")
+    evaluator = AnalyticEvaluator.for_bounds(b, fail_flights=(("rob/validate/003", "kx", 0.0),))
+    v = validate_run(tmp_path / "run", b, evaluator)
+    unique = len({result.chosen[k] for k in result.chosen})
+    assert v.flights_flown == 5 * unique
+    t = v.table
+    assert list(t["split"]) == ["train", "validate"] * len(result.chosen)
+    assert (t.loc[t["split"] == "validate", "failed"] == 1).all()  # rob/validate/003 fails for every controller
+    assert (t.loc[t["split"] == "train", ["failed", "violating"]] == 0).all().all()
+    knee = result.front[result.front["eval_id"] == result.chosen["knee"]].iloc[0]
+    train = t[(t["controller"] == "knee") & (t["split"] == "train")].iloc[0]
+    assert train["max max_path_deviation_ft"] == pytest.approx(knee["obj.tracking"] * 50.0)
+    assert train["mean control_effort_rms"] == pytest.approx(knee["obj.effort"])
+    md = v.markdown.read_text()
+    assert "| knee | " in md and "validate" in md and v.csv.is_file()
+    assert plot_validation(t, tmp_path / "v.png").stat().st_size > 1000
+    assert validate_run(tmp_path / "run", b, evaluator).flights_flown == 0  # all in validate/flights.csv already
+    other = _bounds(tmp_path, SET.replace("seed: 5", "seed: 9"), "other.yaml")
+    with pytest.raises(GuamtuneInputError, match="set flights differ from the search's"):
+        validate_run(tmp_path / "run", other, evaluator)
+
+
+def test_validate_command(tmp_path):
+    b = _bounds(tmp_path)
+    _run(b, tmp_path / "run")
+    env = {**os.environ, "PYTHONPATH": str(FAKES.parent)}
+    done = subprocess.run([sys.executable, str(FAKES), "guamtune", "validate", str(tmp_path / "run")],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "train vs validate (" in done.stdout
+    assert all((tmp_path / "run" / "validate" / f"validation.{x}").is_file() for x in ("md", "csv", "png"))
+    bad = subprocess.run([sys.executable, str(FAKES), "guamtune", "validate", str(tmp_path / "nothing")],
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert bad.returncode == 2 and "not a guamtune search directory" in bad.stderr + bad.stdout
