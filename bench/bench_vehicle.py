@@ -18,7 +18,7 @@ POINTS = {
 
 def run() -> dict:
     from guamtune.simulation.plant import Plant
-    from guamtune.simulation.reference import reference_derivative
+    from guamtune.simulation.plant_numpy import numpy_derivative
     from guamtune.vehicle import load_vehicle
     from guamtune.vehicle.numbering import engine_to_paper
 
@@ -56,8 +56,8 @@ def run() -> dict:
                                 euler_rad=(0.01, 0.07, 0.3), effectors13=np.r_[np.full(8, 80.0), 75.0, -0.1, 0, 0, 0])
     cmd = np.r_[np.full(8, 81.0), 76.0, -0.1, 0.01, 0.0, 0.0]
     fast = time_per_call(lambda: plant.derivative(state, cmd), 3000)
-    slow = time_per_call(lambda: reference_derivative(plant, state, cmd), 300)
-    np.testing.assert_allclose(plant.derivative(state, cmd), reference_derivative(plant, state, cmd), rtol=1e-10, atol=1e-12)
+    slow = time_per_call(lambda: numpy_derivative(plant, state, cmd), 300)
+    np.testing.assert_allclose(plant.derivative(state, cmd), numpy_derivative(plant, state, cmd), rtol=1e-10, atol=1e-12)
     out["plant_derivative"] = {"compiled_us": fast["median_s"] * 1e6, "numpy_reference_us": slow["median_s"] * 1e6,
                                "speedup": slow["median_s"] / fast["median_s"],
                                "note": "reference: the plant's equations in numpy, calling the vehicle's forces_moments"}

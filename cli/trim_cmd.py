@@ -56,7 +56,7 @@ def trim_command(
 def _check_trim_request(u_fps: float, w_fps: float, turn_rate_deg_s: float) -> None:
     """The trim envelope in the options' own units, so that a request outside it is reported as it was given."""
     from guamtune.errors import GuamtuneInputError
-    from guamtune.trim.trim import MAX_AIRSPEED_FPS, MAX_TURN_RATE_RPS, MAX_VERTICAL_SPEED_FPS
+    from guamtune.trim.equilibrium import MAX_AIRSPEED_FPS, MAX_TURN_RATE_RPS, MAX_VERTICAL_SPEED_FPS
 
     w_max, turn_max = MAX_VERTICAL_SPEED_FPS, math.degrees(MAX_TURN_RATE_RPS)
     bad = [text for ok, text in (

@@ -86,7 +86,7 @@ def test_lpv_cache_hits_and_key_changes(polynomial_vehicle, small_lpv):
     assert cached2 and path2 == path
     np.testing.assert_array_equal(again.B, model.B)
     other = LPVGrid(u_fps=(50.0, 60.0, 70.0, 80.0), w_fps=(0.0, 11.0))
-    from guamtune.trim.trim import TrimSchedule
+    from guamtune.trim.equilibrium import TrimSchedule
 
     assert lpv_key(polynomial_vehicle, other, TrimSchedule(), "central") != model.key
     assert lpv_key(polynomial_vehicle, grid, TrimSchedule(), "richardson") != model.key
@@ -97,7 +97,7 @@ def test_lpv_key_follows_the_trim_cost_and_the_code_of_the_model():
     from dataclasses import replace
 
     from guamtune.trim.lpv import model_sources
-    from guamtune.trim.trim import TrimSchedule
+    from guamtune.trim.equilibrium import TrimSchedule
     from guamtune.vehicle.buildup import BuildupVehicle
 
     vehicle, grid, schedule = BuildupVehicle(), LPVGrid(), TrimSchedule()
@@ -105,10 +105,10 @@ def test_lpv_key_follows_the_trim_cost_and_the_code_of_the_model():
     key = lpv_key(vehicle, grid, schedule, "central")
     assert lpv_key(vehicle, grid, schedule, "central", sources) == key
     cost = "return float(np.sum(self.weight * d * d) + self.w_spread * np.sum(spread * spread))"
-    assert sources["guamtune.trim.trim"].count(cost) == 1  # the trim cost, a method outside ``trim()``
-    changed = dict(sources, **{"guamtune.trim.trim": sources["guamtune.trim.trim"].replace(cost, cost.replace("d * d", "abs(d)"))})
+    assert sources["guamtune.trim.equilibrium"].count(cost) == 1  # the trim cost, a method outside ``trim()``
+    changed = dict(sources, **{"guamtune.trim.equilibrium": sources["guamtune.trim.equilibrium"].replace(cost, cost.replace("d * d", "abs(d)"))})
     assert lpv_key(vehicle, grid, schedule, "central", changed) != key
-    for name in set(MODEL_MODULES) - {"guamtune.trim.trim"}:
+    for name in set(MODEL_MODULES) - {"guamtune.trim.equilibrium"}:
         assert lpv_key(vehicle, grid, schedule, "central", dict(sources, **{name: sources[name] + "#"})) != key
     assert lpv_key(vehicle, grid, replace(schedule, w_spread=11.0), "central") != key
     # the plant's kernels, the envelope (scale factors, rotor floor and stop) and the units make the model too

@@ -14,7 +14,7 @@ from guamtune.simulation.atmosphere import standard_atmosphere
 from guamtune.simulation.effectors import PHYSICAL_EFFECTOR_NAMES, Fault
 from guamtune.simulation.kinematics import dcm_body_to_ned, euler_from_quaternion
 from guamtune.simulation.plant import ACTUATORS, ROTOR_RATES, Plant, PlantOptions
-from guamtune.simulation.reference import reference_derivative
+from guamtune.simulation.plant_numpy import numpy_derivative
 from guamtune.units import RPM_TO_RAD_S
 from guamtune.vehicle.config import VehicleConfig
 from guamtune.vehicle.numbering import engine_to_paper, gang_surfaces
@@ -313,7 +313,7 @@ def test_numba_derivative_equals_numpy_reference(model):
         memory = plant.new_fault_memory()
         if rng.uniform() < 0.5:
             memory[2] = 77.0  # N3 already captured
-        d_ref = reference_derivative(plant, x, u, t, memory)
+        d_ref = numpy_derivative(plant, x, u, t, memory)
         d = plant.derivative(x, u, t, memory)
         scale = np.maximum(np.abs(d_ref), 1e-9 * np.max(np.abs(d_ref)))
         assert np.max(np.abs(d - d_ref) / scale) < 1e-12

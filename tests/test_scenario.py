@@ -18,7 +18,7 @@ from guamtune.scenario import InitialCondition, load_scenario
 from guamtune.scenario.trajectory import series_trajectory
 from guamtune.simulation.effectors import Fault
 from guamtune.simulation.weather import DiscreteGust, DrydenSpec
-from guamtune.trim.trim import TrimResult, trim
+from guamtune.trim.equilibrium import TrimResult, trim
 from guamtune.units import RPM_TO_RAD_S
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"

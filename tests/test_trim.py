@@ -109,7 +109,7 @@ def test_cruise_matches_guam_trim_table(polynomial_vehicle, plant, guam_data_dir
 def test_guam_hover_trim_is_an_equilibrium_of_our_plant(plant, guam_data_dir):
     """NASA's level trims are equilibria of NASA's model; ours must agree (to GUAM's 1.3e-4 ft/s^2)."""
     from guamtune.simulation.kinematics import quaternion_from_euler
-    from guamtune.trim.trim import body_velocity
+    from guamtune.trim.equilibrium import body_velocity
 
     table = pd.read_csv(guam_data_dir / "trim_table_poly.csv")
     for _, row in table[table.w_cmd == 0.0].iterrows():

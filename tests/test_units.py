@@ -95,7 +95,7 @@ def test_trim_schedule_and_controllers_share_one_rotor_regime():
 
     from guamtune.control.mpc import MPCController
     from guamtune.control.rslqr import RSLQRController
-    from guamtune.trim.trim import TrimSchedule
+    from guamtune.trim.equilibrium import TrimSchedule
     from guamtune.vehicle.config import ActuatorConfig
     from guamtune.vehicle.envelope import (
         PUSHER_MAX_RAD_S,

@@ -15,7 +15,7 @@ import numpy as np
 from guamtune.io.strict_yaml import FieldError
 from guamtune.scenario.profile import Profile, Ramps, profile_trajectory
 from guamtune.scenario.trajectory import Trajectory
-from guamtune.trim.trim import MAX_AIRSPEED_FPS
+from guamtune.trim.equilibrium import MAX_AIRSPEED_FPS
 from guamtune.units import G_FT_S2
 
 MAX_CLIMB_FT_S = 7.5

@@ -76,7 +76,7 @@ from guamtune.simulation.weather import (
     TurbulenceGenerator,
     WindField,
 )
-from guamtune.trim.trim import MAX_AIRSPEED_FPS, MIN_U_FPS, TrimResult
+from guamtune.trim.equilibrium import MAX_AIRSPEED_FPS, MIN_U_FPS, TrimResult
 from guamtune.units import G_FT_S2, RPM_TO_RAD_S
 from guamtune.vehicle.config import ROTOR_SPIN_MODES, ActuatorConfig
 from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM
@@ -93,7 +93,7 @@ PLAN_SUFFIXES = (".yaml", ".yml", ".json")
 TURBULENCE_MODELS = ("dryden",)
 #: Wind speeds (steady, gust amplitudes; ft/s) a scenario may give, per axis.
 MAX_WIND_FT_S = 150.0
-#: The trim envelope (``guamtune.trim.trim``): |w| and |turn rate| limits.
+#: The trim envelope (``guamtune.trim.equilibrium``): |w| and |turn rate| limits.
 MAX_TRIM_W_FPS = 30.0
 MAX_TRIM_TURN_RATE_RPS = 0.5
 #: How closely a given initial condition must agree with the reference at t = 0.

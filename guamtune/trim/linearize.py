@@ -19,7 +19,7 @@ from scipy.linalg import expm
 
 from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
-from guamtune.trim.trim import TrimResult, VAR_NAMES
+from guamtune.trim.equilibrium import TrimResult, VAR_NAMES
 from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_NAMES, OUTPUT_SCALE
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from guamtune.simulation.plant import Plant
 from guamtune.trim.linearize import LinearModel, linearize
-from guamtune.trim.trim import TrimResult, TrimSchedule, trim
+from guamtune.trim.equilibrium import TrimResult, TrimSchedule, trim
 from guamtune.vehicle.base import Vehicle
 
 LPV_FORMAT_VERSION = "1"
@@ -36,7 +36,7 @@ LPV_FORMAT_VERSION = "1"
 #: data): the trim problem and its cost, the linearisation, the build here, the scale factors of the finite
 #: differences (the envelope) and the unit conversions, and the plant's facade and equations of motion (its kernels).
 MODEL_MODULES = (
-    "guamtune.trim.trim",
+    "guamtune.trim.equilibrium",
     "guamtune.trim.linearize",
     "guamtune.trim.lpv",
     "guamtune.units",

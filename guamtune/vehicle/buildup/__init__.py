@@ -44,7 +44,7 @@ Not modelled otherwise: the wakes' forces on the wing, tail and other rotors; gr
 (``a`` is part of the interface and unused).
 
 Calibration (``calibrated`` in the YAML): six scalars fitted against NASA's polynomial model through
-``guamtune.trim.trim`` at sea level, each by Brent's method on its own target, repeated in turn until they no
+``guamtune.trim.equilibrium`` at sea level, each by Brent's method on its own target, repeated in turn until they no
 longer changed (three passes): the lift rotors' collective (mean rotor speed of the hover trim), the wing's
 zero-lift incidence (the level trims' pitch at 160 and 200 ft/s, equal and opposite errors), the fuselage's axial
 drag area (the axial force of the polynomial model at its own 200 ft/s trim state with the pusher off, so the

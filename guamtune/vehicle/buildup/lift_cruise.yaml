@@ -129,7 +129,7 @@ assumptions:
     munk_viscous_factor: 0.75      # separation on the afterbody keeps the moment below potential flow
 
 calibrated:
-  # Fitted against NASA's polynomial model through guamtune.trim.trim (sea level, default schedule): each scalar by
+  # Fitted against NASA's polynomial model through guamtune.trim.equilibrium (sea level, default schedule): each scalar by
   # Brent's method on its own target with the others held, in turn, until none changed (three passes; the two
   # wake-interference arms at the end were fitted afterwards, then the lift-rotor collective again). The values
   # are NASA-independent scalars of this model; no coefficient of NASA's enters it.

@@ -36,7 +36,7 @@ from guamtune.simulation.plant import ACTUATORS, FAULT_TIME_TOLERANCE_S, ROTOR_R
 from guamtune.vehicle.numbering import gang_surfaces
 
 
-def reference_derivative(
+def numpy_derivative(
     plant: Plant, state: np.ndarray, commands13: np.ndarray, t_s: float = 0.0, fault_memory: np.ndarray | None = None
 ) -> np.ndarray:
     """What ``plant.derivative`` computes, in numpy (``fault_memory`` is read, never written)."""
