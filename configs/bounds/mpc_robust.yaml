@@ -1,5 +1,6 @@
 # A robust search: every candidate flies 16 train flights, seeded variations of the all-regime flight and of the
-# hover_to_60 transition with rotor and surface faults, steady wind and both vehicle models; 16 other flights
+# hover_to_60 transition with rotor and surface faults, steady wind, Dryden turbulence and both vehicle models;
+# 16 other flights
 # (the validate split, drawn from the same ranges, sharing no flight with train) are flown only by
 #   guamtune validate RUN_DIR            (and at the end of optimize)
 # so that the chosen controllers are judged on conditions the search never saw.
@@ -8,8 +9,8 @@
 #
 # 32 x 20 candidates x 16 flights: a cluster's job (--scheduler), not a laptop's; racing (on by default) stops
 # flying a candidate as soon as one of its flights fails (all_complete), hardest flights first.
-# Turbulence is left out: the closed loop does not fly scenarios' turbulence yet (a set's `turbulence:` key,
-# {probability, intensities, seeds}, would draw it).
+# Faults that take a lift rotor below 550 RPM at low speed leave NASA's model's domain (the flight stops with that
+# reason) unless the base scenario sets vehicle.slow_rotor_blending.
 name: mpc_robust
 description: Paper's MPC variables; worst-case tracking, mean effort and comfort over 16 faulted, windy flights.
 
@@ -31,6 +32,10 @@ sets:
       probability: 0.67
       speed_ft_s: [0.0, 8.0]               # 10 ft/s from t = 0 already brings the polynomial model down at hover
       direction_deg: [0.0, 360.0]
+    turbulence:                            # Dryden (MIL-F-8785C), on 1 flight of 2
+      probability: 0.5
+      intensities: [light, moderate]
+      seeds: [1, 1000]
     initial_altitude_ft: [150.0, 500.0]    # the whole flight moved to start there (the bases start at 200 ft)
     train:
       files: [../scenarios/all_regime.yaml, ../scenarios/all_regime_n7_50.yaml]   # the shipped tuning's two flights
