@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -193,3 +194,92 @@ def test_the_issues_faults_fly(blended_vehicle, lpv, short, controller, case):
         t = log.time_s[1:]
         np.testing.assert_allclose(ratio[on[1:]], 0.5, rtol=1e-9)
         np.testing.assert_allclose(ratio[t >= 30.0], 1.0, rtol=1e-9)
+
+
+# ------------------------------------------------------------------------------------------------ effectiveness
+
+
+def _cruise(plant, n9_rad_s):
+    """A cruise point (100 ft/s, 2 deg nose up, no body rates: no gyroscopic term), lift rotors stopped."""
+    x = plant.initial_state(position_ned_ft=(0.0, 0.0, -300.0), velocity_body_ft_s=(100.0, 0.0, 3.5),
+                            euler_rad=(0.0, math.radians(2.0), 0.0))
+    return x, commands(np.r_[np.zeros(8), n9_rad_s], elevator=math.radians(-2.0))
+
+
+def test_effectiveness_makes_the_forces_of_the_rotor_at_its_equivalent_speed(polynomial_vehicle):
+    # N9 at 1500 RPM making half its forces: the aero sees it at sqrt(0.5) x 1500 = 1060.7 RPM, until 4 s
+    n9 = 1500.0 * RPM_TO_RAD_S
+    weak = Plant(polynomial_vehicle, PlantOptions(faults=(Fault("N9", "effectiveness", start_time_s=1.0,
+                                                                 stop_time_s=4.0, factor=0.5),)))
+    healthy = Plant(polynomial_vehicle)
+    x, u = _cruise(weak, n9)
+    _, u_eq = _cruise(weak, math.sqrt(0.5) * n9)
+    d_weak = weak.derivative(x, u, t_s=2.0)[3:9]
+    np.testing.assert_allclose(d_weak, healthy.derivative(x, u_eq)[3:9], rtol=1e-12, atol=1e-12)
+    d_full = healthy.derivative(x, u)[3:9]
+    assert d_weak[0] < d_full[0] - 1.0  # less thrust: ft/s^2 less forward acceleration
+    np.testing.assert_array_equal(weak.derivative(x, u, t_s=0.5)[3:9], d_full)  # before the start...
+    np.testing.assert_array_equal(weak.derivative(x, u, t_s=4.0)[3:9], d_full)  # ...and from the stop time
+    # what is measured and logged is the speed the rotor turns at, its command
+    _, eff = weak.integrate(weak.initial_state(effectors13=u), u, 1, t0_s=2.0)
+    assert eff[1, N9] == n9
+    np.testing.assert_array_equal(weak.effector_positions(x, t_s=2.0)[N9], x[ACTUATORS][N9])
+
+
+def test_effectiveness_is_for_rotors_and_declared_like_a_scale():
+    with pytest.raises(GuamtuneInputError, match="effectiveness fault is for the rotors"):
+        Fault("rudder", "effectiveness", factor=0.5)
+    with pytest.raises(GuamtuneInputError, match=r"effectiveness factor must be in \[0, 1\]"):
+        Fault("N3", "effectiveness", factor=1.2)
+    assert EffectorFaultModel.of(Fault("N7", "effectiveness", 2.0, factor=0.4, stop_time_s=9.0)) == \
+        EffectorFaultModel(index=6, scale=0.4, start_time_s=2.0, stop_time_s=9.0)
+
+
+def _with_faults(tmp_path, faults: str) -> Path:
+    path = tmp_path / "s.yaml"
+    path.write_text(SHORT.read_text().replace("faults: []", f"faults: {faults}"))
+    return path
+
+
+def test_scenario_reads_an_effectiveness_fault_and_refuses_it_on_a_surface(tmp_path):
+    sc = load_scenario(_with_faults(tmp_path, "[{effector: N9, kind: effectiveness, factor: 0.5, start_time_s: 2.0, "
+                                              "stop_time_s: 4.0}]"))
+    assert sc.faults == (Fault("N9", "effectiveness", start_time_s=2.0, stop_time_s=4.0, factor=0.5),)
+    with pytest.raises(GuamtuneInputError, match=r"s\.yaml.*kind.*'effectiveness' fault is for the rotors.*"
+                                                 r"left_aileron"):
+        load_scenario(_with_faults(tmp_path, "[{effector: left_aileron, kind: effectiveness, factor: 0.5}]"))
+    with pytest.raises(GuamtuneInputError, match=r"s\.yaml.*factor"):
+        load_scenario(_with_faults(tmp_path, "[{effector: N9, kind: effectiveness, factor: 1.5}]"))
+    with pytest.raises(GuamtuneInputError, match=r"s\.yaml.*factor"):
+        load_scenario(_with_faults(tmp_path, "[{effector: N9, kind: effectiveness}]"))
+
+
+def test_effectiveness_below_the_550_rpm_floor_stops_the_run_unless_blended(polynomial_vehicle, blended_vehicle, lpv,
+                                                                             short):
+    # N7 at 10 %: the aero sees it at 0.32 x its hover speed, under 550 RPM; the sensors see nothing
+    sc = dataclasses.replace(short, duration_s=2.0, faults=(Fault("N7", "effectiveness", start_time_s=1.0,
+                                                                   factor=0.1),))
+    m = fly(sc, load_controller("rslqr"), polynomial_vehicle, lpv).metrics
+    assert not m["completed"] and m["model_domain_exit_time_s"] == pytest.approx(1.005)
+    assert re.search(r"invalid_prop_speed: N7 at \d+ RPM below the 550 RPM floor", m["stop_reason"]), m["stop_reason"]
+    m = fly(sc, load_controller("rslqr"), blended_vehicle, lpv).metrics
+    assert m["completed"], m["stop_reason"]
+
+
+def test_a_hidden_effectiveness_fault_at_hover_costs_path(blended_vehicle, lpv, short):
+    """N7 making half its forces from 5 s (the aero sees it at 0.71 x its ~880 RPM, above the floor; blended
+    anyway), flown by the RSLQR measuring rotor speeds: it sees nothing (each rotor turns at its command) and
+    flies on, further off the path than without the fault."""
+    fault = Fault("N7", "effectiveness", start_time_s=5.0, factor=0.5)
+    spec = load_controller("rslqr")
+    assert spec.config.fault_knowledge == "measured"
+    nominal = fly(dataclasses.replace(short, duration_s=15.0), spec, blended_vehicle, lpv)
+    flight = fly(dataclasses.replace(short, duration_s=15.0, faults=(fault,)), spec, blended_vehicle, lpv)
+    m = flight.metrics
+    assert m["completed"], m["stop_reason"]
+    log = flight.log
+    on = log.time_s[1:] >= 5.0
+    np.testing.assert_allclose(log.effectors[1:, N7][on], log.commands[:-1, N7][on], rtol=1e-12)
+    assert m["max_path_deviation_ft"] > nominal.metrics["max_path_deviation_ft"] + 0.05  # measured 1.04 vs 0.91 ft
+    # to hold the vehicle it turns N7 faster than without the fault (measured 1014 against 879 RPM at 15 s)
+    assert log.commands[-1, N7] > 1.1 * nominal.log.commands[-1, N7]

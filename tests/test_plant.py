@@ -302,6 +302,7 @@ def test_numba_derivative_equals_numpy_reference(model):
         Fault("right_elevator", "stuck", start_time_s=0.0, value=0.1),
         Fault("rudder", "limits", start_time_s=0.3, lower=-0.1, upper=0.2, rate_limit=3.0),
         Fault("N5", "limits", start_time_s=0.0, upper=120.0, **({} if model == "ideal" else {"rate_limit": 40.0})),
+        Fault("N8", "effectiveness", start_time_s=0.3, factor=0.4, stop_time_s=0.85),
     )
     options = PlantOptions(propulsor_model=model, wind_ned_ft_s=(12.0, -7.0, 2.0), faults=faults)
     plant = Plant(toy_vehicle(seed=3), options)

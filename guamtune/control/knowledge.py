@@ -6,6 +6,9 @@
   columns of B (and maps the bounds) as for a declared fault, at a model refresh;
 - ``declared``: the scenario's faults as an oracle (which effector, the exact factor, start and stop times).
 
+A rotor's ``effectiveness`` fault (at its commanded speed, a fraction of its forces) is invisible to ``measured``:
+the speed is what the sensors show; ``declared`` knows it as a ``scale`` of its column of B.
+
 ``estimated`` (an estimator of the effectiveness from the vehicle's motion) is announced, not implemented: it is
 rejected as such.  Surfaces are not monitored: near zero deflection their output over command is ill-conditioned,
 and the models' surface inputs are ganged (the five physical surfaces drive four inputs).

@@ -181,10 +181,12 @@ class EffectorFaultModel:
         """The model of a declared ``Fault`` (``guamtune.simulation.effectors``), None for one it does not model.
 
         Rotors only (a surface's fault is on one of the five physical surfaces, the model's inputs are ganged).
-        ``scale`` and ``prescale`` scale the rotor's column of B (a pre-scale also caps the output at the limit:
-        not modelled); ``stuck`` removes the rotor, held where it is; ``limits`` and ``bias`` are not modelled.
+        ``scale``, ``prescale`` and ``effectiveness`` scale the rotor's column of B by their factor (a pre-scale
+        also caps the output at the limit: not modelled); ``stuck`` removes the rotor, held where it is; ``limits``
+        and ``bias`` are not modelled.
         """
-        if fault.effector not in PAPER_ROTOR_NAMES or fault.kind not in ("scale", "prescale", "stuck"):
+        if fault.effector not in PAPER_ROTOR_NAMES or fault.kind not in ("scale", "prescale", "stuck",
+                                                                         "effectiveness"):
             return None
         stuck = fault.kind == "stuck"
         return cls(index=PAPER_ROTOR_NAMES.index(fault.effector), scale=1.0 if stuck else float(fault.factor),

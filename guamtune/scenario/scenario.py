@@ -11,7 +11,7 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv|waypoints) and that type's keys
                 (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``);
                 waypoints: a GUAM flight plan, here or in ``file`` (.yaml, .yml or .json), see below)
-    faults:     [{effector, kind (scale|prescale|stuck|limits|bias), start_time_s, stop_time_s,
+    faults:     [{effector, kind (scale|prescale|stuck|limits|bias|effectiveness), start_time_s, stop_time_s,
                  factor | value_* | lower_*, upper_*, rate_limit_* | offset_*}] (``Fault``: GUAM's names)
     wind:       steady_ned_ft_s (the air's velocity, NED ft/s),
                 gusts: [{start_time_s, duration_s, amplitude_ned_ft_s: [n, e, d]}] (1-cosine, NED: ``DiscreteGust``),
@@ -617,7 +617,12 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
             lo, hi = (math.degrees(x) for x in act.surface_limit_rad)
             rate_hi = math.degrees(act.surface_rate_limit_rad_s)
         kw: dict[str, Any] = {}
-        if kind in ("scale", "prescale"):
+        if kind == "effectiveness":
+            if not rotor:
+                sec.fail("kind", f"an 'effectiveness' fault is for the rotors ({', '.join(PAPER_ROTOR_NAMES)}), not "
+                                 f"the surface {effector} (use 'scale' there)")
+            kw["factor"] = sec.number("factor", REQUIRED, lo=0.0, hi=1.0)
+        elif kind in ("scale", "prescale"):
             kw["factor"] = sec.number("factor", REQUIRED)
             if rotor and kw["factor"] < 0.0:
                 sec.fail("factor", f"must be at least 0 on a propulsor, got {kw['factor']:g} (a rotor does not turn "

@@ -19,18 +19,19 @@ PHYSICAL_EFFECTOR_NAMES = PAPER_ROTOR_NAMES + SURFACE_NAMES
 N_ROTORS = len(PAPER_ROTOR_NAMES)
 N_SURFACES = len(SURFACE_NAMES)
 N_EFFECTORS = len(PHYSICAL_EFFECTOR_NAMES)
-FAULT_KINDS = ("scale", "prescale", "stuck", "limits", "bias")
+FAULT_KINDS = ("scale", "prescale", "stuck", "limits", "bias", "effectiveness")
 
 # Columns of the fault table (N_EFFECTORS, N_FAULT_COLUMNS): for each kind its start and stop times (a start
 # of +inf means "no such fault"; active while start <= t < stop; the stop column follows the start column, as
 # the kernels read it) and its parameters.
 (F_SCALE_T0, F_SCALE_T1, F_SCALE, F_PRESCALE_T0, F_PRESCALE_T1, F_PRESCALE, F_STUCK_T0, F_STUCK_T1, F_STUCK_VALUE,
- F_LIMIT_T0, F_LIMIT_T1, F_LO, F_HI, F_RATE, F_BIAS_T0, F_BIAS_T1, F_BIAS) = range(17)
-N_FAULT_COLUMNS = 17
+ F_LIMIT_T0, F_LIMIT_T1, F_LO, F_HI, F_RATE, F_BIAS_T0, F_BIAS_T1, F_BIAS, F_EFFECTIVENESS_T0, F_EFFECTIVENESS_T1,
+ F_EFFECTIVENESS) = range(20)
+N_FAULT_COLUMNS = 20
 #: Each kind's (start, stop) columns.
 FAULT_TIME_COLUMNS = {"scale": (F_SCALE_T0, F_SCALE_T1), "prescale": (F_PRESCALE_T0, F_PRESCALE_T1),
                       "stuck": (F_STUCK_T0, F_STUCK_T1), "limits": (F_LIMIT_T0, F_LIMIT_T1),
-                      "bias": (F_BIAS_T0, F_BIAS_T1)}
+                      "bias": (F_BIAS_T0, F_BIAS_T1), "effectiveness": (F_EFFECTIVENESS_T0, F_EFFECTIVENESS_T1)}
 
 
 @dataclass(frozen=True)
@@ -57,12 +58,23 @@ class Fault:
                                                              None keeps the nominal one
     ``bias``     ``PosBias`` (6 Generic)                     ``offset`` added to the actuator's position,
                                                              within the position limits, before the post-scale
+    ``effectiveness`` (none; rotors N1..N9 only)             the rotor turns at its actuator's speed (measured,
+                                                             logged, in the gyroscopic terms) but makes
+                                                             ``factor`` (0..1) of its forces and moments: a
+                                                             fault no sensor shows
     ============ =========================================== =================================================
 
     On one effector: output = ``scale`` x clip(position + ``offset``, limits), position the actuator's state
     driven by clip(``prescale`` x command, limits) (held while ``stuck``).  A propulsor's factors must be >= 0:
     a rotor does not turn backwards (GUAM applies control reversal to aero surfaces only), and its output never
     goes below its lower limit (0).
+
+    ``effectiveness``: the vehicle models are whole-vehicle (NASA's polynomial model has no per-rotor force), so
+    the aerodynamics see the rotor at the equivalent speed ``sqrt(factor) x`` its output.  Thrust and torque go as
+    N^2 at a given advance ratio, so this is exact for a rotor in still air (hover); in forward flight lowering N
+    raises the advance ratio, and the model's advance-ratio terms then make the forces differ from ``factor`` x
+    the healthy ones.  An equivalent speed below 550 RPM at low airspeed leaves the polynomial model's domain
+    (the run stops there unless ``vehicle.slow_rotor_blending``).
     """
 
     effector: str
@@ -98,6 +110,12 @@ class Fault:
                     f"{where}: a propulsor's {self.kind} factor must be >= 0, got {self.factor} (a rotor does not "
                     "turn backwards; control reversal, factor -1, is for the surfaces)."
                 )
+        if self.kind == "effectiveness":
+            if self.index >= N_ROTORS:
+                raise GuamtuneInputError(f"{where}: an effectiveness fault is for the rotors "
+                                         f"({', '.join(PAPER_ROTOR_NAMES)}) only; on a surface use 'scale'.")
+            if not 0.0 <= self.factor <= 1.0:
+                raise GuamtuneInputError(f"{where}: an effectiveness factor must be in [0, 1], got {self.factor}.")
         if self.kind == "stuck" and self.value is not None and not math.isfinite(self.value):
             raise GuamtuneInputError(f"{where}: a stuck value must be finite, got {self.value}.")
         if self.kind == "bias" and not math.isfinite(self.offset):
@@ -132,7 +150,7 @@ def fault_table(faults: tuple[Fault, ...], nominal: np.ndarray) -> np.ndarray:
     table = np.full((N_EFFECTORS, N_FAULT_COLUMNS), np.nan)
     for t0, t1 in FAULT_TIME_COLUMNS.values():
         table[:, t0] = table[:, t1] = np.inf
-    table[:, [F_SCALE, F_PRESCALE]] = 1.0
+    table[:, [F_SCALE, F_PRESCALE, F_EFFECTIVENESS]] = 1.0
     table[:, F_BIAS] = 0.0
     table[:, [F_LO, F_HI, F_RATE]] = nominal
     seen: set[tuple[str, str]] = set()
@@ -149,6 +167,8 @@ def fault_table(faults: tuple[Fault, ...], nominal: np.ndarray) -> np.ndarray:
             table[j, F_PRESCALE] = f.factor
         elif f.kind == "bias":
             table[j, F_BIAS] = f.offset
+        elif f.kind == "effectiveness":
+            table[j, F_EFFECTIVENESS] = f.factor
         elif f.kind == "stuck":
             table[j, F_STUCK_VALUE] = np.nan if f.value is None else f.value
         else:

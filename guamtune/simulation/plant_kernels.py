@@ -17,7 +17,9 @@ The first 13 entries are the rigid body (``N_RIGID_BODY``).  Commands are the 13
 ``[N1..N9, flap, aileron, elevator, rudder]`` (rad/s, rad), held over each step, ganged onto the 5 physical
 surfaces, pre-scaled and clipped to the (possibly faulted) position limits before the actuators.  Effector
 *outputs*, what the vehicle model and the controller's sensors see, are the actuator positions after faults
-(``Fault``: bias, limits, post-scale; a stuck actuator is held).
+(``Fault``: bias, limits, post-scale; a stuck actuator is held).  The vehicle model sees each rotor at its *aero
+speed*, its output times sqrt(effectiveness) (``Fault`` kind ``effectiveness``: a rotor making a fraction of its
+forces at the speed it turns); the gyroscopic terms, the log and the sensors see its output.
 
 Equations (the paper's Eq. (1) in vector form, MODEL.md "Rigid-body and propulsor gyroscopics")::
 
@@ -55,6 +57,8 @@ from guamtune.simulation.atmosphere import standard_atmosphere_nb
 from guamtune.simulation.effectors import (
     F_BIAS,
     F_BIAS_T0,
+    F_EFFECTIVENESS,
+    F_EFFECTIVENESS_T0,
     F_HI,
     F_LIMIT_T0,
     F_LO,
@@ -95,9 +99,9 @@ _C_SURF_BW, _C_WN, _C_ZETA, _C_MODEL = 47, 48, 49, 50
 _N_CONSTS = 51
 
 # Columns of the per-step effector table: limits, rate limit, post-scale and pre-scale factors, bias, stuck
-# position (NaN: not stuck).
-_E_LO, _E_HI, _E_RATE, _E_SCALE, _E_PRESCALE, _E_BIAS, _E_STUCK = range(7)
-_N_E = 7
+# position (NaN: not stuck), aero speed factor (rotors: sqrt of the effectiveness).
+_E_LO, _E_HI, _E_RATE, _E_SCALE, _E_PRESCALE, _E_BIAS, _E_STUCK, _E_AERO = range(8)
+_N_E = 8
 
 #: State entries smaller than this are set to zero after each step: a state decaying towards exactly zero (a
 #: centred surface, a settled rotor's rate) would otherwise turn subnormal, which makes x86 arithmetic ~100x slower.
@@ -180,6 +184,7 @@ def _effector_table(t_s, x, nominal, faults, memory, eff):
         eff[j, _E_PRESCALE] = faults[j, F_PRESCALE] if _active(t, faults, j, F_PRESCALE_T0) else 1.0
         eff[j, _E_BIAS] = faults[j, F_BIAS] if _active(t, faults, j, F_BIAS_T0) else 0.0
         eff[j, _E_STUCK] = stuck
+        eff[j, _E_AERO] = math.sqrt(faults[j, F_EFFECTIVENESS]) if _active(t, faults, j, F_EFFECTIVENESS_T0) else 1.0
 
 
 @njit(cache=True)
@@ -302,8 +307,9 @@ def _note_outside(dom, flag, x6, rotors, surfaces):
 
 @njit(cache=True)
 def _workspace():
-    """Scratch arrays of one derivative evaluation: rotors, rotor accelerations, surfaces, fm input, fm output."""
-    return np.empty(N_ROTORS), np.empty(N_ROTORS), np.empty(N_SURFACES), np.empty(6), np.empty(6)
+    """Scratch arrays of one derivative evaluation: rotors, rotor accelerations, surfaces, fm input, fm output,
+    rotor aero speeds."""
+    return np.empty(N_ROTORS), np.empty(N_ROTORS), np.empty(N_SURFACES), np.empty(6), np.empty(6), np.empty(N_ROTORS)
 
 
 @njit(cache=True)
@@ -311,7 +317,7 @@ def effector_positions_at(x_in, t_s, consts, nominal, faults, memory):
     x = x_in.copy()
     eff = np.empty((N_EFFECTORS, _N_E))
     _effector_table(t_s, x, nominal, faults, memory, eff)
-    rotors, rotor_acc, surfaces, _, _ = _workspace()
+    rotors, rotor_acc, surfaces, _, _, _ = _workspace()
     # Positions do not depend on the commands (only first-order rotor rates do); the states stand in for them.
     _effector_outputs(x, x[_ACT0:_RATE0].copy(), eff, consts, rotors, rotor_acc, surfaces)
     out = np.empty(N_EFFECTORS)
@@ -326,8 +332,11 @@ def effector_positions_at(x_in, t_s, consts, nominal, faults, memory):
 
 
 @njit(inline="always")
-def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dom, dx):
-    """Write the 13 rigid-body derivatives into ``dx[:13]``; a flagged vehicle evaluation is noted in ``dom``."""
+def _rigid_body_derivative(x, rotors, aero, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dom,
+                           dx):
+    """Write the 13 rigid-body derivatives into ``dx[:13]``; a flagged vehicle evaluation is noted in ``dom``.
+
+    ``rotors`` are the rotor speeds (gyroscopic terms), ``aero`` the speeds the vehicle model sees."""
     u, v, w = x[3], x[4], x[5]
     p, q, r = x[6], x[7], x[8]
     q0, q1, q2, q3 = x[9], x[10], x[11], x[12]
@@ -351,9 +360,9 @@ def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts,
     x6[3] = p + wind[6]
     x6[4] = q + wind[7]
     x6[5] = r + wind[8]
-    code = fm(x6, rotors, surfaces, rho, a, params, fm_out)
+    code = fm(x6, aero, surfaces, rho, a, params, fm_out)
     if code != 0:
-        _note_outside(dom, float(code), x6, rotors, surfaces)
+        _note_outside(dom, float(code), x6, aero, surfaces)
 
     m, g = consts[_C_MASS], consts[_C_G]
     dx[3] = fm_out[0] / m + g * r20 + r * v - q * w
@@ -389,10 +398,13 @@ def _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts,
 
 @njit(inline="always")
 def _state_derivative(x, cmd_c, eff, consts, wind, fm, params, ws, dom, dx):
-    rotors, rotor_acc, surfaces, x6, fm_out = ws
+    rotors, rotor_acc, surfaces, x6, fm_out, aero = ws
     _effector_outputs(x, cmd_c, eff, consts, rotors, rotor_acc, surfaces)
+    for k in range(N_ROTORS):
+        aero[k] = eff[k, _E_AERO] * rotors[k]
     _, _, rho, a = standard_atmosphere_nb(-x[2])
-    _rigid_body_derivative(x, rotors, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dom, dx)
+    _rigid_body_derivative(x, rotors, aero, rotor_acc, surfaces, rho, a, wind, consts, fm, params, x6, fm_out, dom,
+                           dx)
     _actuator_derivative(x, cmd_c, eff, consts, dx)
 
 
@@ -454,7 +466,7 @@ def _integrate(x_log, eff_log, i0, n_steps, cmd13, t0_s, dt_s, consts, nominal, 
             if abs(x[i]) < FLUSH_TO_ZERO_BELOW:
                 x[i] = 0.0
         _effector_table(t0_s + (s + 1) * dt_s, x, nominal, faults, memory, eff)
-        rotors, rotor_acc, surfaces, _, _ = ws
+        rotors, rotor_acc, surfaces, _, _, _ = ws
         _effector_outputs(x, cmd_c, eff, consts, rotors, rotor_acc, surfaces)
         row = i0 + s + 1
         x_log[row, :] = x
@@ -484,8 +496,8 @@ def _derivative_at(x_in, cmd13, t_s, consts, nominal, faults, memory, wind, fm, 
 def _rigid_body_at(x_rb, rotors, rotor_acc, surfaces, rho, a, consts, fm, params):
     dx = np.empty(N_RIGID_BODY)
     _rigid_body_derivative(
-        x_rb, rotors, rotor_acc, surfaces, rho, a, np.zeros(N_AIR), consts, fm, params, np.empty(6), np.empty(6),
-        np.zeros(N_DOMAIN), dx
+        x_rb, rotors, rotors, rotor_acc, surfaces, rho, a, np.zeros(N_AIR), consts, fm, params, np.empty(6),
+        np.empty(6), np.zeros(N_DOMAIN), dx
     )
     return dx
 

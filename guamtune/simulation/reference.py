@@ -13,6 +13,9 @@ from guamtune.simulation.effectors import (
     F_BIAS,
     F_BIAS_T0,
     F_BIAS_T1,
+    F_EFFECTIVENESS,
+    F_EFFECTIVENESS_T0,
+    F_EFFECTIVENESS_T1,
     F_HI,
     F_LIMIT_T0,
     F_LIMIT_T1,
@@ -62,6 +65,7 @@ def reference_derivative(
     scale = np.where(active(F_SCALE_T0, F_SCALE_T1), faults[:, F_SCALE], 1.0)
     prescale = np.where(active(F_PRESCALE_T0, F_PRESCALE_T1), faults[:, F_PRESCALE], 1.0)
     bias = np.where(active(F_BIAS_T0, F_BIAS_T1), faults[:, F_BIAS], 0.0)
+    effectiveness = np.where(active(F_EFFECTIVENESS_T0, F_EFFECTIVENESS_T1), faults[:, F_EFFECTIVENESS], 1.0)
     stuck_on = active(F_STUCK_T0, F_STUCK_T1)
     given = faults[:, F_STUCK_VALUE]
     capture = np.where(np.isnan(given), np.clip(x[ACTUATORS], lo, hi), given)
@@ -110,7 +114,9 @@ def reference_derivative(
     dcm = dcm_body_to_ned(quat)
     v_air = vel - dcm.T @ np.asarray(plant.options.wind_ned_ft_s)
     _, _, rho, a = standard_atmosphere(-x[2])
-    fm = plant.vehicle.forces_moments(np.concatenate([v_air, omega]), rotors, surfaces, rho, a)
+    # An effectiveness fault: the aerodynamics see the rotor at sqrt(effectiveness) x its speed.
+    aero = np.sqrt(effectiveness[:N_ROTORS]) * rotors
+    fm = plant.vehicle.forces_moments(np.concatenate([v_air, omega]), aero, surfaces, rho, a)
     inertia = np.asarray(cfg.inertia_slugft2, dtype=float)
     h_axis = plant.vehicle.rotor_momentum_axes()
     h = h_axis.T @ rotors
