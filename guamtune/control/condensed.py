@@ -22,23 +22,31 @@ class CondensedQP:
         self.cfg = cfg
         hp, hc = cfg.hp, cfg.hc
         sy = np.asarray(cfg.output_scale)
-        su = np.asarray(cfg.input_scale)
         self.qy0 = np.asarray(cfg.output_weights) / sy**2
         self.qy = np.tile(self.qy0, hp)  # (hp*8,)
-        qu = cfg.input_weights() / su**2
-        qdu = cfg.rate_weights() / su**2
-        # input magnitude over the horizon: u(i) = u_prev + sum_{j <= min(i, hc-1)} du_j
-        counts = np.array([[hp - max(j, l) for l in range(hc)] for j in range(hc)], dtype=float)
-        self.h_u = np.kron(counts, np.diag(qu)) + np.kron(np.eye(hc), np.diag(qdu))
-        # linear term of the input magnitude: block j of T^T Qu (1 x du_prev) is (hp - j) Qu du_prev
-        self.tq = np.kron(np.array([hp - j for j in range(hc)], dtype=float)[:, None], np.diag(qu))  # (hc*13, 13)
+        self.counts = np.array([[hp - max(j, l) for l in range(hc)] for j in range(hc)], dtype=float)
+        self._input_terms((0.0, 0.0))
         self.lower_tri = np.kron(np.tril(np.ones((hc, hc))), np.eye(N_U))  # cumulative sums of du
         self.step = np.array([[i + 1 - j for j in range(hc)] for i in range(hp)])  # block (i, j) uses Psi_{i+1-j}
         self.attitude_index = np.r_[np.arange(hp) * N_X + THETA, np.arange(hp) * N_X + PHI]
 
-    def scale_output_weights(self, factors: np.ndarray) -> None:
-        """Output weights ``factors`` times the configured ones, for the models made from now on."""
-        self.qy = np.tile(self.qy0 * factors, self.cfg.hp)
+    def _input_terms(self, shares: tuple[float, float]) -> None:
+        """The input magnitude and rate terms at these regime shares (``guamtune.control.regime_weights``)."""
+        hp, hc = self.cfg.hp, self.cfg.hc
+        su = np.asarray(self.cfg.input_scale)
+        qu = self.cfg.input_weights(shares) / su**2
+        qdu = self.cfg.rate_weights(shares) / su**2
+        # input magnitude over the horizon: u(i) = u_prev + sum_{j <= min(i, hc-1)} du_j
+        self.h_u = np.kron(self.counts, np.diag(qu)) + np.kron(np.eye(hc), np.diag(qdu))
+        # linear term of the input magnitude: block j of T^T Qu (1 x du_prev) is (hp - j) Qu du_prev
+        self.tq = np.kron(np.array([hp - j for j in range(hc)], dtype=float)[:, None], np.diag(qu))  # (hc*13, 13)
+
+    def set_regime(self, output_factors: np.ndarray, shares: tuple[float, float]) -> None:
+        """For the models made from now on: output weights ``output_factors`` times the configured ones, input
+        weights at the regime ``shares`` (rebuilt only when some input weight depends on the regime)."""
+        self.qy = np.tile(self.qy0 * output_factors, self.cfg.hp)
+        if self.cfg.regime_dependent_inputs:
+            self._input_terms(shares)
 
     def model(self, Ad: np.ndarray, Bd: np.ndarray) -> dict[str, np.ndarray]:
         """Prediction matrices of ``x(i+1) = Ad x(i) + Bd u(i) + d``, i = 0..hp-1."""

@@ -20,9 +20,12 @@ position error, is this project's extension, 0 by default).  The lift rotors fol
 and its fading ceiling while they turn; stopped, they leave the effector set: their columns of ``B`` are zeroed
 and their bounds pinned to [0, 0] (the QP keeps its size, so that its structure and warm start survive the
 hand-over), so they are commanded exactly 0.  A restarting rotor comes back from rest through its spin-up.
-Wing-borne the flight path is held by pitch: the pitch weight grows as the rotors' share of the lift fades, to
-``WING_BORNE_THETA_WEIGHT`` times its value (with the paper's and the tuned weights, a pitch error of a few degrees
-costs next to nothing on the 90 deg scale, and the vehicle sinks at 3-4 ft/s at 185 ft/s).
+Every weight may take other values in transition and wing-borne (``<name>_transition``, ``<name>_wing_borne``,
+blended on airspeed with the regime's breakpoints: ``guamtune.control.regime_weights``), followed at each model
+refresh.  Wing-borne the flight path is held by pitch: the pitch weight grows as the rotors' share of the lift
+fades, by default to ``WING_BORNE_THETA_FACTOR`` (50) times its value (with the paper's and the tuned weights, a
+pitch error of a few degrees costs next to nothing on the 90 deg scale, and the vehicle sinks at 3-4 ft/s at
+185 ft/s).
 
 The QP is condensed (``guamtune.control.condensed``; 130 variables, 230 constraints at the defaults).  Two
 solvers (``guamtune.control.qp``), both set up once and updated in place: DAQP (dense active set, in a
@@ -55,6 +58,8 @@ from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, R
     outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.qp import SOLVERS
+from guamtune.control.regime_weights import REGIMES, WING_BORNE_THETA_FACTOR, regime_factors, regime_parameters, \
+    regime_shares
 from guamtune.control.tracking import lpv_state, turn_reference_states
 from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
@@ -65,8 +70,11 @@ from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
-#: Wing-borne factor of the pitch weight (see the module docstring).
-WING_BORNE_THETA_WEIGHT = 50.0
+WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  # the order of output_weights
+#: The input weights, each of its effectors (13-command order): the flap's magnitude weight is ``k_flap``
+#: (``k_a`` unless given), so that it may be penalised on its own (the paper's regime-dependent flap penalty).
+INPUT_WEIGHT_NAMES = ("k_r", "k_a", "k_flap", "k_rr", "k_ra")
+_UNSET = (None,) * len(WEIGHT_NAMES)
 
 
 @dataclass(frozen=True)
@@ -92,21 +100,65 @@ class MPCConfig:
     solver_max_iter: int = 200
     solver_eps: float = 1e-4
     fault_knowledge: str = DEFAULT_FAULT_KNOWLEDGE
+    k_flap: float | None = None  # flap magnitude (None: k_a)
+    #: Regime values (None: unset; see ``guamtune.control.regime_weights``), in the order of ``output_weights``
+    #: and of ``INPUT_WEIGHT_NAMES``.
+    output_weights_transition: tuple[float | None, ...] = _UNSET
+    output_weights_wing_borne: tuple[float | None, ...] = _UNSET
+    input_weights_transition: tuple[float | None, ...] = (None,) * len(INPUT_WEIGHT_NAMES)
+    input_weights_wing_borne: tuple[float | None, ...] = (None,) * len(INPUT_WEIGHT_NAMES)
 
-    def input_weights(self) -> np.ndarray:
-        return np.r_[np.full(9, self.k_r), np.full(4, self.k_a)]
+    def input_weights(self, shares: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        """The magnitude weight of each of the 13 commands at these regime shares (``regime_shares``)."""
+        k_r, k_a, k_flap, _, _ = self._input_weights_at(shares)
+        return np.r_[np.full(9, k_r), k_flap, np.full(3, k_a)]
 
-    def rate_weights(self) -> np.ndarray:
-        return np.r_[np.full(9, self.k_rr), np.full(4, self.k_ra)]
+    def rate_weights(self, shares: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        """The rate weight of each of the 13 commands at these regime shares."""
+        _, _, _, k_rr, k_ra = self._input_weights_at(shares)
+        return np.r_[np.full(9, k_rr), np.full(4, k_ra)]
+
+    def _input_weights_at(self, shares: tuple[float, float]) -> np.ndarray:
+        base = [self.k_r, self.k_a, self.k_a if self.k_flap is None else self.k_flap, self.k_rr, self.k_ra]
+        # the flap's regime values, unset, are k_a's
+        flap = INPUT_WEIGHT_NAMES.index("k_flap")
+        tr, wb = list(self.input_weights_transition), list(self.input_weights_wing_borne)
+        if self.k_flap is None:
+            tr[flap] = tr[flap] if tr[flap] is not None else tr[1]
+            wb[flap] = wb[flap] if wb[flap] is not None else wb[1]
+        return np.asarray(base) * regime_factors(base, tr, wb, shares)
+
+    def output_weight_factors(self, shares: tuple[float, float]) -> np.ndarray:
+        """Each output weight at these regime shares over its base value."""
+        default: list[float | None] = [None] * N_X
+        default[THETA] = WING_BORNE_THETA_FACTOR
+        return regime_factors(self.output_weights, self.output_weights_transition, self.output_weights_wing_borne,
+                              shares, default)
+
+    @property
+    def regime_dependent_inputs(self) -> bool:
+        """Whether any input weight has a regime value (else the input terms are built once)."""
+        return any(v is not None for v in (*self.input_weights_transition, *self.input_weights_wing_borne))
 
 
-WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  # the order of output_weights
 OUTER_GAIN_NAMES = ("kx", "kp", "ki")
 _DEFAULT = MPCConfig()
 _OUTPUT_NAMES = ("forward velocity u", "vertical velocity w", "pitch rate q", "pitch theta", "lateral velocity v",
                  "roll rate p", "yaw rate r", "bank phi")
 _MAGNITUDE_RATE = {"k_a": "surface magnitude", "k_ra": "surface rate", "k_r": "propulsor magnitude",
                    "k_rr": "propulsor rate"}
+
+_WEIGHTS = parameter_table([
+    *(Parameter(name, "number", 0.0, default=PAPER_OUTPUT_WEIGHTS[i],
+                doc=f"weight of the {what} error (normalised)")
+      for i, (name, what) in enumerate(zip(WEIGHT_NAMES, _OUTPUT_NAMES))),
+    *(Parameter(name, "number", 0.0, 1e6, default=getattr(_DEFAULT, name), doc=f"weight of the {what} (normalised)")
+      for name, what in _MAGNITUDE_RATE.items()),
+    Parameter("k_flap", "number", 0.0, 1e6, default=None, doc="weight of the flap magnitude (normalised; unset: k_a)"),
+])
+_REGIME_WEIGHTS = parameter_table(
+    p for name, base in _WEIGHTS.items()
+    for p in regime_parameters(base, f"{WING_BORNE_THETA_FACTOR:g} x w_theta" if name == "w_theta" else None))
 
 #: Every key of a controller file's ``mpc:`` mapping but ``outer_loop`` (and so every parameter a search may
 #: vary or fix): its type, valid range, default, unit and meaning.
@@ -116,11 +168,8 @@ MPC_PARAMETERS: dict[str, Parameter] = parameter_table([
     Parameter("hp", "integer", 1, 400, default=_DEFAULT.hp, unit="steps", doc="prediction horizon"),
     Parameter("hc", "integer", 1, 100, default=_DEFAULT.hc, unit="steps",
               doc="control horizon (at most hp; inputs held after it)"),
-    *(Parameter(name, "number", 0.0, default=PAPER_OUTPUT_WEIGHTS[i],
-                doc=f"weight of the {what} error (normalised)")
-      for i, (name, what) in enumerate(zip(WEIGHT_NAMES, _OUTPUT_NAMES))),
-    *(Parameter(name, "number", 0.0, 1e6, default=getattr(_DEFAULT, name), doc=f"weight of the {what} (normalised)")
-      for name, what in _MAGNITUDE_RATE.items()),
+    *_WEIGHTS.values(),
+    *_REGIME_WEIGHTS.values(),
     *(OUTER_LOOP_PARAMETERS[name] for name in OUTER_GAIN_NAMES),
     Parameter("output_scale", "vector", 0.0, default=_DEFAULT.output_scale,
               unit="ft/s, rad/s, rad", lower_open=True, length=N_X,
@@ -148,10 +197,13 @@ def mpc_config_from_section(sec: Section) -> MPCConfig:
     every key known, every value finite, of its type and within its range (``MPC_PARAMETERS``)."""
     kw: dict[str, Any] = {}
     weights = list(PAPER_OUTPUT_WEIGHTS)
+    regime: dict[str, float] = {}
     outer = outer_loop_values(sec.section("outer_loop"))
     for name, value in read_parameters(sec, MPC_PARAMETERS).items():
         if name in WEIGHT_NAMES:
             weights[WEIGHT_NAMES.index(name)] = value
+        elif name in _REGIME_WEIGHTS:
+            regime[name] = value
         elif name in OUTER_GAIN_NAMES:
             if name in outer:
                 sec.fail(name, "is also given under 'outer_loop': give it once")
@@ -162,7 +214,16 @@ def mpc_config_from_section(sec: Section) -> MPCConfig:
     hp, hc = kw.get("hp", MPCConfig.hp), kw.get("hc", MPCConfig.hc)
     if hc > hp:
         sec.fail("hc", f"the control horizon must not exceed the prediction horizon hp ({hp}), got {hc}")
-    return MPCConfig(**kw, output_weights=tuple(weights), outer_loop=OuterLoopGains(**outer))
+    base = dict(zip(WEIGHT_NAMES, weights)) | {k: kw.get(k, getattr(_DEFAULT, k)) for k in _MAGNITUDE_RATE}
+    base["k_flap"] = kw.get("k_flap", base["k_a"])
+    for name, value in regime.items():
+        of = name.removesuffix("_transition").removesuffix("_wing_borne")
+        if base[of] == 0.0 and value != 0.0:
+            sec.fail(name, f"scales {of}, which is 0 here: give {of} > 0")
+    regime_kw = {f"{group}_{r}": tuple(regime.get(f"{n}_{r}") for n in names)
+                 for group, names in (("output_weights", WEIGHT_NAMES), ("input_weights", INPUT_WEIGHT_NAMES))
+                 for r in REGIMES}
+    return MPCConfig(**kw, **regime_kw, output_weights=tuple(weights), outer_loop=OuterLoopGains(**outer))
 
 
 @dataclass(frozen=True)
@@ -281,9 +342,8 @@ class MPCController:
         if self.regime.stopped:
             B[:, :8] = 0.0
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
-        factors = np.ones(N_X)
-        factors[THETA] += (WING_BORNE_THETA_WEIGHT - 1.0) * (1.0 - self.regime.regime.lift_fraction(math.hypot(u, w)))
-        self.qp.scale_output_weights(factors)
+        shares = regime_shares(self.regime.regime, math.hypot(u, w))
+        self.qp.set_regime(self.cfg.output_weight_factors(shares), shares)
         self._m = self.qp.model(Ad, Bd)
         self._Ad, self._Bd = Ad, Bd
         A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])

@@ -66,6 +66,8 @@ class Parameter:
     def default_text(self) -> str:
         """The default as a table shows it: a vector's runs of equal values as ``n x value``."""
         value = self.default
+        if value is None:
+            return "unset"
         if not isinstance(value, (tuple, list)):
             return value if isinstance(value, str) else f"{value:g}"
         runs = [(v, len(list(group))) for v, group in itertools.groupby(value)]

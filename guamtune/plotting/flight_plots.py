@@ -1,6 +1,7 @@
 """The paper's figures of closed-loop flights: any number of controllers overlaid on one scenario, reference dashed,
 and the path deviation over time (at flight scale the 3D view cannot show errors of a few feet); titles say what
-each controller knew of faults."""
+each controller knew of faults.  The time axes are shaded by the first flight's regime (hover, transition, the
+lift rotors' fade, wing-borne: ``guamtune.vehicle.regime``), with its rotor stops and restarts marked."""
 
 from __future__ import annotations
 
@@ -15,6 +16,10 @@ from guamtune.flight.closed_loop import FlightResult
 from guamtune.metrics import metric_label, path_distance
 from guamtune.plotting.style import plt, save_figure
 from guamtune.units import G_FT_S2, RAD_S_TO_RPM
+from guamtune.vehicle.regime import REGIME, RotorRegime
+
+#: The regimes' shading, from the slowest: (name, colour).
+REGIME_SHADES = (("hover", "none"), ("transition", "tab:olive"), ("fade", "tab:orange"), ("wing-borne", "tab:cyan"))
 
 
 def _heading_frame(velocity_ned: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -64,6 +69,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     axes[1].set_ylabel(metric_label("position_error_ft"))
     axes[1].set_title("distance to the reference's position at the same time (being early or late counts)", fontsize=9)
     axes[1].set_xlabel("time [s]")
+    _shade_regimes(axes, flights[0])
     _legend(axes[1], len(flights))
     fig.suptitle(f"{title}: path deviation and position error")
     paths.append(save_figure(fig, out / "path_deviation.png"))
@@ -86,6 +92,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     for j in range(3):
         axes[1, j].set_title(rate_labels[j])
         axes[1, j].set_xlabel("time [s]")
+    _shade_regimes(axes, flights[0])
     _legend(axes[0, 0], len(flights))
     _legend(axes[1, 2], len(flights))
     fig.suptitle(f"{title}: translational and rotational velocities")
@@ -104,6 +111,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
         ax.axhline(-30.0, color="0.5", lw=0.8, ls=":", label="constraint +-30 deg")
         ax.set_ylabel(name)
     axes[1].set_xlabel("time [s]")
+    _shade_regimes(axes, flights[0])
     _legend(axes[0], len(flights))
     fig.suptitle(f"{title}: roll and pitch")
     paths.append(save_figure(fig, out / "attitude.png"))
@@ -119,6 +127,7 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
     for ax, name in zip(axes, names):
         ax.set_ylabel(name, fontsize=8)
     axes[-1].set_xlabel("time [s]")
+    _shade_regimes(axes, flights[0])
     _legend(axes[0], len(flights))
     fig.suptitle(f"{title}: control surfaces (commands) and pusher speed")
     paths.append(save_figure(fig, out / "surfaces_pusher.png"))
@@ -134,10 +143,51 @@ def plot_flights(flights: Sequence[FlightResult], trajectory, out_dir: str | os.
                         label=f"{f.controller} (command)")
             ax.set_ylabel(f"N{n} [RPM]")
         axes[-1].set_xlabel("time [s]")
+        _shade_regimes(axes, flights[0])
         axes[0].legend(fontsize=7, ncol=2)
         fig.suptitle(f"{title}: {row} rotors")
         paths.append(save_figure(fig, out / fname))
     return paths
+
+
+def regime_spans(time_s: np.ndarray, airspeed_fps: np.ndarray, regime: RotorRegime = REGIME):
+    """``(spans, stops, restarts)``: the ``(regime name, start, end)`` runs over time (hover below the floor
+    release, transition to the fade's start, fade to its end, wing-borne from there), and the times the lift
+    rotors stop and restart (the regime's hysteresis along the flight)."""
+    edges = (regime.floor_release_fps, regime.fade_start_fps, regime.fade_end_fps)
+    index = np.searchsorted(edges, airspeed_fps, side="right")
+    spans, start = [], 0
+    for i in range(1, len(time_s) + 1):
+        if i == len(time_s) or index[i] != index[start]:
+            spans.append((REGIME_SHADES[index[start]][0], float(time_s[start]), float(time_s[i - 1])))
+            start = i
+    stops, restarts, stopped = [], [], None
+    for t, v in zip(time_s, airspeed_fps):
+        now = regime.stopped(float(v), stopped)
+        if stopped is not None and now != stopped:
+            (stops if now else restarts).append(float(t))
+        stopped = now
+    return spans, stops, restarts
+
+
+def _shade_regimes(axes, flight: FlightResult) -> None:
+    """Shade ``axes`` (time on x) by ``flight``'s regime; dashed lines where its lift rotors stop, dotted where
+    they restart; the legend of the first axes says which is which."""
+    log = flight.log
+    air = log.velocity_ned_ft_s - (0.0 if log.wind_ned_ft_s is None else log.wind_ned_ft_s)
+    ok = np.all(np.isfinite(air), axis=1)
+    spans, stops, restarts = regime_spans(log.time_s[ok], np.linalg.norm(air[ok], axis=1))
+    colours = dict(REGIME_SHADES)
+    for k, ax in enumerate(np.ravel(axes)):
+        seen = set()
+        for name, t0, t1 in spans:
+            if colours[name] != "none":
+                ax.axvspan(t0, t1, color=colours[name], alpha=0.12, lw=0,
+                           label=None if k or name in seen else f"regime: {name}")
+                seen.add(name)
+        for times, style, what in ((stops, "--", "lift rotors stop"), (restarts, ":", "lift rotors restart")):
+            for j, t in enumerate(times):
+                ax.axvline(t, color="0.3", lw=0.9, ls=style, label=what if k == 0 and j == 0 else None)
 
 
 def flight_colors(n: int) -> list:
