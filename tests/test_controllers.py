@@ -47,10 +47,16 @@ def test_registry_lists_both_kinds_with_every_parameter_of_the_shipped_controlle
 
 def _config_value(config, name: str):
     """The value of parameter ``name`` in a config of either kind."""
-    from guamtune.control.mpc import WEIGHT_NAMES
+    from guamtune.control.mpc import INPUT_WEIGHT_NAMES, WEIGHT_NAMES
+    from guamtune.control.regime_weights import REGIMES
 
     if name in WEIGHT_NAMES:
         return config.output_weights[WEIGHT_NAMES.index(name)]
+    for regime in REGIMES:
+        base = name.removesuffix(f"_{regime}")
+        if base != name:
+            group, names = ("output", WEIGHT_NAMES) if base in WEIGHT_NAMES else ("input", INPUT_WEIGHT_NAMES)
+            return getattr(config, f"{group}_weights_{regime}")[names.index(base)]
     if name in OUTER_LOOP_PARAMETERS:
         return getattr(config.outer_loop, name)
     return getattr(config, name)

@@ -13,7 +13,7 @@ measurement gives, as the model is), discretised at ``Ts``, and solves
 with ``du = 0`` after the control horizon, ``s`` the paper's scale factors, ``u*`` the trim effectors and
 ``d`` a filtered estimate of the one-step model error (the usual output-disturbance model that makes MPC
 offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_theta, w_v, w_p, w_r, w_phi]``;
-``w^u = k_r`` for the nine propulsors and ``k_a`` for the four surfaces; ``w^du = k_rr`` for the propulsors and
+``w^u = k_r`` for the nine propulsors and ``k_a`` for the four surfaces (``k_flap`` for the flap if given); ``w^du = k_rr`` for the propulsors and
 ``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains (``ki``, an integral gain on the
 position error, is this project's extension, 0 by default).  The lift rotors follow the rotor regime
 (``guamtune.vehicle.regime``) at the measured airspeed, as the trims do: within its floor (550 RPM at low speed)
@@ -154,7 +154,7 @@ _WEIGHTS = parameter_table([
       for i, (name, what) in enumerate(zip(WEIGHT_NAMES, _OUTPUT_NAMES))),
     *(Parameter(name, "number", 0.0, 1e6, default=getattr(_DEFAULT, name), doc=f"weight of the {what} (normalised)")
       for name, what in _MAGNITUDE_RATE.items()),
-    Parameter("k_flap", "number", 0.0, 1e6, default=None, doc="weight of the flap magnitude (normalised; unset: k_a)"),
+    Parameter("k_flap", "number", 0.0, 1e6, default=None, doc="weight of the flap magnitude (normalised; unset: k_a, and its regime values k_a's)"),
 ])
 _REGIME_WEIGHTS = parameter_table(
     p for name, base in _WEIGHTS.items()

@@ -18,6 +18,7 @@ file without these keys flies as before.  The regime values scale the base weigh
 from __future__ import annotations
 
 import math
+import re
 from typing import Sequence
 
 import numpy as np
@@ -72,7 +73,7 @@ def regime_factors(base: Sequence[float], transition: Sequence[float | None], wi
 def regime_parameters(base: Parameter, wing_borne_default_text: str | None = None) -> list[Parameter]:
     """The ``_transition`` and ``_wing_borne`` parameters of the weight ``base`` (default None: see the module
     docstring; ``wing_borne_default_text`` documents another default)."""
-    what = base.doc.removeprefix("weight of the ").removesuffix(" (normalised)")
+    what = re.sub(r"^weight of the | \(normalised.*\)$", "", base.doc)
     docs = {"transition": f"{what}: weight in transition (unset: {base.name})",
             "wing_borne": f"{what}: weight wing-borne, from 160 ft/s (unset: "
                           f"{wing_borne_default_text or base.name + '_transition'})"}
