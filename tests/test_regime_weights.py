@@ -90,15 +90,17 @@ def test_the_full_envelope_bounds_file_loads_with_the_wing_borne_weights_and_mpc
     assert np.allclose(candidate.input_weights(cruise), tuned.input_weights(cruise), rtol=1e-5)
 
 
-def test_without_the_new_keys_the_tuned_mpc_flies_as_before(polynomial_vehicle, lpv):
-    """hover_to_60 with mpc_tuned.yaml: the max path deviation of the tree before the regime weights."""
+@pytest.mark.parametrize("name, before_ft", [("hover_to_60", 0.1860954467354569),
+                                             ("transition_climb", 4.146364059258849)])  # through the fade
+def test_without_the_new_keys_the_tuned_mpc_flies_as_before(polynomial_vehicle, lpv, name, before_ft):
+    """mpc_tuned.yaml: the max path deviation the tree gave before the regime weights, to the last bit."""
     from guamtune.flight.closed_loop import fly
     from guamtune.scenario.scenario import load_scenario
 
-    scenario = load_scenario(REPO / "configs" / "scenarios" / "hover_to_60.yaml")
+    scenario = load_scenario(REPO / "configs" / "scenarios" / f"{name}.yaml")
     metrics = fly(scenario, load_controller(REPO / "configs" / "controllers" / "mpc_tuned.yaml"),
                   polynomial_vehicle, lpv).metrics
-    assert metrics["max_path_deviation_ft"] == 0.1860954467354569
+    assert metrics["max_path_deviation_ft"] == before_ft
 
 
 def test_regime_spans_and_the_rotor_stop_and_restart_along_a_flight():
