@@ -10,12 +10,12 @@ branches (MODEL.md) and what the model can trim:
 - the wing and the pusher alone trim level flight from about 147.5 ft/s (flap retracted; the cruise model
   clips the angle of attack at 12 deg).
 
-So the rotors' ceiling fades from 1600 RPM at ``fade_start_fps`` (135 ft/s) to 0 at ``fade_end_fps`` (155 ft/s)
+So the rotors' ceiling fades from 1600 RPM at ``fade_start_fps`` (145 ft/s) to 0 at ``fade_end_fps`` (160 ft/s)
 (a half cosine, continuous with its slope at both ends), the same accelerating and decelerating; from
 ``fade_end_fps`` on the rotors are *stopped*: commanded exactly 0 and no longer effectors.  They rejoin the
-effector set, decelerating, only below ``restart_fps`` (150 ft/s): this hysteresis keeps the effector set from
+effector set, decelerating, only below ``restart_fps`` (155 ft/s): this hysteresis keeps the effector set from
 chattering at the stop, and a restarting rotor comes back from rest through its own spin-up dynamics, with the
-ceiling of its airspeed (about 230 RPM at 150 ft/s, rising as the vehicle slows).  The pusher takes over as the
+ceiling of its airspeed (400 RPM at 155 ft/s, rising as the vehicle slows).  The pusher takes over as the
 ceiling falls: speed is held by the pusher and the path by pitch, elevator, ailerons and rudder once wing-borne.
 The flap follows GUAM's schedule: -25 deg at hover, retracting linearly to 0 at 50 kt.
 """
