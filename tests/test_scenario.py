@@ -257,7 +257,7 @@ def test_missing_and_unreadable_files(tmp_path):
         ("  type: all_regime\n  radius: 1000.0\n", "key 'trajectory.radius': unknown key for trajectory type 'all_regime'"),
         ("  type: all_regime\n  radius_ft: 50.0\n", "key 'trajectory.radius_ft': must be between 200 and 20000, got 50"),
         ("  type: all_regime\n  turn: up\n", "key 'trajectory.turn': must be one of right, left"),
-        ("  type: all_regime\n  climb_rate_ft_s: 9.0\n", "key 'trajectory.climb_rate_ft_s': must be above 0 and at most 7.5"),
+        ("  type: all_regime\n  climb_rate_ft_s: 14.0\n", "key 'trajectory.climb_rate_ft_s': must be above 0 and at most 13"),
         ("  type: all_regime\n  low_speed_ft_s: 85.0\n", "key 'trajectory.transition_speed_ft_s': must be above low_speed_ft_s (85)"),
         ("  type: all_regime\n  accelerate_s: 1.0\n", "key 'trajectory.accelerate_s': 1 s is too short"),
         ("  type: all_regime\n  descent_rate_ft_s: 11.0\n",
@@ -401,9 +401,9 @@ def test_an_unknown_interpolation_names_file_key_and_line(tmp_path):
     [
         # level for 12.5 s, then climbing 187.5 ft in 7.5 s
         ("0,0,0,-200\n10,0,0,-200\n12.5,0,0,-200\n20,0,0,-387.5", "  interpolation: linear\n",
-         "the reference's climb rate reaches 25.00 ft/s at t = 12.50 s, beyond the envelope (7.50 ft/s)"),
+         "the reference's climb rate reaches 25.00 ft/s at t = 12.50 s, beyond the envelope (13.00 ft/s)"),
         ("0,0,0,-300\n10,0,0,-300\n20,0,0,-150", "  interpolation: linear\n",
-         "the reference's descent rate reaches 15.00 ft/s at t = 10.00 s, beyond the envelope (11.67 ft/s)"),
+         "the reference's descent rate reaches 15.00 ft/s at t = 10.00 s, beyond the envelope (13.00 ft/s)"),
         ("0,0,0,-200\n10,0,0,-200\n20,3000,0,-200", "  interpolation: linear\n",
          "the reference reaches 300.0 ft/s at t = 10.00 s, beyond the envelope (223.8 ft/s)"),
     ],

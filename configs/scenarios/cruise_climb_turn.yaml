@@ -3,7 +3,7 @@
 #   wing-borne trim) -> a right turn of 3300 ft radius (bank 14.9 deg at 168 ft/s) climbing at 7.4 ft/s for
 #   60 s (175 deg of turn; 488 ft up with the blends) -> roll out and level off -> straight and level.
 # The designed type 'cruise_climbing_turn' (speed, turn and climb change by smoothstep ramps over blend_s).
-# Climb 7.4 ft/s: the type and the scenario check allow up to 7.5 ft/s today (GUAM's trim tables).
+# Climb 7.4 ft/s (written when the check allowed 7.5 ft/s; it now allows 13 ft/s, the LPV grid's range).
 # Units are in the key names (ft, s, deg); NED positions, altitude positive up.
 name: cruise_climb_turn
 description: A climbing right turn (3300 ft radius, 7.4 ft/s up) entered in wing-borne flight at 168 ft/s.

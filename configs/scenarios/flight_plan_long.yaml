@@ -6,8 +6,8 @@
 # The plan is flight_plan_long.json, in the keys of GUAM's RefInput.Bezier: 'waypoints' {x, y, z} (north, east,
 # down ft), each one [position, velocity, acceleration] row per waypoint, and 'time_wpts' {x, y, z} (s):
 # x and y every 10 s and at every change, z only where the climb rate changes. Each segment is the quintic
-# matching both rows, as GUAM builds it. Climbs at 7.4 ft/s: the scenario check allows up to 7.5 ft/s today
-# (GUAM's trim tables), 7.4 leaves room for round-off; descents at 11.5 (of 11.67).
+# matching both rows, as GUAM builds it. Climbs at 7.4 ft/s and descents at 11.5 (written when the scenario check
+# allowed 7.5 up and 11.67 down; it now allows 13 ft/s both ways, the LPV grid's range).
 # Its phases (from the plan's design; the heading follows the velocity, starting north):
 #       0.0 -    15.0 s  hover at 100 ft
 #      15.0 -    55.0 s  climb-out: 0 -> 60 ft/s, climbing 7.4 ft/s

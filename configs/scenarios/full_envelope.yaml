@@ -6,8 +6,8 @@
 # Written as a GUAM flight plan (trajectory type 'waypoints'): per axis, the waypoint times and one
 # [position, velocity, acceleration] row per time; each segment is the quintic matching both rows (GUAM's
 # piecewise Bernstein polynomials). North and east share their times (the YAML anchor), down has its own.
-# Climbs at 7.4 ft/s and descents at 10 ft/s: within the envelope the scenario check allows today (7.5 up,
-# 11.67 down; 7.4 leaves room for round-off).
+# Climbs at 7.4 ft/s and descents at 10 ft/s (written when the scenario check allowed 7.5 up and 11.67 down;
+# it now allows 13 ft/s both ways, the LPV grid's range).
 # Units are in the key names (ft, s, deg); NED positions (down positive: -200 ft is 200 ft up).
 name: full_envelope
 description: Hover, transition climbing, wing-borne cruise at 180-200 ft/s with a climbing and a descending turn, back to hover.

@@ -1,8 +1,8 @@
 # A climbing transition through the rotor stop, 75 s, nominal vehicle, from 500 ft:
 #   level at 120 ft/s -> into a 7.4 ft/s climb (5-10 s) -> accelerate 120 -> 180 ft/s in 40 s climbing (peak
 #   2.25 ft/s^2; the lift rotors stop at 160 ft/s) -> 10 s climbing at 180 ft/s -> level off (60-65 s) -> level.
-# Climb 7.4 ft/s, not the 10 ft/s intended: the scenario check allows up to 7.5 ft/s today (GUAM's trim tables);
-# 7.4 leaves room for round-off.
+# Climb 7.4 ft/s, written when the scenario check allowed 7.5 ft/s (GUAM's trim tables); it now allows 13 ft/s
+# (the LPV grid's range).
 # A GUAM waypoint plan (type 'waypoints') with its own times per axis, as GUAM's time_wpts: north changes at
 # 10 and 50 s, down at 5, 10, 60 and 65 s. One [position, velocity, acceleration] row per time.
 # Units are in the key names (ft, s, deg); NED positions (down positive: -500 ft is 500 ft up).

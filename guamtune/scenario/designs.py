@@ -1,8 +1,8 @@
 """The designed trajectory types and their parameters (each field is a YAML key of ``trajectory:``).
 
 Speeds are horizontal ground speeds, climb rates are positive up, and the path starts at the scenario's
-initial position on its initial heading.  GUAM's trim tables span heading-frame ``w`` from -7.5 ft/s (climb)
-to +11.67 ft/s (descent), hence the climb and descent limits.
+initial position on its initial heading.  The LPV grid spans heading-frame ``w`` from -13 ft/s (climb)
+to +13 ft/s (descent) (GUAM's trim tables: -7.5 to +11.67), hence the climb and descent limits.
 """
 
 from __future__ import annotations
@@ -16,10 +16,13 @@ from guamtune.io.strict_yaml import FieldError
 from guamtune.scenario.profile import Profile, Ramps, profile_trajectory
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.trim.equilibrium import MAX_AIRSPEED_FPS
+from guamtune.trim.lpv import LPVGrid
 from guamtune.units import G_FT_S2
 
-MAX_CLIMB_FT_S = 7.5
-MAX_DESCENT_FT_S = 35.0 / 3.0
+#: The steepest climb and descent a reference may ask for: the LPV grid's range of vertical speed (heading frame,
+#: w down), over which every trim converges, so that the controllers' models cover every flight that loads.
+MAX_CLIMB_FT_S = -min(LPVGrid().w_fps)
+MAX_DESCENT_FT_S = max(LPVGrid().w_fps)
 #: Steepest speed change a designed trajectory may ask for (a quarter g).
 MAX_ACCEL_FT_S2 = 0.25 * G_FT_S2
 TURNS = ("right", "left")

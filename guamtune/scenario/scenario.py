@@ -37,7 +37,7 @@ condition must match.  ``u_fps``, ``w_fps`` and ``turn_rate_deg_s`` default to t
 given must agree with it (1 ft/s, 0.5 deg/s): a scenario that starts off its reference is almost always a mistake.
 A reference starting within ``REST_TOLERANCE_FPS`` of rest starts
 from rest.  The reference must stay within the envelope: speed up to the trim's 223.8 ft/s, climb up to
-7.5 ft/s and descent up to 11.67 ft/s (GUAM's trim tables, as for the designed trajectories), a
+13 ft/s and descent up to 13 ft/s (the LPV grid's vertical speeds, as for the designed trajectories), a
 coordinated-turn bank up to 30 deg (the attitude constraint), and above ``abort.min_altitude_ft``.  For a
 CSV reference the velocity and acceleration checked are those of its interpolation.  A reference read from a
 file (CSV, waypoint plan) is rejected under the ``file`` key, naming the file.
