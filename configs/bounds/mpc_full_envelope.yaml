@@ -6,7 +6,9 @@
 #
 #   guamtune optimize --bounds configs/bounds/mpc_full_envelope.yaml --out results/mpc_full_envelope --jobs 2
 #
-# Not run yet: full_envelope is an 11.5-minute flight, so a candidate costs about twice mpc_extended's.
+# full_envelope is an 11.5-minute flight, so a candidate costs about twice mpc_extended's; racing stops a candidate's
+# flights at its first divergence. Effort and comfort references measured on full_envelope (guamtune evaluate
+# mpc_tuned --baseline rslqr --scenario configs/scenarios/full_envelope.yaml).
 # Objectives are metric / reference, as in mpc_extended.yaml (see there for the references).
 name: mpc_full_envelope
 description: The paper's MPC variables, ki and the wing-borne weights, over the whole envelope and the all-regime pair.
@@ -60,11 +62,12 @@ objectives:
   - name: effort
     metric: control_effort_rms
     scenario: full_envelope
-    reference: 0.41
+    reference: 0.26             # the RSLQR on full_envelope: 0.2558 (mpc_tuned 0.2557); all_regime's 0.41 is not this flight's
   - name: comfort
     metric: rms_jerk_g_s
     scenario: full_envelope
-    reference: 0.01
+    reference: 0.1              # the RSLQR on full_envelope: 0.105 g/s (mpc_tuned 0.074); 0.01 put every point outside the
+                                # hypervolume box (2 x the references)
 
 constraints:                    # scenario: all (the default) imposes it on every scenario flown
   - name: attitude_limits       # |theta|, |phi| <= 30 deg
