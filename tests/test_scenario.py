@@ -41,11 +41,17 @@ def write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
     return path
 
 
-def error_of(path: Path) -> str:
+def load_error(path: Path) -> str:
+    """The one-paragraph message of a scenario that does not load."""
     with pytest.raises(GuamtuneInputError) as err:
         load_scenario(path)
     message = str(err.value)
     assert "\n" not in message, "one paragraph"
+    return message
+
+
+def error_of(path: Path) -> str:
+    message = load_error(path)
     assert message.startswith(str(path)), "names the file"
     return message
 

@@ -15,6 +15,8 @@ import pytest
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.scenario import load_scenario, waypoint_trajectory
+from test_scenario import load_error as error_of  # a plan file's errors name the plan, not the scenario
+from test_scenario import write
 
 GUAMTUNE = Path(sys.executable).parent / "guamtune"
 
@@ -135,20 +137,6 @@ trajectory:
   east_ft: [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
   down_ft: [[-200.0, 0.0, 0.0], [-200.0, 0.0, 0.0], [-210.0, -1.0, 0.0]]
 """
-
-
-def write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
-    path = tmp_path / name
-    path.write_text(textwrap.dedent(text))
-    return path
-
-
-def error_of(path: Path) -> str:
-    with pytest.raises(GuamtuneInputError) as err:
-        load_scenario(path)
-    message = str(err.value)
-    assert "\n" not in message, "one paragraph"
-    return message
 
 
 def test_an_inline_plan_starts_where_it_says_and_passes_through_its_rows(tmp_path):
