@@ -1,5 +1,6 @@
 """The regime hand-over flown both ways: accelerate through the rotors' fade band to wing-borne flight, decelerate
-back until they restart (RSLQR, polynomial model, 42 s of straight and level flight)."""
+back until they restart (the RSLQR and the tuned MPC, polynomial model, 42 s of straight and level flight); and a
+wing-borne coordinated turn, whose load factor the wing carries by angle of attack."""
 
 from __future__ import annotations
 
@@ -20,8 +21,18 @@ from tests.test_closed_loop import REPO
 ALTITUDE_FT = 1000.0
 
 
-@pytest.fixture(scope="module")
-def hand_over(polynomial_vehicle, lpv):
+#: Open (issue 13): restarting its rotors at 155 ft/s the tuned MPC drives the pusher to its maximum, is back above
+#: 160 ft/s, stops them again and, the pusher at 0, dives; the whole-envelope re-tune is to come.
+MPC_RESTART = pytest.mark.xfail(strict=True, reason="open issue 13: the tuned MPC's rotor restart")
+
+
+def _known(request, hand_over) -> None:
+    if hand_over.controller == "mpc_tuned":
+        request.applymarker(MPC_RESTART)
+
+
+@pytest.fixture(scope="module", params=["rslqr", "mpc_tuned"])
+def hand_over(request, polynomial_vehicle, lpv):
     """145 -> 175 ft/s (rotors fade and stop), 5 s wing-borne, 175 -> 145 ft/s (they restart)."""
     base = load_scenario(REPO / "configs" / "scenarios" / "all_regime.yaml")
     speed = Ramps(145.0).to(175.0, 3.0, 17.0).to(145.0, 22.0, 36.0)
@@ -31,10 +42,11 @@ def hand_over(polynomial_vehicle, lpv):
                                   position_ne_ft=(0.0, 0.0))
     scenario = dataclasses.replace(base, name="hand_over", trajectory=trajectory, initial=initial,
                                    duration_s=profile.duration_s)
-    return fly(scenario, load_controller("rslqr"), polynomial_vehicle, lpv)
+    return fly(scenario, load_controller(request.param), polynomial_vehicle, lpv)
 
 
-def test_hand_over_is_flown_both_ways(hand_over):
+def test_hand_over_is_flown_both_ways(request, hand_over):
+    _known(request, hand_over)
     m = hand_over.metrics
     assert m["completed"], m["stop_reason"]
     assert m["max_path_deviation_ft"] < 10.0
@@ -44,9 +56,10 @@ def test_hand_over_is_flown_both_ways(hand_over):
     assert airspeed.max() > 170.0 and airspeed[-1] < 150.0
 
 
-def test_a_stopped_rotor_receives_no_command(hand_over):
+def test_a_stopped_rotor_receives_no_command(request, hand_over):
     """From the first control sample at the rotor stop until the airspeed falls below the restart speed (5 ft/s
     lower: the hysteresis) the lift rotors are commanded exactly 0 and are at rest; they turn before and after."""
+    _known(request, hand_over)
     log = hand_over.log
     airspeed = np.linalg.norm(log.velocity_body_ft_s, axis=1)
     first = int(np.argmax(airspeed >= REGIME.fade_end_fps)) + 10  # the next control sample (10 plant steps)
@@ -66,3 +79,24 @@ def test_every_aero_call_stayed_in_the_models_domain(hand_over, polynomial_vehic
     _, _, rho, a = standard_atmosphere(ALTITUDE_FT)
     invalid = polynomial_vehicle.evaluate_batch(x, log.effectors[:, :9], log.effectors[:, 9:14], rho, a)[2]
     assert not invalid.any(), np.flatnonzero(invalid)[:5]
+
+
+def test_a_wing_borne_turn_holds_its_altitude(polynomial_vehicle, lpv):
+    """180 ft/s, rotors stopped, into a 16 deg coordinated turn for 40 s: the tuned MPC holds the altitude.  Before
+    the turn's pitch reference (``turn_pitch_rad``), its pitch weight held the level trim's pitch and it sank about
+    1 ft/s in the turn (56 ft on flight_plan_long)."""
+    base = load_scenario(REPO / "configs" / "scenarios" / "all_regime.yaml")
+    speed_fps = 180.0
+    curvature = np.tan(np.radians(16.0)) * 32.174 / speed_fps**2
+    profile = Profile(50.0, Ramps(speed_fps), Ramps(0.0).to(curvature, 3.0, 8.0), Ramps(0.0))
+    trajectory = profile_trajectory(profile, np.array([0.0, 0.0, -ALTITUDE_FT]), 0.0, "wing_borne_turn", {})
+    initial = dataclasses.replace(base.initial, u_fps=speed_fps, w_fps=0.0, turn_rate_rps=0.0,
+                                  altitude_ft=ALTITUDE_FT, position_ne_ft=(0.0, 0.0))
+    scenario = dataclasses.replace(base, name="wing_borne_turn", trajectory=trajectory, initial=initial,
+                                   duration_s=profile.duration_s)
+    flight = fly(scenario, load_controller("mpc_tuned"), polynomial_vehicle, lpv)
+    m = flight.metrics
+    assert m["completed"], m["stop_reason"]
+    half = flight.log.time_s > 25.0
+    assert np.degrees(np.median(np.abs(flight.log.euler_rad[half, 0]))) > 14.0  # banked: the turn was flown
+    assert m["max_path_deviation_ft"] < 3.0  # 5.2 ft before (1.7 ft after)

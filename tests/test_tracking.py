@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from guamtune.control.tracking import heading_velocity, tracked_outputs, turn_reference_states
+from guamtune.control.tracking import heading_velocity, tracked_outputs, turn_pitch_rad, turn_reference_states
 from guamtune.trim import trim
 
 
@@ -49,3 +49,27 @@ def test_reference_states_match_a_turning_trim(polynomial_vehicle):
     ref = turn_reference_states(level, [[100.0, 0.0, 0.0]], turn_rate, t.phi_rad)[0]
     np.testing.assert_allclose(ref, x8, atol=1e-8)
     assert abs(t.phi_rad) > math.radians(10.0)
+
+
+def test_turn_pitch_gives_the_body_w_asked_for():
+    """Banked at the pitch of ``turn_pitch_rad`` the reference state's body w is the level trim's plus the extra
+    (a second route: the exact inverse in ``turn_reference_states``); unbanked and with no extra it is the trim's
+    pitch; and the trim's pitch alone, banked, would lose body w (angle of attack) by the factor cos(phi)."""
+    rng = np.random.default_rng(5)
+    n = 40
+    theta_trim = 0.12
+    vh = np.column_stack([rng.uniform(150.0, 200.0, n), np.zeros(n), rng.uniform(-13.0, 13.0, n)])
+    phi = rng.uniform(-0.4, 0.4, n)
+    extra = rng.uniform(0.0, 3.0, n)
+    w_trim = math.sin(theta_trim) * vh[:, 0] + math.cos(theta_trim) * vh[:, 2]
+    x_trim = np.zeros(8)
+    x_trim[3] = theta_trim
+    theta = turn_pitch_rad(theta_trim, vh, phi, extra)
+    ref = turn_reference_states(x_trim, vh, 0.0, phi, theta)
+    np.testing.assert_allclose(ref[:, 1], w_trim + extra, atol=1e-9)
+    np.testing.assert_allclose(ref[:, 3], theta)
+    for k in range(n):
+        np.testing.assert_allclose(heading_velocity(ref[k]), vh[k], atol=1e-9)
+    np.testing.assert_allclose(turn_pitch_rad(theta_trim, vh, np.zeros(n), np.zeros(n)), theta_trim, atol=1e-12)
+    level = turn_reference_states(x_trim, vh, 0.0, phi)
+    np.testing.assert_allclose(level[:, 1], np.cos(phi) * w_trim, atol=1e-9)

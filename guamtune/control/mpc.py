@@ -60,11 +60,11 @@ from guamtune.control.parameters import Parameter, parameter_table, read_paramet
 from guamtune.control.qp import SOLVERS
 from guamtune.control.regime_weights import REGIMES, WING_BORNE_THETA_FACTOR, regime_factors, regime_parameters, \
     regime_shares
-from guamtune.control.tracking import lpv_state, turn_reference_states
+from guamtune.control.tracking import lpv_state, turn_pitch_rad, turn_reference_states
 from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
-from guamtune.units import G_FT_S2
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
 from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
@@ -96,6 +96,9 @@ class MPCConfig:
     model_update_fps: float = 2.0
     model_update_max_steps: int = 20
     disturbance_filter: float = 0.8
+    pusher_floor_trim_fraction: float = 0.0
+    rotor_floor_rpm_turning: float = 0.0
+    rotors_on_trim_above_fps: float = 1e3
     solver: str = "daqp"  # "osqp" or "daqp": DAQP measured 3-4x faster per solve here (bench/)
     solver_max_iter: int = 200
     solver_eps: float = 1e-4
@@ -184,6 +187,12 @@ MPC_PARAMETERS: dict[str, Parameter] = parameter_table([
               unit="steps", doc="age after which a tenth of that move refreshes it"),
     Parameter("disturbance_filter", "number", 0.0, 0.999, default=_DEFAULT.disturbance_filter,
               doc="filter constant of the one-step model-error estimate"),
+    Parameter("pusher_floor_trim_fraction", "number", 0.0, 1.0, default=_DEFAULT.pusher_floor_trim_fraction,
+              doc="the pusher's lowest command as a fraction of its trim speed (0.5: where its linearised thrust is 0)"),
+    Parameter("rotor_floor_rpm_turning", "number", 0.0, 1550.0, default=_DEFAULT.rotor_floor_rpm_turning, unit="RPM",
+              doc="the turning lift rotors' lowest command (the regime's ceiling permitting; 550: NASA's blend floor)"),
+    Parameter("rotors_on_trim_above_fps", "number", 0.0, 1e3, default=_DEFAULT.rotors_on_trim_above_fps, unit="ft/s",
+              doc="airspeed above which turning lift rotors follow their trim, outside the QP (1000: never)"),
     Parameter("solver", "choice", default=_DEFAULT.solver, choices=tuple(sorted(SOLVERS)), doc="QP solver"),
     Parameter("solver_max_iter", "integer", 1, 100000, default=_DEFAULT.solver_max_iter,
               doc="iteration limit of a solve"),
@@ -287,7 +296,9 @@ class MPCController:
         self.faults = tuple(faults) if config.fault_knowledge == "declared" else ()
         self.monitor = RotorMonitor() if config.fault_knowledge == "measured" else None
         self.regime = RotorRegimeTracker(regime)
-        self._model_stopped: bool | None = None
+        self._model_stopped: tuple[bool | None, bool] | None = None
+        self._rotors_on_trim = False
+        self._z_w = -1.0
         self.qp = CondensedQP(config)
         hc, hp = config.hc, config.hp
         self.n = hc * N_U
@@ -336,13 +347,14 @@ class MPCController:
 
     def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel]) -> None:
         t0 = time.perf_counter()
-        at_p = self.lpv.weights(u, w)
+        at_p = self.lpv.weights(self.regime.scheduling_speed(u), w)
         A = at_p.interpolate(self.lpv.A)
         B = at_p.interpolate(self.lpv.B).copy()
         for f in faults:
             B[:, f.index] *= 0.0 if f.stuck else f.scale
-        if self.regime.stopped:
+        if self.regime.stopped or self._rotors_on_trim:
             B[:, :8] = 0.0
+        self._z_w = float(A[1, 1])  # the heave damping Z_w (1/s): the angle of attack a load factor asks for
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
         shares = regime_shares(self.regime.regime, math.hypot(u, w))
         self.qp.set_regime(self.cfg.output_weight_factors(shares), shares)
@@ -352,7 +364,7 @@ class MPCController:
         self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w)
         self._model_faults = faults
-        self._model_stopped = self.regime.stopped
+        self._model_stopped = (self.regime.stopped, self._rotors_on_trim)
         self._model_age = 0
         self.statistics.model_updates += 1
         self.statistics.build_time_s.append(time.perf_counter() - t0)
@@ -367,6 +379,22 @@ class MPCController:
             lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
             u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
         return lo, hi, u_trim
+
+    def _propulsor_floors(self, lo: np.ndarray, hi: np.ndarray, u_trim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The propulsors' lower bounds the linear model can answer for: the pusher not below
+        ``pusher_floor_trim_fraction`` of its trim speed (at half of it the linearised thrust, quadratic in speed,
+        reaches zero: below, the model predicts a reverse thrust no propeller makes); the turning lift rotors not
+        below ``rotor_floor_rpm_turning`` (under 550 RPM NASA's transition-cruise blend costs lift) nor, above
+        ``rotors_on_trim_above_fps`` of airspeed, off their trim (the rotors fading out then follow the trim
+        schedule, outside the QP: their columns of ``B`` are zeroed)."""
+        cfg = self.cfg
+        lo, hi = lo.copy(), hi.copy()
+        lo[8] = min(max(lo[8], cfg.pusher_floor_trim_fraction * u_trim[8]), hi[8])
+        if not self.regime.stopped:
+            lo[:8] = np.maximum(lo[:8], np.minimum(cfg.rotor_floor_rpm_turning * RPM_TO_RAD_S, hi[:8]))
+            if self._rotors_on_trim:
+                lo[:8] = hi[:8] = np.clip(u_trim[:8], lo[:8], hi[:8])
+        return lo, hi
 
     def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
@@ -392,7 +420,12 @@ class MPCController:
         rate_max, bank_max = gains.max_heading_rate_rad_s, gains.max_bank_rad
         psi_dot = np.minimum(np.maximum(psi_dot_ref + (cmd.psi_dot_rad_s - ref.psi_dot_rad_s), -rate_max), rate_max)
         phi = np.minimum(np.maximum(np.arctan(vh[:, 0] * psi_dot / G_FT_S2), -bank_max), bank_max)
-        return turn_reference_states(x_trim, vh, psi_dot, phi)
+        # wing-borne, a turn's load factor 1/cos(phi) is carried by angle of attack: dw = g (n - 1) / -Z_w
+        wing = 1.0 - self.regime.regime.lift_fraction(math.hypot(vh[0, 0], vh[0, 2]))
+        if wing <= 0.0:  # below the fade band the rotors carry it (and the MPC's pitch weight is the hover one)
+            return turn_reference_states(x_trim, vh, psi_dot, phi)
+        extra_w = wing * G_FT_S2 * (1.0 / np.cos(phi) - 1.0) / max(-self._z_w, 1e-3)
+        return turn_reference_states(x_trim, vh, psi_dot, phi, turn_pitch_rad(float(x_trim[3]), vh, phi, extra_w))
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         cfg = self.cfg
@@ -406,19 +439,22 @@ class MPCController:
         if self.u_prev is None:
             self.reset(measurement)
         # the model: at the commanded flight condition, refreshed when it has moved enough
-        rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.air_velocity_body_ft_s)))
+        airspeed = float(np.linalg.norm(measurement.air_velocity_body_ft_s))
+        rotor_range = self.regime.update(t_s, airspeed)
+        self._rotors_on_trim = not self.regime.stopped and airspeed > cfg.rotors_on_trim_above_fps
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
         refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
                                                    and moved > 0.1 * cfg.model_update_fps)
         faults = self._known_faults(t_s, measurement.effectors, refresh)
-        if refresh or faults != self._model_faults or self.regime.stopped != self._model_stopped:
+        if refresh or faults != self._model_faults or (self.regime.stopped, self._rotors_on_trim) != self._model_stopped:
             self._update_model(vx, vz, faults)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
-        at_cmd = self.lpv.weights(vx, vz)
+        at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
         lo, hi, u_trim = self._bounds(rotor_range, faults, u_trim)
+        lo, hi = self._propulsor_floors(lo, hi, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance
         dx0 = x8 - x_trim

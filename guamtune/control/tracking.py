@@ -42,11 +42,27 @@ def tracked_jacobian(x8: np.ndarray) -> np.ndarray:
     return jac
 
 
+def turn_pitch_rad(theta_trim_rad: float, velocity_heading_ft_s: np.ndarray, phi_rad: np.ndarray,
+                   extra_w_ft_s: np.ndarray) -> np.ndarray:
+    """(n,) pitch that flies the heading-frame velocities ``(n, 3)`` banked at ``phi`` with the body ``w`` of the
+    level trim (``theta_trim``) plus ``extra_w`` (a turn's load factor asks the wing for more angle of attack).
+
+    Banked, the body ``w`` is ``cos(phi) (sin(theta) vx + cos(theta) vz)`` (``vy`` apart), so the trim's pitch
+    alone loses angle of attack in a bank; this solves ``sin(theta) vx + cos(theta) vz = (w_trim + extra) /
+    cos(phi)``; at ``phi = 0`` and no extra it is the trim's pitch."""
+    vh = np.asarray(velocity_heading_ft_s, dtype=float).reshape(-1, 3)
+    vx, vz = vh[:, 0], vh[:, 2]
+    w_trim = math.sin(theta_trim_rad) * vx + math.cos(theta_trim_rad) * vz
+    speed = np.maximum(np.hypot(vx, vz), 1e-6)
+    z = (w_trim + extra_w_ft_s) / np.cos(phi_rad)
+    return np.arcsin(np.clip(z / speed, -1.0, 1.0)) - np.arctan2(vz, vx)
+
+
 def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray, psi_dot_rad_s: np.ndarray | float,
-                          phi_rad: np.ndarray | float) -> np.ndarray:
+                          phi_rad: np.ndarray | float, theta_rad: np.ndarray | None = None) -> np.ndarray:
     """(n, 8) LPV states that fly the heading-frame velocities ``(n, 3)`` banked at ``phi`` turning at ``psi_dot``.
 
-    The pitch is the trim's (``x_trim``, (8,)); the body velocity is the exact inverse of ``heading_velocity``,
+    The pitch is ``theta_rad`` ((n,), e.g. ``turn_pitch_rad``) or the trim's (``x_trim``, (8,)); the body velocity is the exact inverse of ``heading_velocity``,
     so a banked state keeps the commanded heading-frame velocity (at angle of attack, a bank without body ``v``
     would slip the track off the heading by ``-w sin(phi)``); the body rates are those of the heading rate at
     that attitude.  ``psi_dot`` and ``phi`` are (n,) or scalars.
@@ -54,8 +70,8 @@ def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray,
     vh = np.asarray(velocity_heading_ft_s, dtype=float).reshape(-1, 3)
     out = np.empty((vh.shape[0], 8))
     out[:] = x_trim
-    th = float(x_trim[3])
-    cth, sth = math.cos(th), math.sin(th)
+    th = np.full(vh.shape[0], float(x_trim[3])) if theta_rad is None else np.asarray(theta_rad, dtype=float)
+    cth, sth = np.cos(th), np.sin(th)
     psi_dot = np.asarray(psi_dot_rad_s, dtype=float)
     phi = np.asarray(phi_rad, dtype=float)
     cph, sph = np.cos(phi), np.sin(phi)
@@ -67,6 +83,7 @@ def turn_reference_states(x_trim: np.ndarray, velocity_heading_ft_s: np.ndarray,
     out[:, 2] = (cth * psi_dot) * sph  # q
     out[:, 5] = -sth * psi_dot  # p
     out[:, 6] = (cth * psi_dot) * cph  # r
+    out[:, 3] = th
     out[:, 7] = phi
     return out
 
