@@ -38,7 +38,8 @@ shifted plan and is counted.  A fault the controller knows of reconfigures it: a
 effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed
 (``EffectorFaultModel.of``: which declared faults it models); the reconfiguration ends at the fault's stop time.
 What it knows is its ``fault_knowledge`` (``guamtune.control.knowledge``): ``declared``, the scenario's faults;
-``measured`` (the default), each rotor's effectiveness the ``RotorMonitor`` sees below 1 by more than its tolerance,
+``measured`` (the default), each rotor's effectiveness the ``RotorMonitor`` sees below 1 by more than its tolerance
+(``estimated``: the ``EffectivenessEstimator``'s),
 taken at a model refresh, and a refresh when it has moved by more than that tolerance from the model's (so a
 nominal flight keeps exactly the nominal model); ``none``, nothing.
 """
@@ -53,7 +54,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
-from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, rotor_monitor
 from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, air_relative, outer_loop, \
     outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
@@ -285,7 +286,7 @@ class MPCController:
         self.lpv, self.cfg, self.reference = lpv, config, reference
         self.sample_time_s = config.sample_time_s
         self.faults = tuple(faults) if config.fault_knowledge == "declared" else ()
-        self.monitor = RotorMonitor() if config.fault_knowledge == "measured" else None
+        self.monitor = rotor_monitor(config.fault_knowledge, lpv, config.sample_time_s)
         self.regime = RotorRegimeTracker(regime)
         self._model_stopped: bool | None = None
         self.qp = CondensedQP(config)
@@ -320,13 +321,13 @@ class MPCController:
         return self.statistics.summary()
 
     # -- the model at p, with the faults the controller knows of ---------------------------------------------
-    def _known_faults(self, t_s: float, measured: np.ndarray, refresh: bool) -> list[EffectorFaultModel]:
+    def _known_faults(self, t_s: float, measurement, refresh: bool) -> list[EffectorFaultModel]:
         """The faults the model is to have now: the declared ones active at ``t_s``, or the monitor's (``measured``,
-        the effector speeds now): its current view at a ``refresh``, else the model's unless the view has moved
-        by more than the monitor's tolerance from it."""
+        the effector speeds now; ``estimated``, the motion): its current view at a ``refresh``, else the model's
+        unless the view has moved by more than the monitor's tolerance from it."""
         if self.monitor is None:
             return [f for f in self.faults if f.start_time_s <= t_s + 1e-9 < f.stop_time_s]
-        self.monitor.update(self.u_prev, measured, unseen=slice(0, 8) if self.regime.resting(t_s) else None)
+        self.monitor.observe(t_s, measurement, self.u_prev, self.regime)
         seen = self.monitor.faulted()
         modelled = {f.index: f.scale for f in self._model_faults}
         if not refresh and seen.keys() == modelled.keys() and all(
@@ -410,7 +411,7 @@ class MPCController:
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
         refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
                                                    and moved > 0.1 * cfg.model_update_fps)
-        faults = self._known_faults(t_s, measurement.effectors, refresh)
+        faults = self._known_faults(t_s, measurement, refresh)
         if refresh or faults != self._model_faults or self.regime.stopped != self._model_stopped:
             self._update_model(vx, vz, faults)
         self._model_age += 1

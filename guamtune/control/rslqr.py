@@ -23,7 +23,8 @@ sideslip it asks for excites a growing Dutch roll at 185 ft/s).
 What it knows of faults is its ``fault_knowledge`` (``guamtune.control.knowledge``).  ``measured`` (the
 default): like any allocator with effector monitoring, it divides each rotor's command by that rotor's measured
 effectiveness (measured over commanded speed, filtered: ``RotorMonitor``), so that a rotor turning slower than
-commanded still delivers the speed the control law asks for, within its command limit; ``declared``: it divides
+commanded still delivers the speed the control law asks for, within its command limit; ``estimated``: by the
+estimator's (``EffectivenessEstimator``, from the motion); ``declared``: it divides
 by the declared factor of a rotor's scale fault while it lasts; ``none`` (the paper's baseline): no division.
 No gain is redesigned in any mode.
 """
@@ -37,7 +38,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor, rotor_monitor
 from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
@@ -138,7 +139,7 @@ class RSLQRController:
         self.last_command: np.ndarray | None = None  # for the rotor monitor
         self.knowledge = gains.design.fault_knowledge
         self.faults = tuple(faults) if self.knowledge == "declared" else ()  # EffectorFaultModel
-        self.monitor = RotorMonitor()
+        self.monitor = rotor_monitor(self.knowledge, lpv, self.sample_time_s) or RotorMonitor()
         self.effectiveness = self.monitor.effectiveness  # what the rotor commands are divided by
         self.position_integral = np.zeros(3)
         self._xi_limit = np.asarray(gains.design.integral_limit)
@@ -152,11 +153,11 @@ class RSLQRController:
         """No solver, no statistics."""
         return {}
 
-    def _know_rotors(self, t_s: float, measured: np.ndarray) -> None:
+    def _know_rotors(self, t_s: float, measurement) -> None:
         """Each rotor's effectiveness as the controller knows it (``fault_knowledge``); lift rotors stopped or
-        spinning up (``RotorRegimeTracker.resting``) are not measured."""
-        if self.knowledge == "measured":
-            self.monitor.update(self.last_command, measured, unseen=slice(0, 8) if self.regime.resting(t_s) else None)
+        spinning up (``RotorRegimeTracker.resting``) are not measured (nor estimated)."""
+        if self.knowledge in ("measured", "estimated"):
+            self.monitor.observe(t_s, measurement, self.last_command, self.regime)
         elif self.knowledge == "declared":
             self.effectiveness[:] = 1.0
             for f in self.faults:
@@ -183,7 +184,7 @@ class RSLQRController:
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = effector_bounds(rotor_range)
-        self._know_rotors(t_s, measurement.effectors)
+        self._know_rotors(t_s, measurement)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
         self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)

@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from guamtune.control.knowledge import EffectivenessEstimator
 from guamtune.control.mpc import EffectorFaultModel
 from guamtune.control.outer_loop import ReferencePoint
 from guamtune.control.registry import CONTROLLER_KINDS, Controller
@@ -137,5 +138,7 @@ def fly(
     metrics["trim_residual"] = start.residual
     for k, v in stats.items():
         metrics[f"solver_{k}"] = v
+    if isinstance(estimator := getattr(controller, "monitor", None), EffectivenessEstimator):
+        metrics |= estimator.metrics(scenario.faults)
     return FlightResult(scenario=scenario.name, controller=spec.name, aero=vehicle.aero, log=log, metrics=metrics,
                         simulation=result)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from types import MappingProxyType
 
 from guamtune.metrics.metrics import ATTITUDE_LIMIT_DEG
+from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 METRIC_LABELS = MappingProxyType({
     # Tracking.
@@ -95,7 +96,16 @@ METRIC_LABELS = MappingProxyType({
     "flight_wall_time_s": "wall time of the flight (s)",
     "trim_residual": "initial trim residual (ft/s^2, rad/s^2)",
     "aero": "aero model",
-    "fault_knowledge": "fault knowledge (none, measured, declared)",
+    "fault_knowledge": "fault knowledge (none, measured, estimated, declared)",
+    # The effectiveness estimator's (fault knowledge estimated).
+    "estimator_isolated_rotor": "rotor the estimator isolated as failed",
+    "estimator_detection_time_s": "estimator's detection time, -1 if none (s)",
+    "estimator_detection_delay_s": "estimator's detection time after the fault's start, -1 if none (s)",
+    **{f"estimator_effectiveness_{name}": f"estimated effectiveness of {name} at the end (force fraction)"
+       for name in PAPER_ROTOR_NAMES},
+    "estimator_final_error": "estimated effectiveness, worst error over the rotors at the end",
+    "estimator_rms_error_after_detection": "estimated effectiveness, worst error over the rotors, RMS after the "
+                                           "detection (-1 if none)",
     # The MPC's solver statistics.
     "solver_solves": "QP solves",
     "solver_mean_iterations": "mean QP iterations",
