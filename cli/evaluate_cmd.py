@@ -47,8 +47,8 @@ def evaluate_command(
     baseline: Annotated[Optional[list[str]], typer.Option(
         "--baseline", help="Another controller on the same flights, e.g. rslqr (repeat for several).")] = None,
     fault_knowledge: Annotated[Optional[list[str]], typer.Option(
-        "--fault-knowledge", help="Fly every controller with this fault knowledge (none, measured, declared), "
-                                  "named <controller>_<mode>; repeat to fly each with several.",
+        "--fault-knowledge", help="Fly every controller with this fault knowledge (none, measured, estimated, "
+                                  "declared), named <controller>_<mode>; repeat to fly each with several.",
         show_default=False)] = None,
     aero: ScenarioAeroOption = None,
     guam_data: ScenarioGuamDataOption = None,

@@ -1,5 +1,5 @@
 """What a controller knows of faults (``fault_knowledge``): the RSLQR told nothing against the measured one, what the
-flight layer tells each kind, ``estimated`` refused, and ``guamtune evaluate``'s comparison of several controllers
+flight layer tells each kind, ``estimated`` read (its estimator: tests/test_estimator.py), and ``guamtune evaluate``'s comparison of several controllers
 recording each one's knowledge."""
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from guamtune.control.knowledge import EffectivenessEstimator
 from guamtune.control.mpc import EffectorFaultModel
 from guamtune.control.specs import load_controller, with_fault_knowledge
 from guamtune.errors import GuamtuneInputError
@@ -70,33 +71,28 @@ def test_only_declared_knowledge_is_given_the_scenarios_faults(lpv, hover, kind)
 def test_the_override_renames_and_refuses_what_is_not_a_mode():
     spec = with_fault_knowledge(load_controller("mpc_tuned"), "declared")
     assert (spec.name, spec.config.fault_knowledge) == ("mpc_tuned_declared", "declared")
-    with pytest.raises(GuamtuneInputError, match="--fault-knowledge: fault knowledge 'estimated' is not implemented yet"):
-        with_fault_knowledge(spec, "estimated")
-    with pytest.raises(GuamtuneInputError, match="--fault-knowledge: must be one of none, measured, declared, got 'oracle'"):
+    assert with_fault_knowledge(spec, "estimated").config.fault_knowledge == "estimated"
+    with pytest.raises(GuamtuneInputError,
+                       match="--fault-knowledge: must be one of none, measured, estimated, declared, got 'oracle'"):
         with_fault_knowledge(spec, "oracle")
 
 
-def test_estimated_is_refused_as_not_implemented_yet_in_a_file_and_on_the_command_line(tmp_path):
+def test_estimated_is_read_from_a_file_and_each_kind_builds_its_estimator(tmp_path, lpv, hover):
+    reference = SampledReference(hover.trajectory, 0.05, hover.duration_s)
     for kind in ("rslqr", "mpc"):
         path = tmp_path / f"{kind}_estimated.yaml"
         path.write_text(f"{kind}:\n  sample_time_s: 0.05\n  fault_knowledge: estimated\n")
-        res = subprocess.run([str(GUAMTUNE), "evaluate", str(path), "--scenario", str(HOVER), "--out",
-                              str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
-        assert res.returncode == 2, res.stderr
-        assert (f"{path}: key '{kind}.fault_knowledge': 'estimated' is not implemented yet (use one of none, "
-                f"measured, declared) (line 3)") in res.stderr
-        assert "Traceback" not in res.stderr
-    res = subprocess.run([str(GUAMTUNE), "evaluate", "rslqr", "--fault-knowledge", "estimated", "--scenario", str(HOVER),
-                          "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 2 and "--fault-knowledge: fault knowledge 'estimated' is not implemented yet" in res.stderr
-    assert not (tmp_path / "out").exists()
+        spec = load_controller(path)
+        assert spec.config.fault_knowledge == "estimated"
+        controller = build_controller(spec, lpv, reference, hover)
+        assert isinstance(controller.monitor, EffectivenessEstimator) and controller.faults == ()
 
 
 def test_every_kind_lists_the_parameter():
     res = subprocess.run([str(GUAMTUNE), "controllers"], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     rows = [line for line in res.stdout.splitlines() if "fault_knowledge" in line]
-    assert len(rows) == 2 and all("none | measured | declared" in row and "measured" in row for row in rows)
+    assert len(rows) == 2 and all("none | measured | estimated | declared" in row and "measured" in row for row in rows)
 
 
 def _short_faulted(tmp_path: Path, name: str) -> Path:

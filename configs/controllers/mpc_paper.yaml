@@ -28,5 +28,5 @@ mpc:
   k_rr: 1.0       # propellers: rate
   kx: 0.1
   kp: 0.1
-  fault_knowledge: measured   # none | measured | declared (the scenario's faults, an oracle): guamtune controllers mpc
+  fault_knowledge: measured   # none | measured | estimated | declared (the scenario's faults, an oracle): guamtune controllers mpc
   solver: daqp    # daqp (dense active set, faster here) or osqp (set up once, updated in place)

@@ -28,5 +28,5 @@ mpc:
   kx: 0.995057
   kp: 0.252498
   ki: 0.137883
-  fault_knowledge: measured   # none | measured | declared (the scenario's faults, an oracle): guamtune controllers mpc
+  fault_knowledge: measured   # none | measured | estimated | declared (the scenario's faults, an oracle): guamtune controllers mpc
   solver: daqp

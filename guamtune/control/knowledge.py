@@ -34,22 +34,17 @@ from guamtune.vehicle.config import ActuatorConfig
 from guamtune.vehicle.numbering import GANG_MATRIX, PAPER_ROTOR_NAMES
 
 FAULT_KNOWLEDGE_MODES = ("none", "measured", "estimated", "declared")
-PLANNED_MODES: tuple[str, ...] = ()
 DEFAULT_FAULT_KNOWLEDGE = "measured"
 
 #: The shared key of every controller kind's mapping.
 FAULT_KNOWLEDGE = Parameter(
     "fault_knowledge", "choice", default=DEFAULT_FAULT_KNOWLEDGE, choices=FAULT_KNOWLEDGE_MODES,
-    planned=PLANNED_MODES,
     doc="what it knows of faults: none, measured (rotor speeds over commands), estimated (from the motion), "
         "declared (the scenario's, an oracle)")
 
 
 def check_fault_knowledge(mode: str, where: str) -> str:
     """``mode`` when it is a fault-knowledge mode, else bad input naming ``where`` (an option or a key)."""
-    if mode in PLANNED_MODES:
-        raise GuamtuneInputError(f"{where}: fault knowledge '{mode}' is not implemented yet "
-                                 f"(use one of {', '.join(FAULT_KNOWLEDGE_MODES)}).")
     if mode not in FAULT_KNOWLEDGE_MODES:
         raise GuamtuneInputError(f"{where}: must be one of {', '.join(FAULT_KNOWLEDGE_MODES)}, got '{mode}'.")
     return mode
@@ -196,6 +191,11 @@ class EffectivenessEstimator(RotorMonitor):
         if self.detected is not None:
             out[self.detected] = self.force_fraction[self.detected]
         return out
+
+    def on_grid(self, time_s: np.ndarray) -> np.ndarray:
+        """(len(time_s), n) the applied force fractions at the times ``time_s``, each the last sample's."""
+        k = np.searchsorted(np.asarray(self.history_t_s), time_s + 1e-9, side="right") - 1
+        return np.asarray(self.history)[np.maximum(k, 0)]
 
     def _model(self, x8: np.ndarray):
         at = self.lpv.weights(*tracked_outputs(x8)[:2])

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -140,5 +140,6 @@ def fly(
         metrics[f"solver_{k}"] = v
     if isinstance(estimator := getattr(controller, "monitor", None), EffectivenessEstimator):
         metrics |= estimator.metrics(scenario.faults)
+        log = replace(log, effectiveness_estimate=estimator.on_grid(log.time_s))
     return FlightResult(scenario=scenario.name, controller=spec.name, aero=vehicle.aero, log=log, metrics=metrics,
                         simulation=result)

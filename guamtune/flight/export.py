@@ -65,6 +65,9 @@ def history_frame(flight: FlightResult, trajectory, every: int = 10) -> pd.DataF
     eff_names = [f"{n}_rad_s" for n in PAPER_ROTOR_NAMES] + [f"{n}_rad" for n in SURFACE_NAMES]
     for j, n in enumerate(eff_names[: log.effectors.shape[1]]):
         cols[f"actual_{n}"] = log.effectors[idx, j]
+    if log.effectiveness_estimate is not None:
+        for j, n in enumerate(PAPER_ROTOR_NAMES):
+            cols[f"estimated_effectiveness_{n}"] = log.effectiveness_estimate[idx, j]
     return pd.DataFrame(cols)
 
 

@@ -51,7 +51,8 @@ class FlightLog:
     command rates are taken between its samples (the log's step when None).  The air: ``wind_ned_ft_s`` (steady
     wind and gusts, NED) and the turbulence ``gust_body_ft_s`` (body axes); None: still air, no turbulence.
     The ``model_domain`` fields say when the vehicle model first left its domain (NaN: never), for how long and
-    why (``SimulationResult``).
+    why (``SimulationResult``).  ``effectiveness_estimate``: with fault knowledge ``estimated``, each rotor's
+    effectiveness (force fraction) as the controller used it, held between its samples.
     """
 
     time_s: np.ndarray  # (N,)
@@ -73,6 +74,7 @@ class FlightLog:
     model_domain_exit_time_s: float = math.nan
     time_outside_model_domain_s: float = 0.0
     model_domain_violation: str = ""
+    effectiveness_estimate: np.ndarray | None = None  # (N, 9): knowledge estimated, the rotors' as used
 
     def __post_init__(self) -> None:
         n = len(self.time_s)
@@ -83,6 +85,8 @@ class FlightLog:
         for name in ("specific_force_body_ft_s2", "wind_ned_ft_s", "gust_body_ft_s"):
             if getattr(self, name) is not None:
                 shapes[name] = 3
+        if self.effectiveness_estimate is not None:
+            shapes["effectiveness_estimate"] = 9
         for name, cols in shapes.items():
             if np.shape(getattr(self, name)) != (n, cols):
                 raise ValueError(f"FlightLog.{name} must have shape ({n}, {cols}), got {np.shape(getattr(self, name))}")
