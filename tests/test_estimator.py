@@ -42,7 +42,7 @@ def _estimator_fed(lpv, samples):
     """An estimator whose residuals are ``samples`` (weighted residual (6,), contributions (6, 9)) in turn."""
     est = EffectivenessEstimator(lpv, 0.05)
     for r, g in samples:
-        est._prediction = (None, np.zeros(4))
+        est._prediction = (None, np.zeros(4), None)
         est.residual = lambda *a, r=r, g=g: (np.asarray(r, float), np.asarray(g, float))
         est._learn(None, np.zeros(4), np.zeros(13))
     return est

@@ -1,6 +1,6 @@
 """What a controller knows of faults (``fault_knowledge``): the RSLQR told nothing against the measured one, what the
-flight layer tells each kind, ``estimated`` read (its estimator: tests/test_estimator.py), and ``guamtune evaluate``'s comparison of several controllers
-recording each one's knowledge."""
+flight layer tells each kind, ``estimated`` read (its estimator: tests/test_estimator.py), and ``guamtune
+evaluate``'s comparison of several controllers recording each one's knowledge."""
 
 from __future__ import annotations
 

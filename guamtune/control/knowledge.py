@@ -181,7 +181,8 @@ class EffectivenessEstimator(RotorMonitor):
             self._detect(t_s)
         self.history_t_s.append(t_s)
         self.history.append(self.applied_force_fraction())
-        self._prediction = None if spinning_up else (x8, surfaces13)
+        vx, vz = tracked_outputs(x8)[:2]  # the model at the measured velocity, wing-borne while the rotors rest
+        self._prediction = None if spinning_up else (x8, surfaces13, (regime.scheduling_speed(vx), vz))
         if spinning_up:
             self._rotor_speed = None
 
@@ -197,16 +198,17 @@ class EffectivenessEstimator(RotorMonitor):
         k = np.searchsorted(np.asarray(self.history_t_s), time_s + 1e-9, side="right") - 1
         return np.asarray(self.history)[np.maximum(k, 0)]
 
-    def _model(self, x8: np.ndarray):
-        at = self.lpv.weights(*tracked_outputs(x8)[:2])
+    def _model(self, schedule: tuple[float, float]):
+        at = self.lpv.weights(*schedule)
         Ad, Bd = discretize(at.interpolate(self.lpv.A), at.interpolate(self.lpv.B), self.ts)
         return Ad, Bd, at.interpolate(self.lpv.x_trim), at.interpolate(self.lpv.u_trim)
 
-    def residual(self, x0: np.ndarray, surfaces0: np.ndarray, command: np.ndarray, x1: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        """The weighted residual (6,) of ``x1`` against the prediction from ``x0`` over one sample, and each
-        rotor's weighted contribution (6, 9), in accelerations (per second of the sample)."""
-        Ad, Bd, x_trim, u_trim = self._model(x0)
+    def residual(self, x0: np.ndarray, surfaces0: np.ndarray, schedule: tuple[float, float], command: np.ndarray,
+                 x1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The weighted residual (6,) of ``x1`` against the prediction from ``x0`` over one sample (the LPV model at
+        ``schedule``: heading-frame u, w), and each rotor's weighted contribution (6, 9), in accelerations (per
+        second of the sample)."""
+        Ad, Bd, x_trim, u_trim = self._model(schedule)
         n = len(self.effectiveness)
         speed = np.clip(command[:n], self._rotor_speed - self.max_step_rad_s, self._rotor_speed + self.max_step_rad_s) \
             if self._rotor_speed is not None else command[:n]
@@ -220,32 +222,37 @@ class EffectivenessEstimator(RotorMonitor):
         return (x1 - pred)[_DYNAMIC_ROWS] / scale, contribution[_DYNAMIC_ROWS] / scale[:, None]
 
     def _learn(self, x1: np.ndarray, surfaces1: np.ndarray, command: np.ndarray) -> None:
-        x0, surfaces0 = self._prediction
-        r, g = self.residual(x0, 0.5 * (surfaces0 + surfaces1), command, x1)
-        n = len(self.effectiveness)
+        x0, surfaces0, schedule = self._prediction
+        r, g = self.residual(x0, 0.5 * (surfaces0 + surfaces1), schedule, command, x1)
         g_all = g[:, :8].sum(axis=1)
         acts = np.linalg.norm(g, axis=0) > self.MIN_EXCITATION
-        for i in np.flatnonzero(acts):
-            phi = np.c_[g[:, i], g_all]
-            self.info[i] = self.forget * self.info[i] + self.ts * phi.T @ phi
-            self.moment[i] = self.forget * self.moment[i] - self.ts * phi.T @ r
-            self.energy[i] = self.forget * self.energy[i] + self.ts * r @ r
-        for i in range(n):
-            theta, information, self.fit[i] = self.solve(self.info[i], self.moment[i], self.energy[i])
-            if information >= self.MIN_INFORMATION:
-                self.force_fraction[i] = min(max(1.0 - theta, 0.0), 1.0)
+        cross = g.T @ g_all
+        sample = np.empty((len(cross), 2, 2))
+        sample[:, 0, 0], sample[:, 1, 1] = (g * g).sum(axis=0), g_all @ g_all
+        sample[:, 0, 1] = sample[:, 1, 0] = cross
+        f, ts = self.forget, self.ts
+        self.info[acts] = f * self.info[acts] + ts * sample[acts]
+        self.moment[acts] = f * self.moment[acts] - ts * np.c_[g.T @ r, np.full(len(cross), g_all @ r)][acts]
+        self.energy[acts] = f * self.energy[acts] + ts * (r @ r)
+        theta, information, self.fit[:] = self.solve(self.info, self.moment, self.energy)
+        used = information >= self.MIN_INFORMATION
+        self.force_fraction[used] = np.clip(1.0 - theta[used], 0.0, 1.0)
 
     @staticmethod
-    def solve(info: np.ndarray, moment: np.ndarray, energy: float) -> tuple[float, float, float]:
-        """One hypothesis' fit: the loss ``theta``, its information (that of theta with the common loss
-        eliminated), and the share of the residual energy left by the common loss alone that the rotor explains."""
-        ridge = 1e-9 * max(np.trace(info), 1e-12)
-        S = info + ridge * np.eye(2)
-        sol = np.linalg.solve(S, moment)
-        common = moment[1] ** 2 / S[1, 1]
+    def solve(info: np.ndarray, moment: np.ndarray, energy: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The hypotheses' fits (``info`` (..., 2, 2), ``moment`` (..., 2), ``energy`` (...)): the loss ``theta``, its
+        information (that of theta with the common loss eliminated), and the share of the residual energy left by
+        the common loss alone that the rotor explains."""
+        ridge = 1e-9 * np.maximum(info[..., 0, 0] + info[..., 1, 1], 1e-12)
+        s00, s01, s11 = info[..., 0, 0] + ridge, info[..., 0, 1], info[..., 1, 1] + ridge
+        m0, m1 = moment[..., 0], moment[..., 1]
+        det = s00 * s11 - s01**2
+        theta, beta = (m0 * s11 - s01 * m1) / det, (s00 * m1 - s01 * m0) / det
+        common = m1**2 / s11
         left = energy - common
-        fit = (moment @ sol - common) / left if left > 0.0 else 0.0
-        return float(sol[0]), float(S[0, 0] - S[0, 1] ** 2 / S[1, 1]), float(fit)
+        fit = np.where(left > 0.0, (m0 * theta + m1 * beta - common) / np.where(left > 0.0, left, 1.0), 0.0)
+        return theta, det / s11, fit
 
     def _detect(self, t_s: float) -> None:
         if self.detected is None:
