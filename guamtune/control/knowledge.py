@@ -108,7 +108,7 @@ class EffectivenessEstimator(RotorMonitor):
     only actuator dynamics of ideal propulsors) and the measured surface positions.  A rotor's force goes as its
     speed squared, so the model's column of B at the trim speed ``N*`` gives the rotor's whole contribution
     ``g_i = B_i N_i^2 / (2 N*_i)`` (and predicts with ``B_i (N_i^2 - N*_i^2) / (2 N*_i)`` rather than the tangent,
-    which misses a sixth of a rotor's thrust at 1.4 times its trim speed).  A rotor making a fraction ``eta_i`` of
+    which misses a sixth of a rotor's trim thrust at 1.4 times its trim speed).  A rotor making a fraction ``eta_i`` of
     its forces leaves the residual ``r = -(1 - eta_i) g_i``: linear in the loss ``theta_i = 1 - eta_i``.
 
     Identifiability: at hover the 8 lift rotors act on 4 axes (heave, roll, pitch, yaw), so the 8 losses cannot all
@@ -137,8 +137,8 @@ class EffectivenessEstimator(RotorMonitor):
     RESIDUAL_SIGMA = np.array([0.1, 0.4, 0.02, 0.3, 0.12, 0.02])  # u, w, q, v, p, r
     #: A rotor acts at a sample when its weighted regressor's norm exceeds this.
     MIN_EXCITATION = 0.5
-    #: Information (s, weighted) of a fit before its estimate is used: a standard error of about 0.15 / sqrt(this)
-    #: on white residuals.
+    #: Information (s, weighted) of a fit before its estimate is used: on white residuals of the weights' spread, a
+    #: standard error of sqrt(sample time / this) on the loss (0.03 at 0.05 s).
     MIN_INFORMATION = 50.0
     DETECT_LOSS = 0.2
     DETECT_FIT = 0.8
