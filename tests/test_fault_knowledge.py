@@ -86,6 +86,10 @@ def test_estimated_is_read_from_a_file_and_each_kind_builds_its_estimator(tmp_pa
         assert spec.config.fault_knowledge == "estimated"
         controller = build_controller(spec, lpv, reference, hover)
         assert isinstance(controller.monitor, EffectivenessEstimator) and controller.faults == ()
+        path.write_text(f"{kind}:\n  sample_time_s: 0.05\n  fault_knowledge: oracle\n")
+        with pytest.raises(GuamtuneInputError) as err:
+            load_controller(path)
+        assert str(path) in str(err.value) and "fault_knowledge" in str(err.value) and "estimated" in str(err.value)
 
 
 def test_every_kind_lists_the_parameter():

@@ -15,8 +15,7 @@ class Parameter:
     """A key of a controller's mapping: its type, valid range, default, unit and meaning.
 
     ``kind`` is "number", "integer", "choice" (one of ``choices``) or "vector" (``length`` numbers, each in the
-    range); ``lower`` is excluded from the range when ``lower_open``.  ``planned`` are choices announced but not
-    implemented yet: rejected with that message rather than as unknown.
+    range); ``lower`` is excluded from the range when ``lower_open``.
     """
 
     name: str
@@ -29,7 +28,6 @@ class Parameter:
     lower_open: bool = False
     choices: tuple[str, ...] = ()
     length: int = 0
-    planned: tuple[str, ...] = ()
 
     @property
     def numeric(self) -> bool:
@@ -42,9 +40,6 @@ class Parameter:
         if self.kind == "integer":
             return sec.integer(self.name, lo=self.lower, hi=self.upper)
         if self.kind == "choice":
-            if sec.mapping.get(self.name) in self.planned:
-                sec.fail(self.name, f"'{sec.mapping[self.name]}' is not implemented yet "
-                                    f"(use one of {', '.join(self.choices)})")
             return sec.choice(self.name, self.choices)
         return sec.vector(self.name, self.length, lo=self.lower, hi=self.upper, lo_open=self.lower_open)
 
