@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
 
+from guamtune.control.knowledge import EffectivenessEstimator
 from guamtune.control.mpc import EffectorFaultModel
 from guamtune.control.outer_loop import ReferencePoint
 from guamtune.control.registry import CONTROLLER_KINDS, Controller
@@ -137,5 +138,8 @@ def fly(
     metrics["trim_residual"] = start.residual
     for k, v in stats.items():
         metrics[f"solver_{k}"] = v
+    if isinstance(estimator := getattr(controller, "monitor", None), EffectivenessEstimator):
+        metrics |= estimator.metrics(scenario.faults)
+        log = replace(log, effectiveness_estimate=estimator.on_grid(log.time_s))
     return FlightResult(scenario=scenario.name, controller=spec.name, aero=vehicle.aero, log=log, metrics=metrics,
                         simulation=result)
