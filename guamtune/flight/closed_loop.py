@@ -133,6 +133,7 @@ def fly(
     metrics["flight_wall_time_s"] = result.wall_time_s
     metrics["realtime_factor"] = result.time_s[-1] / result.wall_time_s if result.wall_time_s > 0 else 0.0
     metrics["aero"] = vehicle.aero
+    metrics["model_extensions"] = vehicle.model_extensions
     metrics["fault_knowledge"] = spec.config.fault_knowledge
     metrics["trim_residual"] = start.residual
     for k, v in stats.items():

@@ -58,15 +58,16 @@ class FlightSetup:
         names = [sc.name for sc in scenarios]
         if len(set(names)) != len(names):
             raise ValueError(f"scenario names must differ: {names}")
-        loaded: dict[tuple[str, str | None, str, bool], Vehicle] = {}
+        loaded: dict[tuple[str, str | None, str, bool, float], Vehicle] = {}
         models: dict[str, LPVModel] = {}
         vehicles, lpv_models = {}, {}
         for sc, (aero, guam_data) in zip(scenarios, requests, strict=True):
             key = (aero, None if guam_data is None else str(guam_data), sc.vehicle.rotor_spin,
-                   sc.vehicle.slow_rotor_blending)
+                   sc.vehicle.slow_rotor_blending, sc.vehicle.rearward_hold_kt)
             if key not in loaded:
                 loaded[key] = load_vehicle(aero=aero, guam_data=guam_data, rotor_spin=sc.vehicle.rotor_spin,
-                                           slow_rotor_blending=sc.vehicle.slow_rotor_blending)
+                                           slow_rotor_blending=sc.vehicle.slow_rotor_blending,
+                                           rearward_hold_kt=sc.vehicle.rearward_hold_kt)
                 if on_vehicle is not None:
                     on_vehicle(aero, loaded[key])
             vehicle = loaded[key]

@@ -95,6 +95,7 @@ METRIC_LABELS = MappingProxyType({
     "flight_wall_time_s": "wall time of the flight (s)",
     "trim_residual": "initial trim residual (ft/s^2, rad/s^2)",
     "aero": "aero model",
+    "model_extensions": "the aero model's optional extensions flown (vehicle.slow_rotor_blending, rearward_hold_kt)",
     "fault_knowledge": "fault knowledge (none, measured, declared)",
     # The MPC's solver statistics.
     "solver_solves": "QP solves",

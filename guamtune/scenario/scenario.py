@@ -6,7 +6,9 @@ Keys (all validated; units in the names; see ``configs/scenarios/*.yaml`` for co
     vehicle:    aero (auto|polynomial|buildup), guam_data (directory, relative to the file), propulsor_model,
                 rotor_spin (guam|torque_consistent: the polynomial model's rotor angular momentum, ROTOR_SPIN_MODES),
                 slow_rotor_blending (default false: the polynomial model's optional extension for lift rotors
-                below 550 RPM under 49 kt, see ``guamtune.vehicle.polynomial.kernels.static``)
+                below 550 RPM under 49 kt, see ``guamtune.vehicle.polynomial.kernels.static``),
+                rearward_hold_kt (default none: the polynomial model's optional extension for flying backwards
+                through the air beyond its -5.1 kt edge, down to this many kt; ``PolynomialVehicle``)
     initial:    altitude_ft, position_ne_ft, heading_deg, u_fps, w_fps, turn_rate_deg_s
     trajectory: type (all_regime|hover_to_cruise|cruise_climbing_turn|bezier|csv|waypoints) and that type's keys
                 (csv: file, interpolation (pchip|akima|linear|cubic, default pchip; see ``series_trajectory``);
@@ -77,9 +79,9 @@ from guamtune.simulation.weather import (
     WindField,
 )
 from guamtune.trim.equilibrium import MAX_AIRSPEED_FPS, MIN_U_FPS, TrimResult
-from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.units import G_FT_S2, KNOT_FT_S, RPM_TO_RAD_S
 from guamtune.vehicle.config import ROTOR_SPIN_MODES, ActuatorConfig
-from guamtune.vehicle.envelope import PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM
+from guamtune.vehicle.envelope import HOVER_MIN_U_KT, MAX_REARWARD_HOLD_KT, PUSHER_SPEED_RANGE_RPM, ROTOR_SPEED_RANGE_RPM
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 
 AERO_MODELS = ("auto", "polynomial", "buildup")
@@ -118,6 +120,13 @@ class VehicleSpec:
     propulsor_model: str = "ideal"
     rotor_spin: str = "guam"
     slow_rotor_blending: bool = False
+    #: 0: off (NASA's model); else the optional rearward hold of the polynomial model, kt (``PolynomialVehicle``).
+    rearward_hold_kt: float = 0.0
+
+    @property
+    def min_u_fps(self) -> float:
+        """The lowest air-relative u (ft/s) the polynomial model answers for with these options."""
+        return -self.rearward_hold_kt * KNOT_FT_S if self.rearward_hold_kt else MIN_U_FPS
 
 
 @dataclass(frozen=True)
@@ -277,7 +286,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if duration_s < dt_s:
         root.fail("duration_s", f"must be at least one step (dt_s = {dt_s:g} s)")
     faults = _faults(root, duration_s)
-    wind = _wind(root.section("wind"), duration_s, initial)
+    wind = _wind(root.section("wind"), duration_s, initial, vehicle.min_u_fps)
     root.done()
     return Scenario(name, description, Path(path), vehicle, initial, trajectory, faults, wind, duration_s, dt_s, abort)
 
@@ -287,6 +296,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
     propulsor_model = sec.choice("propulsor_model", PROPULSOR_MODELS, "ideal")
     rotor_spin = sec.choice("rotor_spin", ROTOR_SPIN_MODES, "guam")
     slow_rotor_blending = sec.boolean("slow_rotor_blending", False)
+    rearward_hold_kt = sec.number("rearward_hold_kt", 0.0, lo=-HOVER_MIN_U_KT, hi=MAX_REARWARD_HOLD_KT, lo_open=True)
     guam_data = sec.text("guam_data", None)
     resolved = None
     if guam_data is not None:
@@ -294,7 +304,7 @@ def _vehicle(sec: Section) -> VehicleSpec:
         if not resolved.is_dir():
             sec.fail("guam_data", f"no such directory '{resolved}' (relative paths are read from the file's directory)")
     sec.done()
-    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin, slow_rotor_blending)
+    return VehicleSpec(aero, resolved, propulsor_model, rotor_spin, slow_rotor_blending, rearward_hold_kt)
 
 
 def _abort(sec: Section) -> AbortLimits:
@@ -651,7 +661,7 @@ def _faults(root: Section, duration_s: float) -> tuple[Fault, ...]:
     return tuple(out)
 
 
-def _wind(sec: Section, duration_s: float, initial: InitialCondition) -> Wind:
+def _wind(sec: Section, duration_s: float, initial: InitialCondition, min_u_fps: float = MIN_U_FPS) -> Wind:
     steady = sec.vector("steady_ned_ft_s", 3, (0.0, 0.0, 0.0), lo=-MAX_WIND_FT_S, hi=MAX_WIND_FT_S)
     gusts = []
     for gsec in sec.sections("gusts"):
@@ -676,11 +686,12 @@ def _wind(sec: Section, duration_s: float, initial: InitialCondition) -> Wind:
     sec.done()
     wind = Wind(steady, turbulence, tuple(gusts))
     u, _, w = initial.air_velocity_heading_ft_s(wind.field.ned_at(0.0)[0])
-    if not (MIN_U_FPS <= u <= MAX_AIRSPEED_FPS and abs(w) <= MAX_TRIM_W_FPS):
+    if not (min_u_fps <= u <= MAX_AIRSPEED_FPS and abs(w) <= MAX_TRIM_W_FPS):
         key = "steady_ned_ft_s" if any(steady) else "gusts"
         sec.fail(key, f"the flight starts at u = {initial.u_fps:g}, w = {initial.w_fps:g} ft/s over the ground on "
                       f"heading {math.degrees(initial.heading_rad):g} deg, which in this wind is u = {u:.2f}, "
-                      f"w = {w:.2f} ft/s through the air: outside the trim envelope ({MIN_U_FPS:.2f} <= u <= "
+                      f"w = {w:.2f} ft/s through the air: outside the trim envelope ({min_u_fps:.2f} <= u <= "
                       f"{MAX_AIRSPEED_FPS:.1f}, |w| <= {MAX_TRIM_W_FPS:g} ft/s), so it cannot start in equilibrium "
-                      "(flying backwards through the air, the hover model has no valid answer below -5.1 kt)")
+                      "(flying backwards through the air, the hover model has no valid answer below -5.1 kt; "
+                      "vehicle.rearward_hold_kt, an optional extension of the polynomial model, extends it)")
     return wind

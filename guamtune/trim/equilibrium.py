@@ -36,14 +36,15 @@ from guamtune.simulation.kinematics import quaternion_from_euler
 from guamtune.simulation.plant import Plant
 from guamtune.units import DEG, KNOT_FT_S, RPM_TO_RAD_S
 from guamtune.vehicle.base import Vehicle
+from guamtune.vehicle.envelope import HOVER_MIN_U_KT
 from guamtune.vehicle.regime import REGIME, RotorRegime
 from guamtune.vehicle.numbering import EFFECTOR_NAMES
 
 #: Trim requests beyond this airspeed leave the polynomial models' identified envelope (132.6 kt).
 MAX_AIRSPEED_FPS = 132.6 * KNOT_FT_S
 #: The hover model's domain ends at -5.1 kt of air-relative u (GUAM's): a trim may fly backwards that far (a hover
-#: in a light tailwind).
-MIN_U_FPS = -5.1 * KNOT_FT_S
+#: in a light tailwind; ``Vehicle.min_u_fps``, further with the polynomial model's ``rearward_hold_kt``).
+MIN_U_FPS = HOVER_MIN_U_KT * KNOT_FT_S
 #: The rest of the trim envelope: |w| (ft/s) and |heading rate| (rad/s).
 MAX_VERTICAL_SPEED_FPS = 30.0
 MAX_TURN_RATE_RPS = 0.5
@@ -270,11 +271,12 @@ def trim(
     that does not converge is returned with ``success=False``, the reason and the residual reached.
     """
     speed = math.hypot(u_fps, w_fps)
-    if (not (MIN_U_FPS <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS
+    min_u_fps = vehicle.min_u_fps
+    if (not (min_u_fps <= u_fps <= MAX_AIRSPEED_FPS) or abs(w_fps) > MAX_VERTICAL_SPEED_FPS
             or abs(turn_rate_rps) > MAX_TURN_RATE_RPS):
         raise GuamtuneInputError(
             f"trim request u={u_fps} ft/s, w={w_fps} ft/s, turn rate={turn_rate_rps} rad/s is outside the envelope "
-            f"({MIN_U_FPS:.2f} <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= {MAX_VERTICAL_SPEED_FPS:g} ft/s, "
+            f"({min_u_fps:.2f} <= u <= {MAX_AIRSPEED_FPS:.1f} ft/s, |w| <= {MAX_VERTICAL_SPEED_FPS:g} ft/s, "
             f"|turn rate| <= {MAX_TURN_RATE_RPS:g} rad/s)."
         )
     plant = plant if plant is not None else Plant(vehicle)

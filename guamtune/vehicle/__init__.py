@@ -52,7 +52,7 @@ def choose_model(aero: str, guam_data: str | os.PathLike[str] | None = None) -> 
 
 def load_vehicle(
     aero: str = "polynomial", guam_data: str | os.PathLike[str] | None = None, rotor_spin: str = "guam",
-    slow_rotor_blending: bool = False,
+    slow_rotor_blending: bool = False, rearward_hold_kt: float = 0.0,
 ) -> Vehicle:
     """Return the vehicle model ``aero`` ("polynomial", "buildup" or "auto"); ``vehicle.aero`` says which it is.
 
@@ -60,14 +60,15 @@ def load_vehicle(
     :func:`choose_model`); the buildup model ships with guamtune.  ``rotor_spin`` (``ROTOR_SPIN_MODES``) is the
     polynomial model's sense of rotor angular momentum; the buildup model's rotors always turn the way of their
     reaction torques.  ``slow_rotor_blending`` is the polynomial model's optional extension for lift rotors below
-    550 RPM under 49 kt (``PolynomialVehicle``); the buildup model has no such limit and ignores it.
+    550 RPM under 49 kt and ``rearward_hold_kt`` (kt, 0 off) its optional extension for flying backwards through
+    the air beyond -5.1 kt (``PolynomialVehicle``); the buildup model has no such limits and ignores them.
     """
     check_rotor_spin(rotor_spin)
     name, database = choose_model(aero, guam_data)
     if database is not None:
         from guamtune.vehicle.polynomial import PolynomialVehicle
 
-        return PolynomialVehicle(database, rotor_spin, slow_rotor_blending)
+        return PolynomialVehicle(database, rotor_spin, slow_rotor_blending, rearward_hold_kt)
     from guamtune.vehicle.buildup import BuildupVehicle
 
     return BuildupVehicle()

@@ -7,7 +7,9 @@ from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
+from guamtune.units import KNOT_FT_S
 from guamtune.vehicle.config import VehicleConfig
+from guamtune.vehicle.envelope import HOVER_MIN_U_KT
 
 
 class VehicleKernel(NamedTuple):
@@ -35,6 +37,17 @@ class Vehicle(ABC):
     config: VehicleConfig
     #: Identifies the model and its data; cache keys of derived products (LPV models) include it.
     fingerprint: str
+
+    @property
+    def model_extensions(self) -> str:
+        """The optional model extensions this model flies with, comma-separated ("" for none; in the metrics)."""
+        return ""
+
+    @property
+    def min_u_fps(self) -> float:
+        """The lowest air-relative u (ft/s) a trim may ask for: the hover model's -5.1 kt edge (GUAM's), for every
+        model, unless an extension of the model takes it further back."""
+        return HOVER_MIN_U_KT * KNOT_FT_S
 
     @property
     def rotor_rotation_sign(self) -> np.ndarray:

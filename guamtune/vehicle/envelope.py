@@ -43,6 +43,12 @@ FLAP_MAX_RAD = 0.0
 #: Below 49 kt the hover and transition models have no valid branch with a lift rotor slower than this.
 ROTOR_FLOOR_RPM = 550.0
 ROTOR_FLOOR_RAD_S = ROTOR_FLOOR_RPM * RPM_TO_RAD_S
+#: The hover and transition models' lowest air-relative u, GUAM's edge -5 * 1.02 kt: flying backwards through the
+#: air beyond it NASA's model has no answer (unless the optional ``vehicle.rearward_hold_kt`` extends it).
+HOVER_MIN_U_KT = -5 * 1.02
+#: The largest hold ``vehicle.rearward_hold_kt`` may state: down to 20 kt rearward the buildup model's forces at
+#: the hover trim change from their -5.1 kt values by under 10% of the weight (the hold's error; tests/test_model_domain.py).
+MAX_REARWARD_HOLD_KT = 20.0
 
 
 def effector_bounds(rotor_range_rad_s: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:

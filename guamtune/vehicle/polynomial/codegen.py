@@ -121,6 +121,6 @@ def load_specialised(tables: PolynomialTables, key: str) -> types.ModuleType:
     name = f"guamtune_polynomial_{key}"
     fresh = name not in sys.modules
     module = load_generated_module(name, specialised_source(tables)) if fresh else sys.modules[name]
-    if fresh:  # NASA's model: a vehicle with the slow-rotor blending passes its own tables
-        module.PARAMS = dataclasses.replace(tables, slow_rotor_blending=False).as_tuple()
+    if fresh:  # NASA's model: a vehicle with a model extension passes its own tables
+        module.PARAMS = dataclasses.replace(tables, slow_rotor_blending=False, rearward_hold_kt=0.0).as_tuple()
     return module

@@ -26,6 +26,8 @@ SLOW_PUSHER_U_LO = 45 * 0.98
 CRUISE_U_LO = 50 * 0.98
 CRUISE_U_HI = 130 * 1.02
 TC_BLEND_U_HI = 100 * 1.02
+#: The hover and transition branches' lower clip bound of u (kt): the optional rearward hold evaluates them there.
+HOVER_CLIP_U_LO = -5.0
 
 # Slots of the static input vector (tables.STATIC_SLOTS).
 U, V, W, BETA, ALPHA, SURF0, ROT0, N9, N9OV = 0, 1, 2, 3, 4, 5, 10, 18, 19
@@ -481,6 +483,11 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
         g[ROT0 + j] = rpm[j]
     g[N9OV] = 0.0
     invalid = static(P, vel, rho, a, g, np.empty(NSLOT), static_out)
+    if invalid != 0 and -P[24][0] <= g[U] < HOVER_U_LO:
+        # the optional rearward hold (``P[24][0]`` kt, 0 when off, the option ``vehicle.rearward_hold_kt``): below
+        # the hover/transition branches' -5.1 kt edge, down to the hold, those branches at their clip bound of u
+        g[U] = HOVER_CLIP_U_LO
+        invalid = static(P, vel, rho, a, g, np.empty(NSLOT), static_out)
     if invalid != 0 and P[9][2] != 0:
         invalid = static_slow_rotors(P, vel, rho, a, g, static_out)
     out[0] = -static_out[0]

@@ -112,6 +112,8 @@ class PolynomialTables:
     damping: np.ndarray
     #: The optional model extension ``vehicle.slow_rotor_blending`` (``kernels.static``); off is NASA's model.
     slow_rotor_blending: bool = False
+    #: The optional model extension ``vehicle.rearward_hold_kt`` (``kernels.forces_moments_full``); 0 is NASA's model.
+    rearward_hold_kt: float = 0.0
 
     def as_tuple(self) -> tuple[Any, ...]:
         """The ``params`` tuple of the kernels (the kernels index it by position)."""
@@ -122,6 +124,7 @@ class PolynomialTables:
             np.array([self.cruise_model, self.glider_model, int(self.slow_rotor_blending)], dtype=np.int64),
             *self.rotor.as_tuple(), self.rotor_derived, self.rotor_negate, self.pusher,
             self.hub_matrix, self.arm_ft, self.diameter_ft, self.spin, self.ref, self.damping,
+            np.array([self.rearward_hold_kt], dtype=float),  # P[24]: the rearward hold (kt), 0 when off
         )
 
 
