@@ -54,6 +54,15 @@ def blended_vehicle(guam_db: GuamDatabase):
 
 
 @pytest.fixture(scope="session")
+def held_vehicle(guam_db: GuamDatabase):
+    """The polynomial model with the rearward hold down to 20 kt (``vehicle.rearward_hold_kt``), for flying backwards
+    through the air; where NASA's model has an answer it is the same, and so is its LPV model."""
+    from guamtune.vehicle.polynomial import PolynomialVehicle
+
+    return PolynomialVehicle(guam_db, rearward_hold_kt=20.0)
+
+
+@pytest.fixture(scope="session")
 def lpv(polynomial_vehicle):
     """The LPV model of the polynomial vehicle (built and cached on disk the first time)."""
     from guamtune.trim.lpv import load_or_build_lpv

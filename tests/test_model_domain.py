@@ -41,6 +41,19 @@ def short_variant(tmp_path: Path, duration_s: float, faults: str = "[]", wind=(0
     return path
 
 
+def tailwind_gust(tmp_path: Path, peak_kt: float, hold_kt: float | None = None):
+    """3 s of hover in a 1-cosine gust from behind, from 0.5 s over 2 s, peaking at ``peak_kt``."""
+    path = short_variant(tmp_path, 3.0)
+    text = path.read_text().replace(
+        "steady_ned_ft_s: [0.0, 0.0, 0.0]",
+        f"steady_ned_ft_s: [0.0, 0.0, 0.0]\n  gusts: [{{start_time_s: 0.5, duration_s: 2.0, "
+        f"amplitude_ned_ft_s: [{peak_kt * KNOT_FT_S}, 0.0, 0.0]}}]")
+    if hold_kt is not None:
+        text = text.replace("propulsor_model: ideal", f"propulsor_model: ideal\n  rearward_hold_kt: {hold_kt}")
+    path.write_text(text)
+    return load_scenario(path)
+
+
 def n7_scale(factor: float, start_s: float) -> str:
     return f"[{{effector: N7, kind: scale, factor: {factor}, start_time_s: {start_s}}}]"
 
@@ -49,16 +62,11 @@ def test_tailwind_at_hover_stops_outside_the_hover_model(polynomial_vehicle, lpv
     """A tailwind gust at hover (30 kt from behind, 1-cosine from 0.5 s over 2 s): once the air-relative u falls
     below the hover model's -5.1 kt, the run stops with the domain reason.  (A steady 15 kt tailwind at hover is
     refused at load: the flight cannot start in equilibrium; tests/test_scenario.py.)"""
-    path = short_variant(tmp_path, 3.0)
-    text = path.read_text().replace(
-        "steady_ned_ft_s: [0.0, 0.0, 0.0]",
-        f"steady_ned_ft_s: [0.0, 0.0, 0.0]\n  gusts: [{{start_time_s: 0.5, duration_s: 2.0, "
-        f"amplitude_ned_ft_s: [{30.0 * KNOT_FT_S}, 0.0, 0.0]}}]")
-    path.write_text(text)
-    m = fly(load_scenario(path), load_controller("rslqr"), polynomial_vehicle, lpv).metrics
+    m = fly(tailwind_gust(tmp_path, 30.0), load_controller("rslqr"), polynomial_vehicle, lpv).metrics
     assert not m["completed"] and m["diverged"]
     match = re.fullmatch(r"outside the aero model's domain at t = ([0-9.]+) s: invalid_speed: u = (-[0-9.]+) kt below "
-                         r"the model's -5.1 kt edge \(air-relative\)", m["stop_reason"])
+                         r"the model's -5.1 kt edge \(air-relative, flying backwards through the air; "
+                         r"vehicle.rearward_hold_kt extends it\)", m["stop_reason"])
     assert match, m["stop_reason"]
     t_exit = float(match.group(1))
     assert 0.5 < t_exit < 1.5 and -6.0 < float(match.group(2)) < -5.1  # on the way up to the gust's 30 kt peak
@@ -249,3 +257,106 @@ def test_scenario_domain_keys_are_strict(tmp_path):
         "propulsor_model: ideal", "propulsor_model: ideal\n  slow_rotor_blending: 1"))
     with pytest.raises(GuamtuneInputError, match="vehicle.slow_rotor_blending"):
         load_scenario(bad)
+
+
+# ------------------------------------------------------------------------------------------------ rearward hold
+
+U_KT = np.array([-5.0, -5.1, -5.1 - 1e-9, -6.0, -10.0, -15.0, -20.0])
+
+
+def _rearward(vehicle, rotors, surfaces, u_kt, q_rad_s=0.0):
+    """Full and static forces and the invalid flags at air-relative u (kt) rearward, v = w = 0, pitch rate q."""
+    n = len(u_kt)
+    x = np.zeros((n, 6))
+    x[:, 0], x[:, 4] = np.asarray(u_kt) * KNOT_FT_S, q_rad_s
+    return vehicle.evaluate_batch(x, np.tile(rotors, (n, 1)), np.tile(surfaces, (n, 1)), RHO0, A0)
+
+
+def test_rearward_hold_holds_the_hover_model_at_its_clip_bound(polynomial_vehicle, held_vehicle):
+    """From -5.1 kt to -20 kt the static part is NASA's at -5 kt, where it already is from -5 to -5.1 kt (so it is
+    continuous at the edge); the damping sees the true velocity; beyond -20 kt, and without the hold beyond -5.1 kt,
+    there is no answer.  The buildup model (its own hover trim) says how much the held forces miss: its forces
+    change by under 10% of the weight from -5.1 to -20 kt (MAX_REARWARD_HOLD_KT's statement)."""
+    from guamtune.vehicle.buildup import BuildupVehicle
+
+    rotors, surfaces = _hover_point(polynomial_vehicle)
+    full, static, invalid = _rearward(held_vehicle, rotors, surfaces, U_KT, q_rad_s=0.05)
+    nasa_full, nasa_static, nasa_invalid = _rearward(polynomial_vehicle, rotors, surfaces, U_KT, q_rad_s=0.05)
+    assert not invalid.any() and list(nasa_invalid) == [False, False, True, True, True, True, True]
+    np.testing.assert_array_equal(static, np.tile(nasa_static[0], (len(U_KT), 1)))
+    np.testing.assert_array_equal(full[:2], nasa_full[:2])
+    np.testing.assert_allclose(full[2], nasa_full[1], rtol=1e-9, atol=1e-9)  # continuous across the edge
+    assert np.all(nasa_static[2:] == 0.0)
+    damping = full - static * np.array([-1.0, 1.0, -1.0, 1.0, 1.0, 1.0])  # the static part in body axes, removed
+    assert np.abs(damping[-1] - damping[0]).max() > 1.0  # the pitch-rate damping grows with the true airspeed
+    beyond = _rearward(held_vehicle, rotors, surfaces, [-20.0 - 1e-6, -25.0])
+    assert beyond[2].all() and np.all(beyond[1] == 0.0)
+    assert "below the rearward hold's -20 kt edge" in held_vehicle.domain_violation(
+        np.r_[-21.0 * KNOT_FT_S, np.zeros(5)], rotors)
+    buildup = BuildupVehicle()
+    bu_trim = trim(buildup, 0.0, 0.0, 0.0, altitude_ft=0.0)
+    bu_rotors, bu_surfaces = bu_trim.effectors[:9], gang_surfaces(bu_trim.effectors[9:])
+    weight = abs(buildup.forces_moments(np.zeros(6), bu_rotors, bu_surfaces, RHO0, A0)[2])
+    bu = np.array([buildup.forces_moments(np.r_[u * KNOT_FT_S, np.zeros(5)], bu_rotors, bu_surfaces, RHO0, A0)
+                   for u in U_KT[1:]])
+    change = np.abs(bu[:, :3] - bu[0, :3]).max(axis=0)
+    assert 0.02 * weight < change.max() < 0.10 * weight  # the hold misses something, but under 10% of the weight
+    assert bu[-1, 0] > bu[0, 0] > 0.0  # more drag flying further backwards: the held X is the less
+
+
+def test_rearward_hold_kernels_agree_with_the_reference(polynomial_vehicle, guam_db):
+    """The specialised kernels against the table-driven ones (plain Python) held and held with the slow-rotor
+    blending; the option is part of the fingerprint and of the model extensions the metrics record."""
+    from guamtune.vehicle.polynomial import PolynomialVehicle
+
+    both = PolynomialVehicle(guam_db, slow_rotor_blending=True, rearward_hold_kt=15.0)
+    ref = both.reference_kernels()
+    rotors, surfaces = _hover_point(polynomial_vehicle)
+    out, st = np.empty(6), np.empty(6)
+    for u_kt, n9, n7 in ((-8.0, 0.0, 900.0), (-14.9, 300.0, 900.0), (-10.0, 1000.0, 900.0), (-12.0, 0.0, 300.0)):
+        r = rotors.copy()
+        r[N7], r[8] = n7 * RPM_TO_RAD_S, n9 * RPM_TO_RAD_S
+        x = np.array([u_kt * KNOT_FT_S, 3.0, -2.0, 0.01, -0.02, 0.03])
+        fast = both.forces_moments(x, r, surfaces, RHO0, A0)
+        assert ref.forces_moments_full(x, r, surfaces, RHO0, A0, both.params, out, st) == 0
+        np.testing.assert_allclose(fast, out, rtol=1e-12, atol=1e-9)
+        assert np.abs(fast[2]) > 3000.0  # lift, not the zero of no answer
+    assert both.fingerprint == polynomial_vehicle.fingerprint + ":slow_rotor_blending:rearward_hold_15kt"
+    assert both.model_extensions == "slow_rotor_blending,rearward_hold_15kt" and polynomial_vehicle.model_extensions == ""
+    with pytest.raises(GuamtuneInputError, match="rearward_hold_kt"):
+        PolynomialVehicle(guam_db, rearward_hold_kt=25.0)
+
+
+def test_rearward_hold_flies_a_tailwind_gust_and_stops_at_its_own_edge(polynomial_vehicle, held_vehicle, lpv,
+                                                                        tmp_path):
+    """A 15 kt gust from behind at hover: NASA's model stops at -5.1 kt; held to 20 kt it completes, the metrics
+    naming the extension; a 30 kt gust stops with the hold's edge named."""
+    spec = load_controller("rslqr")
+    nasa = fly(tailwind_gust(tmp_path, 15.0), spec, polynomial_vehicle, lpv).metrics
+    assert nasa["stop_reason"].startswith("outside the aero model's domain") and "-5.1 kt edge" in nasa["stop_reason"]
+    held = fly(tailwind_gust(tmp_path, 15.0, hold_kt=20.0), spec, held_vehicle, lpv).metrics
+    assert held["completed"], held["stop_reason"]
+    assert held["time_outside_model_domain_s"] == 0.0 and held["model_extensions"] == "rearward_hold_20kt"
+    assert held["airspeed_min_fps"] < 1.0 and held["wind_max_ft_s"] == pytest.approx(15.0 * KNOT_FT_S)
+    strong = fly(tailwind_gust(tmp_path, 30.0, hold_kt=20.0), spec, held_vehicle, lpv).metrics
+    assert re.fullmatch(r"outside the aero model's domain at t = 1\.[0-9]+ s: invalid_speed: u = -20\.[0-9]+ kt below "
+                        r"the rearward hold's -20 kt edge \(air-relative, flying backwards through the air\)",
+                        strong["stop_reason"]), strong["stop_reason"]
+
+
+def test_rearward_hold_key_is_strict_and_lets_a_tailwind_hover_start(tmp_path):
+    """A 15 kt tailwind at hover is refused without the hold (the start is outside the model) and starts with it."""
+    tail = (15.0 * KNOT_FT_S, 0.0, 0.0)
+    with pytest.raises(GuamtuneInputError, match="wind.steady_ned_ft_s.*rearward_hold_kt"):
+        load_scenario(short_variant(tmp_path, 2.0, wind=tail))
+    path = short_variant(tmp_path, 2.0, wind=tail)
+    for bad in ("5.0", "25", "true"):
+        path.write_text(short_variant(tmp_path, 2.0).read_text().replace(
+            "propulsor_model: ideal", f"propulsor_model: ideal\n  rearward_hold_kt: {bad}"))
+        with pytest.raises(GuamtuneInputError, match="vehicle.rearward_hold_kt"):
+            load_scenario(path)
+    path = short_variant(tmp_path, 2.0, wind=tail)
+    path.write_text(path.read_text().replace("propulsor_model: ideal", "propulsor_model: ideal\n  rearward_hold_kt: 20"))
+    sc = load_scenario(path)
+    assert sc.vehicle.rearward_hold_kt == 20.0 and sc.vehicle.min_u_fps == pytest.approx(-20.0 * KNOT_FT_S)
+    assert load_scenario(SHORT).vehicle.rearward_hold_kt == 0.0
