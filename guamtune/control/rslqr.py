@@ -25,7 +25,12 @@ default): like any allocator with effector monitoring, it divides each rotor's c
 effectiveness (measured over commanded speed, filtered: ``RotorMonitor``), so that a rotor turning slower than
 commanded still delivers the speed the control law asks for, within its command limit; ``declared``: it divides
 by the declared factor of a rotor's scale fault while it lasts; ``none`` (the paper's baseline): no division.
-No gain is redesigned in any mode.
+No gain is redesigned in any mode.  Division alone cannot help a rotor that even at its full command turns slower
+than the law asks (N7 at 25% reaches 400 RPM of the ~900 of a hover): that shortfall is redistributed
+(``redistribute_rotor_shortfall``) over the other lift rotors, so that together they still make the vertical force
+and the roll, pitch and yaw moments the law asks for (the LPV model's B at the scheduling point); without it the
+lost moments are made up only by the state errors they cause (a nose-down pitch offset that tilts the lift forward
+and idles the pusher, then a pitch-down divergence in the transition: N7 at 0% and 25% on all_regime).
 """
 
 from __future__ import annotations
@@ -51,6 +56,34 @@ from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
 #: Wing-borne fraction of the lateral-velocity integral's weight (see the module docstring).
 WING_BORNE_VY_INTEGRAL = 0.1
+#: The rows of the LPV model's B a lift rotor's shortfall is made up in: w, q, p, r (vertical force, pitch, roll
+#: and yaw moments; states ``[u, w, q, theta, v, p, r, phi]``).
+LIFT_ROWS = [1, 2, 5, 6]
+
+
+def redistribute_rotor_shortfall(u: np.ndarray, lo: np.ndarray, hi: np.ndarray, effectiveness: np.ndarray,
+                                 B: np.ndarray) -> np.ndarray:
+    """The lift-rotor speeds ``u[:8]`` the law asks for, with what the faulted ones cannot deliver made up by the others.
+
+    A lift rotor delivers ``effectiveness`` times its command, so at most ``hi * effectiveness``: the part of its
+    demand beyond (its shortfall, zero for a rotor at full effectiveness or within reach) is given to the rotors with
+    no shortfall and within their bounds, as the least change (minimum norm) of their speeds that makes the same
+    ``B[LIFT_ROWS]`` effect; the faulted rotors are asked for what they can deliver.  Rotors stopped (bounds 0, 0)
+    take no share.  Speeds are delivered speeds (the caller divides by the effectiveness), rad/s.
+    """
+    want = np.clip(u[:8], lo[:8], hi[:8])
+    can = np.clip(want, lo[:8] * effectiveness[:8], hi[:8] * effectiveness[:8])
+    short = want - can
+    faulted = np.abs(short) > 1e-9
+    if not faulted.any():
+        return u
+    free = ~faulted & (want > lo[:8]) & (want < hi[:8])
+    out = u.copy()
+    out[:8][faulted] = can[faulted]
+    if free.any():
+        b = B[LIFT_ROWS, :8]
+        out[:8][free] = want[free] + np.linalg.pinv(b[:, free]) @ (b[:, faulted] @ short[faulted])
+    return out
 
 
 @dataclass(frozen=True)
@@ -174,7 +207,8 @@ class RSLQRController:
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
         rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.air_velocity_body_ft_s)))
-        K = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1]).interpolate(self.gains.K)
+        at_z = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1])
+        K = at_z.interpolate(self.gains.K)
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
@@ -184,6 +218,8 @@ class RSLQRController:
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = effector_bounds(rotor_range)
         self._know_rotors(t_s, measurement.effectors)
+        if np.any(self.effectiveness[:8] < 1.0):
+            u = redistribute_rotor_shortfall(u, lo, hi, self.effectiveness, at_z.interpolate(self.lpv.B))
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
         self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
