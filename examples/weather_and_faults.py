@@ -19,6 +19,7 @@ the loader's message.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any, Callable
 
@@ -45,6 +46,13 @@ def turbulence(intensity: str, seed: int) -> Edit:
 
 def steady(north: float, east: float) -> Edit:
     return lambda d: d["wind"].update(steady_ned_ft_s=[north, east, 0.0])
+
+
+def end_hover_tailwind_gust(d: dict[str, Any]) -> None:
+    """A 1-cosine gust of 15 kt from behind the end hover (its heading: the reference's at 240 s), 230 to 250 s."""
+    psi = float(load_scenario(ALL_REGIME).trajectory.heading_rad(240.0))
+    d["wind"]["gusts"] = [{"start_time_s": 230.0, "duration_s": 20.0,
+                           "amplitude_ned_ft_s": [round(KT15 * math.cos(psi), 3), round(KT15 * math.sin(psi), 3), 0.0]}]
 
 
 def hold(d: dict[str, Any]) -> None:
@@ -86,6 +94,8 @@ CASES: dict[str, tuple[Edit, ...]] = {
     "crosswind_15kt_hold": (steady(0.0, KT15), hold),
     "headwind_15kt_hold": (steady(-KT15, 0.0), hold),
     "tailwind_15kt_hold": (steady(KT15, 0.0), hold),
+    "end_hover_tailwind_gust_15kt": (end_hover_tailwind_gust,),
+    "end_hover_tailwind_gust_15kt_hold": (end_hover_tailwind_gust, hold),
     **{f"hover_n7_{int(100 * f)}_blending_{'on' if on else 'off'}": (short_hover, n7(f), blending(on))
        for f in (0.0, 0.25, 0.5) for on in (True, False)},
     **{f"n7_{int(100 * f)}_blending_{'on' if on else 'off'}": (n7(f), blending(on))

@@ -58,6 +58,40 @@ def test_rslqr_told_nothing_flies_a_nominal_flight_as_the_measured_one_and_a_fau
     assert a.metrics["max_path_deviation_ft"] < b.metrics["max_path_deviation_ft"]
 
 
+def test_a_faulted_rotors_shortfall_is_made_up_by_the_others():
+    """N7 (index 6) delivers a quarter of its command: asked for 900 RPM-like speed it can give at most a quarter of
+    the ceiling; the others take the rest so that B's w, q, p, r effect is the law's; a stopped rotor (bounds 0, 0)
+    takes no share; at full effectiveness nothing changes."""
+    from guamtune.control.rslqr import LIFT_ROWS, redistribute_rotor_shortfall
+
+    rng = np.random.default_rng(3)
+    B = rng.normal(size=(8, 13))
+    lo, hi = np.r_[np.full(8, 57.6), 0.0, -0.5, -0.5, -0.5, -0.5], np.r_[np.full(8, 167.6), 209.4, 0.0, 0.5, 0.5, 0.5]
+    u = np.r_[np.full(8, 95.0), 10.0, -0.1, 0.0, 0.01, 0.0]
+    e = np.ones(9)
+    np.testing.assert_array_equal(redistribute_rotor_shortfall(u, lo, hi, e, B), u)
+    e[N7] = 0.25
+    out = redistribute_rotor_shortfall(u, lo, hi, e, B)
+    assert out[N7] == pytest.approx(0.25 * 167.6)
+    np.testing.assert_allclose(B[LIFT_ROWS, :8] @ out[:8], B[LIFT_ROWS, :8] @ u[:8], rtol=1e-12, atol=1e-9)
+    np.testing.assert_array_equal(out[8:], u[8:])  # pusher and surfaces untouched
+    lo[0] = hi[0] = 0.0  # N1 stopped
+    u[0] = 0.0
+    out = redistribute_rotor_shortfall(u, lo, hi, e, B)
+    assert out[0] == 0.0
+    np.testing.assert_allclose(B[LIFT_ROWS, :8] @ out[:8], B[LIFT_ROWS, :8] @ u[:8], rtol=1e-12, atol=1e-9)
+
+
+def test_rslqr_flies_n7_out_with_its_shortfall_redistributed(blended_vehicle, lpv):
+    """N7 at 0% from the start of hover_to_60 (hover, then 60 ft/s on a climbing turn): asking N7 for more cannot
+    help; made up by the other rotors, the path stays within 2 ft (4 ft when the lost moments were made up only by
+    the pitch and roll errors they cause, a nose-down offset that idles the pusher)."""
+    out = dataclasses.replace(load_scenario(HOVER), faults=(Fault("N7", "scale", start_time_s=0.0, factor=0.0),))
+    m = fly(out, load_controller("rslqr"), blended_vehicle, lpv).metrics
+    assert m["completed"] and m["constraints_satisfied"], m["stop_reason"]
+    assert m["max_path_deviation_ft"] < 2.0
+
+
 @pytest.mark.parametrize("kind", ["rslqr", "mpc_tuned"])
 def test_only_declared_knowledge_is_given_the_scenarios_faults(lpv, hover, kind):
     scenario = dataclasses.replace(hover, faults=(N7_HALF, Fault("rudder", "limits", rate_limit=0.003)))
