@@ -1,20 +1,32 @@
-# The extended tuning problem over the whole envelope: mpc_extended.yaml's variables (the paper's plus ki) and the
+# The extended tuning problem over the whole envelope: mpc_extended.yaml's variables (the paper's plus ki), the
 # MPC's regime-dependent weights (guamtune.control.regime_weights: a weight's wing-borne value, from 160 ft/s,
-# blended from its hover value across the rotors' fade band), scored on the whole-envelope flight as well as the
+# blended from its hover value across the rotors' fade band) and its propulsor floors (guamtune.control.mpc:
+# the pusher's floor as a fraction of its trim, the turning lift rotors' floor, the speed above which the turning
+# lift rotors follow their trim), scored on the whole-envelope flights, hand-overs both ways, as well as the
 # all-regime pair.  The paper's remark: its MPC kept about -27 deg of flap in cruise, and it proposes a
 # regime-dependent flap penalty: k_flap_wing_borne.
 #
 #   guamtune optimize --bounds configs/bounds/mpc_full_envelope.yaml --out results/mpc_full_envelope --jobs 2
 #
-# full_envelope is an 11.5-minute flight, so a candidate costs about twice mpc_extended's; racing stops a candidate's
-# flights at its first divergence. Effort and comfort references measured on full_envelope (guamtune evaluate
-# mpc_tuned --baseline rslqr --scenario configs/scenarios/full_envelope.yaml).
-# Objectives are metric / reference, as in mpc_extended.yaml (see there for the references).
+# The envelope set's train flights are the rotor stop and restart (accel_200: 100 -> 200 -> 100 ft/s, where the
+# all-regime mpc_tuned restarts its rotors at 155 ft/s, overshoots back to 160 and dives), a descending restart and
+# the 11.5-minute whole-envelope flight; its validate flights are the others the issue names.  Racing flies the
+# hardest flight first and stops a candidate at its first failed flight.
+# Objectives are metric / reference, as in mpc_extended.yaml (see there for the references); effort and comfort
+# references measured on full_envelope (guamtune evaluate mpc_tuned --baseline rslqr --scenario
+# configs/scenarios/full_envelope.yaml).
 name: mpc_full_envelope
-description: The paper's MPC variables, ki and the wing-borne weights, over the whole envelope and the all-regime pair.
+description: The paper's MPC variables, ki, the wing-borne weights and the propulsor floors, over the whole envelope.
+
+sets:
+  - name: envelope
+    train:
+      files: [../scenarios/accel_200.yaml, ../scenarios/transition_descent.yaml, ../scenarios/full_envelope.yaml]
+    validate:
+      files: [../scenarios/transition_climb.yaml, ../scenarios/cruise_climb_turn.yaml,
+              ../scenarios/flight_plan_long.yaml]
 
 scenarios:                      # relative to this file; objectives and constraints use the scenarios' names
-  - ../scenarios/full_envelope.yaml
   - ../scenarios/all_regime.yaml
   - ../scenarios/all_regime_n7_50.yaml
 
@@ -39,6 +51,10 @@ variables:
   w_u_wing_borne:     {lower: 1.0,   upper: 1000.0, scale: log}  # unset: w_u (90 with mpc_tuned)
   w_w_wing_borne:     {lower: 0.5,   upper: 500.0,  scale: log}  # unset: w_w (5.3 with mpc_tuned)
   k_flap_wing_borne:  {lower: 0.05,  upper: 500.0,  scale: log}  # the paper's flap penalty; unset: k_a (2.06)
+  # propulsor floors (unset: 0, 0, 1000 = off)
+  pusher_floor_trim_fraction: {lower: 0.0, upper: 0.6}     # 0.5: where the linearised thrust reaches 0
+  rotor_floor_rpm_turning:    {lower: 0.0, upper: 550.0}   # 550: NASA's blend floor
+  rotors_on_trim_above_fps:   {lower: 130.0, upper: 175.0} # from 160 on the rotors are stopped: off
 
 fixed:                          # passed to every candidate as they are
   sample_time_s: 0.05
@@ -46,10 +62,11 @@ fixed:                          # passed to every candidate as they are
   hc: 10
   fault_knowledge: measured     # as mpc_tuned.yaml flies
 
-objectives:
+objectives:                     # of the envelope set's train flights: aggregate max | mean | quantile(q) | cvar(alpha)
   - name: tracking_envelope
     metric: max_path_deviation_ft
-    scenario: full_envelope
+    set: envelope
+    aggregate: max              # the worst of its flights
     reference: 55.0             # the paper's RSLQR on all_regime, as the others
   - name: tracking
     metric: max_path_deviation_ft
@@ -61,28 +78,52 @@ objectives:
     reference: 55.0
   - name: effort
     metric: control_effort_rms
-    scenario: full_envelope
+    set: envelope
+    aggregate: mean
     reference: 0.26             # the RSLQR on full_envelope: 0.2558 (mpc_tuned 0.2557); all_regime's 0.41 is not this flight's
   - name: comfort
     metric: rms_jerk_g_s
-    scenario: full_envelope
+    set: envelope
+    aggregate: mean
     reference: 0.1              # the RSLQR on full_envelope: 0.105 g/s (mpc_tuned 0.074); 0.01 put every point outside the
                                 # hypervolume box (2 x the references)
 
-constraints:                    # scenario: all (the default) imposes it on every scenario flown
-  - name: attitude_limits       # |theta|, |phi| <= 30 deg
+constraints:
+  - name: completes             # every envelope flight completes
+    set: envelope
+    all_complete: true
+  - name: attitude_limits       # |theta|, |phi| <= 30 deg, on every flight of the set and of the pair
     metric: attitude_violation_time_s
+    set: envelope
+    aggregate: max
     max: 0.0
   - name: command_limits        # every command within its effector's range
     metric: command_limit_violation_time_s
+    set: envelope
+    aggregate: max
+    max: 0.0
+  - name: attitude_limits_pair
+    metric: attitude_violation_time_s
+    max: 0.0
+  - name: command_limits_pair
+    metric: command_limit_violation_time_s
     max: 0.0
 
+racing: true
 initial:                        # flown in the first generation: configs/controllers/mpc_tuned.yaml, its wing-borne
-                                # weights at their unset values (so it flies as shipped)
+                                # weights at their unset values and floors off (so it flies as shipped; accel_200
+                                # fails), and with the three floors on (accel_200 8.4 ft, transition_descent 8.8 ft,
+                                # full_envelope fails at its final restart)
   - {w_u: 90.0707, w_w: 5.33224, w_q: 0.0314148, w_theta: 8.78546, w_v: 3.57094, w_p: 1.14059, w_r: 141.777,
      w_phi: 0.00067891, k_a: 2.0552, k_ra: 11.4243, k_r: 0.0842294, k_rr: 0.369821, kx: 0.995057, kp: 0.252498,
      ki: 0.137883, w_theta_wing_borne: 439.273, w_u_wing_borne: 90.0707, w_w_wing_borne: 5.33224,
-     k_flap_wing_borne: 2.0552}
+     k_flap_wing_borne: 2.0552, pusher_floor_trim_fraction: 0.0, rotor_floor_rpm_turning: 0.0,
+     rotors_on_trim_above_fps: 175.0}
+  - {w_u: 90.0707, w_w: 5.33224, w_q: 0.0314148, w_theta: 8.78546, w_v: 3.57094, w_p: 1.14059, w_r: 141.777,
+     w_phi: 0.00067891, k_a: 2.0552, k_ra: 11.4243, k_r: 0.0842294, k_rr: 0.369821, kx: 0.995057, kp: 0.252498,
+     ki: 0.137883, w_theta_wing_borne: 439.273, w_u_wing_borne: 90.0707, w_w_wing_borne: 5.33224,
+     k_flap_wing_borne: 2.0552, pusher_floor_trim_fraction: 0.5, rotor_floor_rpm_turning: 550.0,
+     rotors_on_trim_above_fps: 145.0}
 
 population: 40
 generations: 25
