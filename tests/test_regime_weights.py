@@ -79,7 +79,8 @@ def test_the_full_envelope_bounds_file_loads_with_the_wing_borne_weights_and_mpc
     bounds = load_bounds(REPO / "configs" / "bounds" / "mpc_full_envelope.yaml")
     names = [v.name for v in bounds.variables]
     assert {"ki", "w_theta_wing_borne", "w_u_wing_borne", "k_flap_wing_borne"} <= set(names)
-    assert {"full_envelope", "all_regime", "all_regime_n7_50"} <= {o.scenario for o in bounds.objectives}
+    assert {"all_regime", "all_regime_n7_50"} <= {o.scenario for o in bounds.objectives}
+    assert ("envelope", "max") in {(o.scenario, o.aggregate) for o in bounds.objectives}
     assert (bounds.population, bounds.generations) == (40, 25)
     start = bounds.decode(bounds.initial_search_points()[0])
     tuned = load_controller(REPO / "configs" / "controllers" / "mpc_tuned.yaml").config
@@ -90,17 +91,34 @@ def test_the_full_envelope_bounds_file_loads_with_the_wing_borne_weights_and_mpc
     assert np.allclose(candidate.input_weights(cruise), tuned.input_weights(cruise), rtol=1e-5)
 
 
-@pytest.mark.parametrize("name, before_ft", [("hover_to_60", 0.1860954467354569),
-                                             ("transition_climb", 4.146364059258849)])  # through the fade
-def test_without_the_new_keys_the_tuned_mpc_flies_as_before(polynomial_vehicle, lpv, name, before_ft):
-    """mpc_tuned.yaml: the max path deviation the tree gave before the regime weights, to the last bit."""
+@pytest.mark.parametrize("name", ["hover_to_60", "transition_climb"])  # the second through the fade and the stop
+def test_the_new_keys_at_their_unset_values_fly_as_unset(polynomial_vehicle, lpv, name):
+    """mpc_tuned.yaml with every regime value written out at what unset means (the base weight; w_theta's wing-borne
+    value 50 x w_theta; the flap's k_a) flies bit for bit as the file without them."""
+    import dataclasses
+
+    from guamtune.control.mpc import WEIGHT_NAMES, WING_BORNE_THETA_FACTOR
+    from guamtune.control.specs import ControllerSpec
     from guamtune.flight.closed_loop import fly
     from guamtune.scenario.scenario import load_scenario
 
     scenario = load_scenario(REPO / "configs" / "scenarios" / f"{name}.yaml")
-    metrics = fly(scenario, load_controller(REPO / "configs" / "controllers" / "mpc_tuned.yaml"),
-                  polynomial_vehicle, lpv).metrics
-    assert metrics["max_path_deviation_ft"] == before_ft
+    tuned = load_controller(REPO / "configs" / "controllers" / "mpc_tuned.yaml")
+    cfg = tuned.config
+    explicit = {f"{n}_{r}": w * (WING_BORNE_THETA_FACTOR if (n, r) == ("w_theta", "wing_borne") else 1.0)
+                for n, w in zip(WEIGHT_NAMES, cfg.output_weights) if w > 0 for r in ("transition", "wing_borne")}
+    explicit.update({f"k_flap_{r}": cfg.k_a for r in ("transition", "wing_borne")})
+    mapping = {**{n: w for n, w in zip(WEIGHT_NAMES, cfg.output_weights)}, "k_a": cfg.k_a, "k_ra": cfg.k_ra,
+               "k_r": cfg.k_r, "k_rr": cfg.k_rr, "kx": cfg.outer_loop.kx, "kp": cfg.outer_loop.kp,
+               "ki": cfg.outer_loop.ki, "solver": cfg.solver, "fault_knowledge": cfg.fault_knowledge}
+    written = MPC.config_from_mapping({**mapping, **explicit}, "written out")
+    assert written != cfg  # the regime values are set, not unset
+    plain = fly(scenario, tuned, polynomial_vehicle, lpv).metrics
+    spec = dataclasses.replace(tuned, config=written) if dataclasses.is_dataclass(tuned) else ControllerSpec(
+        tuned.name, tuned.kind, written)
+    again = fly(scenario, spec, polynomial_vehicle, lpv).metrics
+    assert again["max_path_deviation_ft"] == plain["max_path_deviation_ft"]
+    assert again["rms_jerk_g_s"] == plain["rms_jerk_g_s"]
 
 
 def test_regime_spans_and_the_rotor_stop_and_restart_along_a_flight():
