@@ -5,6 +5,13 @@ reference velocity plus ``kx`` times the position error, plus ``ki`` times its i
 paper's outer loop, 0 by default: the paper's is proportional; each correction limited), the heading-rate
 command the reference heading rate plus ``kp`` times the heading error, and the bank reference is that of
 a coordinated turn at the commanded speed and heading rate, ``tan(phi) = V psi_dot / g``.
+
+Wing-borne (a ``wing_borne_share`` of 1; 0, the default, in hover and transition) the heading is not held on
+the reference's: a wing flies its velocity along its nose, so the heading-rate command turns the *course* (the
+ground velocity's direction) onto the commanded velocity's, and a lateral position error becomes a course
+correction, not sideslip.  With the course gain ``4 kx`` the cross-track error obeys ``e'' + 4 kx e' + 4 kx^2 e =
+0`` (the commanded velocity turns by ``kx e / V``): critically damped at ``2 kx``, the rate of the proportional
+loop's own pole.  Between the two the heading-rate corrections blend with the share.
 """
 
 from __future__ import annotations
@@ -106,11 +113,13 @@ def air_relative(cmd: InnerLoopCommand, psi_rad: float, wind_ned_ft_s: np.ndarra
 
 
 def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: float, ref: ReferencePoint,
-               integral_ft_s: np.ndarray | None = None, dt_s: float = 0.0) -> InnerLoopCommand:
+               integral_ft_s: np.ndarray | None = None, dt_s: float = 0.0, velocity_ned_ft_s: np.ndarray | None = None,
+               wing_borne_share: float = 0.0) -> InnerLoopCommand:
     """The inner-loop command for the vehicle at ``position_ned_ft`` heading ``psi_rad``.
 
     ``integral_ft_s`` (3,), the running integral of the position error, is updated in place by ``dt_s``
-    when ``ki`` is not zero.
+    when ``ki`` is not zero.  ``wing_borne_share`` (0..1) > 0 turns the course, the direction of the measured
+    ground velocity ``velocity_ned_ft_s``, onto the commanded velocity's (see the module docstring).
     """
     err = np.asarray(ref.position_ned_ft) - np.asarray(position_ned_ft)
     corr = gains.kx * err
@@ -122,8 +131,12 @@ def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: floa
     if h > gains.max_horizontal_correction_ft_s:
         corr[:2] *= gains.max_horizontal_correction_ft_s / h
     corr[2] = min(max(corr[2], -gains.max_vertical_correction_ft_s), gains.max_vertical_correction_ft_s)
-    v_cmd = heading_rotation(psi_rad) @ (np.asarray(ref.velocity_ned_ft_s) + corr)
-    psi_dot = ref.psi_dot_rad_s + gains.kp * wrap_pi(ref.psi_rad - psi_rad)
+    v_ned = np.asarray(ref.velocity_ned_ft_s) + corr
+    v_cmd = heading_rotation(psi_rad) @ v_ned
+    psi_dot = ref.psi_dot_rad_s + (1.0 - wing_borne_share) * gains.kp * wrap_pi(ref.psi_rad - psi_rad)
+    if wing_borne_share > 0.0:
+        course_error = wrap_pi(math.atan2(v_ned[1], v_ned[0]) - math.atan2(velocity_ned_ft_s[1], velocity_ned_ft_s[0]))
+        psi_dot += wing_borne_share * 4.0 * gains.kx * course_error
     psi_dot = min(max(psi_dot, -gains.max_heading_rate_rad_s), gains.max_heading_rate_rad_s)
     phi = math.atan(v_cmd[0] * psi_dot / G_FT_S2)
     phi = min(max(phi, -gains.max_bank_rad), gains.max_bank_rad)

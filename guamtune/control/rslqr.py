@@ -17,7 +17,12 @@ points where the trim has them at rest their columns of ``B`` are zeroed, so the
 rotor comes back from rest through its spin-up (its effectiveness is not measured for ``regime.SPIN_UP_S``).  Wing-borne
 the path is held by pitch, bank and heading, not by sideslip: the weight of the lateral-velocity integral fades
 with the rotors' share of the lift to ``WING_BORNE_VY_INTEGRAL`` of its value (with the full weight, the
-sideslip it asks for excites a growing Dutch roll at 185 ft/s).
+sideslip it asks for excites a growing Dutch roll at 185 ft/s).  With ``wing_borne_turns: coordinated`` (the
+default) the wing-borne share of the flight (``1 - lift_fraction`` of the airspeed) also turns the outer loop's
+heading rate onto the course (``guamtune.control.outer_loop``) and replaces, by that share, the lateral velocity
+command by the one of zero sideslip at the trim pitch and the turn's bank, ``Vy = -tan(phi) (sin(theta) Vx +
+cos(theta) Vz)``: in a banked turn at angle of attack the nose points into the turn and the wing flies without
+sideslip (``sideslip``: heading held on the reference's, any lateral velocity tracked, by sideslip).
 
 
 What it knows of faults is its ``fault_knowledge`` (``guamtune.control.knowledge``).  ``measured`` (the
@@ -42,8 +47,10 @@ from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative,
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
 from guamtune.io.strict_yaml import Section
+from guamtune.simulation.kinematics import dcm_body_to_ned
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
+from guamtune.units import G_FT_S2
 from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
 from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
 
@@ -64,6 +71,7 @@ class RSLQRDesign:
     outer_loop: OuterLoopGains = field(default_factory=OuterLoopGains)
     integral_limit: tuple[float, ...] = (200.0, 100.0, 200.0, 2.0)
     fault_knowledge: str = DEFAULT_FAULT_KNOWLEDGE
+    wing_borne_turns: str = "coordinated"
 
     @classmethod
     def from_section(cls, sec: Section) -> "RSLQRDesign":
@@ -91,6 +99,8 @@ RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
     Parameter("integral_limit", "vector", 0.0, default=_DESIGN.integral_limit, unit="[ft, ft, ft, rad]",
               length=4, doc="clamp of the error integrals (anti-windup)"),
     FAULT_KNOWLEDGE,
+    Parameter("wing_borne_turns", "choice", default=_DESIGN.wing_borne_turns, choices=("coordinated", "sideslip"),
+              doc="wing-borne: turn the course, without sideslip (coordinated), or hold the heading by sideslip"),
 ])
 
 
@@ -142,6 +152,7 @@ class RSLQRController:
         self.effectiveness = self.monitor.effectiveness  # what the rotor commands are divided by
         self.position_integral = np.zeros(3)
         self._xi_limit = np.asarray(gains.design.integral_limit)
+        self._wing_borne = 1.0 if gains.design.wing_borne_turns == "coordinated" else 0.0
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
@@ -163,22 +174,42 @@ class RSLQRController:
                 if f.start_time_s <= t_s + 1e-9 < f.stop_time_s and not f.stuck and f.scale > 0.0:
                     self.effectiveness[f.index] = f.scale
 
+    def _reference_banks(self, t_s: float, ref) -> tuple[float, float]:
+        """The reference's coordinated-turn bank now and at the next sample (rad): their difference is the roll of a
+        turn entry or exit, fed forward, lest the bank lag the turn."""
+        vel, _, psi_dot = self.reference.preview(t_s, 1)
+        return (math.atan(math.hypot(*ref.velocity_ned_ft_s[:2]) * ref.psi_dot_rad_s / G_FT_S2),
+                math.atan(math.hypot(*vel[0, :2]) * psi_dot[0] / G_FT_S2))
+
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
         psi = float(measurement.euler_rad[2])
+        airspeed = float(np.linalg.norm(measurement.air_velocity_body_ft_s))
+        wing_borne = self._wing_borne * (1.0 - self.regime.regime.lift_fraction(airspeed))
+        velocity_ned = dcm_body_to_ned(measurement.quaternion) @ measurement.velocity_body_ft_s
         cmd = outer_loop(self.gains.design.outer_loop, measurement.position_ned_ft, psi, ref, self.position_integral,
-                         self.sample_time_s)
+                         self.sample_time_s, velocity_ned, wing_borne)
         cmd = air_relative(cmd, psi, measurement.wind_ned_ft_s)  # tracked, scheduled and trimmed through the air
         z = tracked_outputs(x8)
+        rotor_range = self.regime.update(t_s, airspeed)
         vx, vy, vz = cmd.velocity_heading_ft_s
-        z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
-        rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.air_velocity_body_ft_s)))
         K = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1]).interpolate(self.gains.K)
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
-        x_ref = turn_reference_states(x_trim, cmd.velocity_heading_ft_s, cmd.psi_dot_rad_s, cmd.phi_rad)[0]
+        banks = self._reference_banks(t_s, ref)
+        psi_dot = cmd.psi_dot_rad_s
+        if wing_borne > 0.0:  # no sideslip: the nose into the turn (see the module docstring)
+            theta = float(x_trim[3])
+            lift_axis = math.sin(theta) * vx + math.cos(theta) * vz  # the body z velocity before the bank
+            vy += wing_borne * (-math.tan(cmd.phi_rad) * lift_axis - vy)
+            # the nose leads the course by atan(tan(phi) lift_axis / Vx): its rate turns the heading with the course
+            lead = [math.atan(math.tan(b) * lift_axis / max(vx, 1.0)) for b in banks]
+            psi_dot += wing_borne * (lead[1] - lead[0]) / self.sample_time_s
+        z_ref = np.array([vx, vz, vy, psi_dot])
+        x_ref = turn_reference_states(x_trim, np.array([vx, vy, vz]), psi_dot, cmd.phi_rad)[0]
+        x_ref[5] += (banks[1] - banks[0]) / self.sample_time_s
         dx = x8 - x_ref
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
