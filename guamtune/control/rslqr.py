@@ -43,7 +43,8 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor
-from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative, outer_loop, outer_loop_values
+from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative, heading_rotation, outer_loop, \
+    outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
 from guamtune.io.strict_yaml import Section
@@ -174,12 +175,17 @@ class RSLQRController:
                 if f.start_time_s <= t_s + 1e-9 < f.stop_time_s and not f.stuck and f.scale > 0.0:
                     self.effectiveness[f.index] = f.scale
 
-    def _reference_banks(self, t_s: float, ref) -> tuple[float, float]:
-        """The reference's coordinated-turn bank now and at the next sample (rad): their difference is the roll of a
-        turn entry or exit, fed forward, lest the bank lag the turn."""
+    def _reference_motion(self, t_s: float, ref, psi_rad: float, velocity_heading_ft_s: np.ndarray,
+                          theta_trim_rad: float) -> tuple[tuple[float, float], float]:
+        """The reference's coordinated-turn bank now and at the next sample (rad), and the rate of the trim pitch
+        along it (rad/s, the commanded velocity moved by the reference's change): fed forward as the roll, pitch and
+        nose-lead rates of turn entries, climbs and the rotors' hand-over, lest the attitude lag the path."""
         vel, _, psi_dot = self.reference.preview(t_s, 1)
-        return (math.atan(math.hypot(*ref.velocity_ned_ft_s[:2]) * ref.psi_dot_rad_s / G_FT_S2),
-                math.atan(math.hypot(*vel[0, :2]) * psi_dot[0] / G_FT_S2))
+        banks = (math.atan(math.hypot(*ref.velocity_ned_ft_s[:2]) * ref.psi_dot_rad_s / G_FT_S2),
+                 math.atan(math.hypot(*vel[0, :2]) * psi_dot[0] / G_FT_S2))
+        vx, _, vz = velocity_heading_ft_s + heading_rotation(psi_rad) @ (vel[0] - ref.velocity_ned_ft_s)
+        theta_next = self.lpv.weights(self.regime.scheduling_speed(vx), vz).interpolate(self.lpv.x_trim)[3]
+        return banks, (theta_next - theta_trim_rad) / self.sample_time_s
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
@@ -198,7 +204,7 @@ class RSLQRController:
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
-        banks = self._reference_banks(t_s, ref)
+        banks, theta_dot = self._reference_motion(t_s, ref, psi, cmd.velocity_heading_ft_s, float(x_trim[3]))
         psi_dot = cmd.psi_dot_rad_s
         if wing_borne > 0.0:  # no sideslip: the nose into the turn (see the module docstring)
             theta = float(x_trim[3])
@@ -210,6 +216,8 @@ class RSLQRController:
         z_ref = np.array([vx, vz, vy, psi_dot])
         x_ref = turn_reference_states(x_trim, np.array([vx, vy, vz]), psi_dot, cmd.phi_rad)[0]
         x_ref[5] += (banks[1] - banks[0]) / self.sample_time_s
+        x_ref[2] += math.cos(cmd.phi_rad) * theta_dot
+        x_ref[6] -= math.sin(cmd.phi_rad) * theta_dot
         dx = x8 - x_ref
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
