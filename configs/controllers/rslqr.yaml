@@ -9,6 +9,7 @@ description: Gain-scheduled robust servomechanism LQR (baseline).
 rslqr:
   sample_time_s: 0.05         # the MPC's sample time too
   fault_knowledge: measured   # none | measured | declared (guamtune controllers rslqr)
+  wing_borne_turns: coordinated   # coordinated (turn the course, no sideslip) | sideslip (heading held by sideslip)
   integral_weights: [1.0, 1.0, 1.0, 1.0]            # Vx, Vz, Vy, psi_dot integrals
   state_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # u, w, q, theta, v, p, r, phi
   input_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # N1..N9, flap, aileron, elevator, rudder

@@ -24,6 +24,13 @@ command by the one of zero sideslip at the trim pitch and the turn's bank, ``Vy 
 cos(theta) Vz)``: in a banked turn at angle of attack the nose points into the turn and the wing flies without
 sideslip (``sideslip``: heading held on the reference's, any lateral velocity tracked, by sideslip).
 
+The state reference carries the reference's own attitude rates: the roll rate of its coordinated-turn bank, the
+pitch rate of the trim pitch along it (the rotors' hand-over asks some 4-6 deg more pitch within 2.5 ft/s) and,
+wing-borne, the rate of the nose's lead on the course; without them the attitude lags the path by the loop's
+response.  Rotor-borne, what the pusher cannot give (its command beyond a bound, e.g. at rest when decelerating to
+hover: it cannot brake) is asked of the pitch, ``dtheta = -atan(du/dt lost / g)``, fading with the rotors' share
+as the trim pitch does, since only the rotors' thrust tilts with the pitch without climbing.
+
 
 What it knows of faults is its ``fault_knowledge`` (``guamtune.control.knowledge``).  ``measured`` (the
 default): like any allocator with effector monitoring, it divides each rotor's command by that rotor's measured
@@ -153,6 +160,7 @@ class RSLQRController:
         self.effectiveness = self.monitor.effectiveness  # what the rotor commands are divided by
         self.position_integral = np.zeros(3)
         self._xi_limit = np.asarray(gains.design.integral_limit)
+        self._pusher_b = lpv.B[..., 0, 8]  # d(du/dt)/dN9 on the grid
         self._wing_borne = 1.0 if gains.design.wing_borne_turns == "coordinated" else 0.0
 
     def reset(self, measurement) -> None:
@@ -222,6 +230,9 @@ class RSLQRController:
         err = z - z_ref
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = effector_bounds(rotor_range)
+        # rotor-borne, the acceleration the pusher cannot give (beyond a bound) is asked of the pitch
+        deficit = at_cmd.interpolate(self._pusher_b) * (u[8] - min(max(u[8], lo[8]), hi[8]))
+        u += K[:, 7] * (self.regime.regime.lift_fraction(airspeed) * math.atan(-deficit / G_FT_S2))
         self._know_rotors(t_s, measurement.effectors)
         u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
         u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
