@@ -184,16 +184,19 @@ class RSLQRController:
                     self.effectiveness[f.index] = f.scale
 
     def _reference_motion(self, t_s: float, ref, psi_rad: float, velocity_heading_ft_s: np.ndarray,
-                          theta_trim_rad: float) -> tuple[tuple[float, float], float]:
-        """The reference's coordinated-turn bank now and at the next sample (rad), and the rate of the trim pitch
-        along it (rad/s, the commanded velocity moved by the reference's change): fed forward as the roll, pitch and
-        nose-lead rates of turn entries, climbs and the rotors' hand-over, lest the attitude lag the path."""
+                          theta_trim_rad: float, wind_ned_ft_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The reference's coordinated-turn bank and crab angle (its air velocity's direction less its ground
+        velocity's; rad) now and at the next sample, and the rate of the trim pitch along it (rad/s, the commanded
+        velocity moved by the reference's change): fed forward as the roll, pitch and heading rates of turn entries,
+        turns in wind, climbs and the rotors' hand-over, lest the attitude lag the path."""
         vel, _, psi_dot = self.reference.preview(t_s, 1)
-        banks = (math.atan(math.hypot(*ref.velocity_ned_ft_s[:2]) * ref.psi_dot_rad_s / G_FT_S2),
-                 math.atan(math.hypot(*vel[0, :2]) * psi_dot[0] / G_FT_S2))
+        v = np.array([ref.velocity_ned_ft_s, vel[0]])
+        air = v - wind_ned_ft_s
+        banks = np.arctan(np.hypot(v[:, 0], v[:, 1]) * np.array([ref.psi_dot_rad_s, psi_dot[0]]) / G_FT_S2)
+        crabs = np.arctan2(air[:, 1] * v[:, 0] - air[:, 0] * v[:, 1], air[:, 0] * v[:, 0] + air[:, 1] * v[:, 1])
         vx, _, vz = velocity_heading_ft_s + heading_rotation(psi_rad) @ (vel[0] - ref.velocity_ned_ft_s)
         theta_next = self.lpv.weights(self.regime.scheduling_speed(vx), vz).interpolate(self.lpv.x_trim)[3]
-        return banks, (theta_next - theta_trim_rad) / self.sample_time_s
+        return banks, crabs, (theta_next - theta_trim_rad) / self.sample_time_s
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
@@ -212,14 +215,16 @@ class RSLQRController:
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
-        banks, theta_dot = self._reference_motion(t_s, ref, psi, cmd.velocity_heading_ft_s, float(x_trim[3]))
+        banks, crabs, theta_dot = self._reference_motion(t_s, ref, psi, cmd.velocity_heading_ft_s, float(x_trim[3]),
+                                                        measurement.wind_ned_ft_s)
         psi_dot = cmd.psi_dot_rad_s
         if wing_borne > 0.0:  # no sideslip: the nose into the turn (see the module docstring)
             theta = float(x_trim[3])
             lift_axis = math.sin(theta) * vx + math.cos(theta) * vz  # the body z velocity before the bank
             vy += wing_borne * (-math.tan(cmd.phi_rad) * lift_axis - vy)
-            # the nose leads the course by atan(tan(phi) lift_axis / Vx): its rate turns the heading with the course
-            lead = [math.atan(math.tan(b) * lift_axis / max(vx, 1.0)) for b in banks]
+            # the nose leads the course by the crab angle and atan(tan(phi) lift_axis / Vx): their rates turn the
+            # heading with the course
+            lead = crabs + np.arctan(np.tan(banks) * lift_axis / max(vx, 1.0))
             psi_dot += wing_borne * (lead[1] - lead[0]) / self.sample_time_s
         z_ref = np.array([vx, vz, vy, psi_dot])
         x_ref = turn_reference_states(x_trim, np.array([vx, vy, vz]), psi_dot, cmd.phi_rad)[0]
