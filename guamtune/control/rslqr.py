@@ -25,8 +25,9 @@ cos(theta) Vz)``: in a banked turn at angle of attack the nose points into the t
 sideslip (``sideslip``: heading held on the reference's, any lateral velocity tracked, by sideslip).
 
 The state reference carries the reference's own attitude rates: the roll rate of its coordinated-turn bank, the
-pitch rate of the trim pitch along it (the rotors' hand-over asks some 4-6 deg more pitch within 2.5 ft/s) and,
-wing-borne, the rate of the nose's lead on the course; without them the attitude lags the path by the loop's
+pitch rate of the trim pitch along it (the rotors' hand-over asks up to 6 deg more pitch within 2.5 ft/s) and,
+wing-borne, the rate of the nose's lead on the course (the bank's at angle of attack, the crab angle's in wind)
+in the heading rate; without them the attitude lags the path by the loop's
 response.  Rotor-borne, what the pusher cannot give (its command beyond a bound, e.g. at rest when decelerating to
 hover: it cannot brake) is asked of the pitch, ``dtheta = -atan(du/dt lost / g)``, fading with the rotors' share
 as the trim pitch does, since only the rotors' thrust tilts with the pitch without climbing.
