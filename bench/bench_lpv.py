@@ -25,7 +25,7 @@ def run() -> dict:
             _, _, cached = load_or_build_lpv(veh, grid, cache_dir=folder)
             loads.append(time.perf_counter() - t0)
             assert cached
-    n = grid.shape[0] * grid.shape[1] * grid.shape[2]
+    n = grid.size
     return {"grid_points": n, "build_s": build, "build_per_point_ms": build / n * 1e3,
             "load_from_cache_median_s": sorted(loads)[2], "trimmed": int(model.success.sum()),
             "worst_residual": float(model.residual[model.success].max()),

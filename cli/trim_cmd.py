@@ -76,7 +76,7 @@ def lpv_build(
     guam_data: GuamDataOption = None,
     rebuild: Annotated[bool, typer.Option("--rebuild", help="Ignore the cache.")] = False,
 ) -> None:
-    """Trim and linearise over the default grid (0-220 ft/s, five climb rates); cached by key."""
+    """Trim and linearise over the default grid (0-220 ft/s, seven climb rates, sea level and 5,000 ft); cached by key."""
     import shutil
 
     from guamtune.trim.lpv import LPVGrid, build_lpv, load_or_build_lpv
@@ -87,7 +87,7 @@ def lpv_build(
         check_writable(figures, "--figures", directory=True)
     vehicle = load_vehicle_announced(aero, guam_data)
     grid = LPVGrid()
-    n = grid.shape[0] * grid.shape[1] * grid.shape[2]
+    n = grid.size
     with progress_bar("LPV grid") as bar:
         task = bar.add_task("trimming and linearising", total=n, note="")
 

@@ -73,7 +73,7 @@ def test_discretisation_matches_integration():
 
 @pytest.fixture(scope="module")
 def small_lpv(polynomial_vehicle, tmp_path_factory):
-    grid = LPVGrid(u_fps=(50.0, 60.0, 70.0, 80.0), w_fps=(0.0, 11.7))  # the default grid's spacing
+    grid = LPVGrid(u_fps=(50.0, 60.0, 70.0, 80.0), w_fps=(0.0, 11.7), altitude_ft=(0.0,))  # the default grid's spacing
     folder = tmp_path_factory.mktemp("lpv")
     model, path, cached = load_or_build_lpv(polynomial_vehicle, grid, cache_dir=folder)
     return model, path, cached, folder, grid
@@ -85,10 +85,13 @@ def test_lpv_cache_hits_and_key_changes(polynomial_vehicle, small_lpv):
     again, path2, cached2 = load_or_build_lpv(polynomial_vehicle, grid, cache_dir=folder)
     assert cached2 and path2 == path
     np.testing.assert_array_equal(again.B, model.B)
-    other = LPVGrid(u_fps=(50.0, 60.0, 70.0, 80.0), w_fps=(0.0, 11.0))
+    other = LPVGrid(u_fps=(50.0, 60.0, 70.0, 80.0), w_fps=(0.0, 11.0), altitude_ft=(0.0,))
+    from dataclasses import replace
+
     from guamtune.trim.equilibrium import TrimSchedule
 
     assert lpv_key(polynomial_vehicle, other, TrimSchedule(), "central") != model.key
+    assert lpv_key(polynomial_vehicle, replace(grid, altitude_ft=(0.0, 5000.0)), TrimSchedule(), "central") != model.key
     assert lpv_key(polynomial_vehicle, grid, TrimSchedule(), "richardson") != model.key
 
 
@@ -123,29 +126,30 @@ def _random_lpv(grid: LPVGrid, seed: int = 0) -> LPVModel:
     return LPVModel(grid=grid, residual=np.zeros(shape), success=np.ones(shape, bool), key="random", **arrays)
 
 
-@pytest.mark.parametrize("grid", [LPVGrid(), LPVGrid(turn_rate_rps=(-0.1, 0.0, 0.2))], ids=["default", "turning"])
+@pytest.mark.parametrize("grid", [LPVGrid(), LPVGrid(turn_rate_rps=(-0.1, 0.0, 0.2), altitude_ft=(0.0, 2000.0, 5000.0))],
+                         ids=["default", "turning"])
 def test_schedule_weights_interpolate_multilinearly_and_clamp_at_the_edges(grid):
     """``LPVModel.weights`` against scipy's multilinear interpolation of the point clipped into the grid, at random
     points inside and outside it, for every array of the model; grid points exactly."""
     from scipy.interpolate import RegularGridInterpolator
 
     model = _random_lpv(grid)
-    axes = (grid.u_fps, grid.w_fps, grid.turn_rate_rps)
+    axes = (grid.u_fps, grid.w_fps, grid.turn_rate_rps, grid.altitude_ft)
     live = [i for i, ax in enumerate(axes) if len(ax) > 1]
     rng = np.random.default_rng(1)
-    lo, hi = np.array([-10.0, -10.0, -0.3]), np.array([230.0, 15.0, 0.3])
-    for p in rng.uniform(lo, hi, size=(200, 3)):
+    lo, hi = np.array([-10.0, -10.0, -0.3, -500.0]), np.array([230.0, 15.0, 0.3, 7000.0])
+    for p in rng.uniform(lo, hi, size=(200, 4)):
         wts = model.weights(*p)
         assert sum(wts.weights) == pytest.approx(1.0, abs=1e-14) and min(wts.weights) > 0.0
         clipped = [min(max(v, ax[0]), ax[-1]) for v, ax in zip(p, axes)]
         for name in ("A", "B", "C", "D", "x_trim", "u_trim"):
             arr = getattr(model, name)
-            flat = arr[tuple(slice(None) if i in live else 0 for i in range(3))]
+            flat = arr[tuple(slice(None) if i in live else 0 for i in range(4))]
             oracle = RegularGridInterpolator([axes[i] for i in live], flat)([clipped[i] for i in live])[0]
             np.testing.assert_allclose(wts.interpolate(arr), oracle, rtol=0.0, atol=1e-12)
         at = model.at(*p)
         np.testing.assert_array_equal(at.B, wts.interpolate(model.B))
-    for idx in [(0, 0, 0), (7, 2, 0), (len(grid.u_fps) - 1, 4, len(grid.turn_rate_rps) - 1)]:
+    for idx in [(0, 0, 0, 0), (7, 2, 0, 1), (len(grid.u_fps) - 1, 4, len(grid.turn_rate_rps) - 1, 0)]:
         wts = model.weights(*(ax[i] for ax, i in zip(axes, idx)))
         assert wts.indices == (idx,) and wts.weights == (1.0,)
         np.testing.assert_array_equal(wts.interpolate(model.A), model.A[idx])
@@ -154,9 +158,9 @@ def test_schedule_weights_interpolate_multilinearly_and_clamp_at_the_edges(grid)
 def test_lpv_reproduces_grid_points_and_interpolates(small_lpv):
     model, *_ = small_lpv
     at60 = model.at(60.0, 0.0)
-    np.testing.assert_array_equal(at60.A, model.A[1, 0, 0])
+    np.testing.assert_array_equal(at60.A, model.A[1, 0, 0, 0])
     mid = model.at(65.0, 5.85)
-    expected = 0.25 * (model.A[1, 0, 0] + model.A[2, 0, 0] + model.A[1, 1, 0] + model.A[2, 1, 0])
+    expected = 0.25 * (model.A[1, 0, 0, 0] + model.A[2, 0, 0, 0] + model.A[1, 1, 0, 0] + model.A[2, 1, 0, 0])
     np.testing.assert_allclose(mid.A, expected, rtol=1e-12, atol=1e-15)
     assert model.success.all() and model.residual.max() < 1e-6
 
@@ -184,7 +188,7 @@ def test_mid_cell_interpolated_model_predicts_steps(polynomial_vehicle, plant, p
     speeds = [s for s in default_airspeeds() if abs(s - u) <= 2.5]
     ws = [x for x in LPVGrid().w_fps if abs(x - w) <= 2.93]
     assert len(speeds) == 2 and len(ws) == (1 if w in LPVGrid().w_fps else 2)
-    model = build_lpv(polynomial_vehicle, LPVGrid(u_fps=tuple(speeds), w_fps=tuple(ws)))
+    model = build_lpv(polynomial_vehicle, LPVGrid(u_fps=tuple(speeds), w_fps=tuple(ws), altitude_ft=(0.0,)))
     r = trim(polynomial_vehicle, u, w, plant=plant)
     fresh = linearize(plant, r)
     interp = model.at(u, w)

@@ -197,7 +197,7 @@ def hover(polynomial_vehicle):
     from guamtune.trim import trim
     from guamtune.trim.lpv import LPVGrid, build_lpv
 
-    lpv = build_lpv(polynomial_vehicle, LPVGrid(u_fps=(0.0, 5.0), w_fps=(0.0,)))
+    lpv = build_lpv(polynomial_vehicle, LPVGrid(u_fps=(0.0, 5.0), w_fps=(0.0,), altitude_ft=(0.0,)))
 
     class Hover:
         def sample(self, t):
@@ -242,9 +242,9 @@ def test_declared_fault_refreshes_the_model_when_it_begins(hover):
         step_times.append(t_s)
         return update(t_s, measurement)
 
-    def spy(u, w, faults):
+    def spy(u, w, faults, altitude_ft):
         refreshed_at.append((step_times[-1], len(faults)))
-        update_model(u, w, faults)
+        update_model(u, w, faults, altitude_ft)
 
     ctrl.update, ctrl._update_model = timed_update, spy
     simulate(plant, ctrl, x0, 0.5)

@@ -90,8 +90,10 @@ def test_the_full_envelope_bounds_file_loads_with_the_wing_borne_weights_and_mpc
     assert np.allclose(candidate.input_weights(cruise), tuned.input_weights(cruise), rtol=1e-5)
 
 
-@pytest.mark.parametrize("name, before_ft", [("hover_to_60", 0.1860954467354569),
-                                             ("transition_climb", 4.146364059258849)])  # through the fade
+# re-pinned when the controllers began to schedule on altitude (the sea-level models alone: 0.1860954467354569 and
+# 4.146364059258849)
+@pytest.mark.parametrize("name, before_ft", [("hover_to_60", 0.18646038908873544),
+                                             ("transition_climb", 2.858424488673553)])  # through the fade
 def test_without_the_new_keys_the_tuned_mpc_flies_as_before(polynomial_vehicle, lpv, name, before_ft):
     """mpc_tuned.yaml: the max path deviation the tree gave before the regime weights, to the last bit."""
     from guamtune.flight.closed_loop import fly

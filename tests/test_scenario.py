@@ -17,6 +17,7 @@ from guamtune.errors import GuamtuneInputError
 from guamtune.scenario import InitialCondition, load_scenario
 from guamtune.scenario.trajectory import series_trajectory
 from guamtune.simulation.effectors import Fault
+from guamtune.simulation.plant import Plant
 from guamtune.simulation.weather import DiscreteGust, DrydenSpec
 from guamtune.trim.equilibrium import TrimResult, trim
 from guamtune.units import RPM_TO_RAD_S
@@ -95,6 +96,7 @@ ENVELOPE_SCENARIOS = {
     "cruise_climb_turn": ((60.0, 120.0), (168.0, 168.0), (167.9, 168.1), 16.0),
     "accel_200": ((60.0, 180.0), (100.0, 100.0), (199.9, 200.1), 0.1),
     "transition_climb": ((60.0, 120.0), (120.0, 180.0), (179.9, 180.1), 0.1),
+    "transition_climb_12": ((60.0, 120.0), (120.0, 180.0), (179.9, 180.1), 0.1),
     "transition_descent": ((60.0, 120.0), (180.0, 120.0), (179.9, 180.1), 0.1),
 }
 
@@ -122,6 +124,20 @@ def test_shipped_whole_envelope_scenarios_load_within_the_envelope_and_start_tri
                  altitude_ft=s.initial.altitude_ft)
     assert start.success and start.residual < 1e-6
     assert start.rotors_on == (s.initial.u_fps < 160.0)  # wing-borne starts are trimmed with the lift rotors stopped
+
+
+def test_the_12_ft_s_climbing_transition_climbs_at_12_ft_s_through_the_rotor_stop_and_trims_along_the_way(
+        polynomial_vehicle):
+    s = load_scenario(SCENARIOS / "transition_climb_12.yaml")
+    t = np.arange(0.0, s.duration_s + 1e-9, 2.5)
+    ref = s.trajectory.evaluate(t)
+    vh = np.hypot(ref.velocity_ned_ft_s[:, 0], ref.velocity_ned_ft_s[:, 1])
+    stop = np.interp(160.0, vh[(t >= 10.0) & (t <= 50.0)], t[(t >= 10.0) & (t <= 50.0)])
+    assert s.trajectory.evaluate(np.array([stop])).velocity_ned_ft_s[0, 2] == pytest.approx(-12.0, abs=1e-9)
+    plant, seed = Plant(polynomial_vehicle), None
+    for ti, p, v, u in zip(t, ref.position_ned_ft, ref.velocity_ned_ft_s, vh):
+        seed = trim(polynomial_vehicle, float(u), float(v[2]), altitude_ft=float(-p[2]), initial=seed, plant=plant)
+        assert seed.success and abs(np.degrees(seed.theta_rad)) < 20.0, (ti, seed.message)
 
 
 def test_the_long_flight_plan_is_a_guam_plan_file_shipped_with_the_package():

@@ -2,7 +2,7 @@
 
 At each control step the controller takes the LPV model at the current scheduling parameter (heading-frame
 velocity through the air: the state, the commands and their references relative to the steady wind the
-measurement gives, as the model is), discretised at ``Ts``, and solves
+measurement gives, as the model is, and the measured altitude), discretised at ``Ts``, and solves
 
     min over du(k..k+Hc-1)   sum_{i=1..Hp} sum_j w^y_j ((y_j(k+i) - r_j(k+i)) / s^y_j)^2
                            + sum_{i=0..Hp-1} sum_j w^u_j ((u_j(k+i) - u*_j) / s^u_j)^2
@@ -31,8 +31,9 @@ The QP is condensed (``guamtune.control.condensed``; 130 variables, 230 constrai
 solvers (``guamtune.control.qp``), both set up once and updated in place: DAQP (dense active set, in a
 persistent workspace; the default, being the faster in ``bench/``) and OSQP.  Their vectors (and the trim the
 model deviates from) change every step, their matrices only when the scheduling parameter has moved by more
-than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps`` steps) and when a declared
-fault begins, which spares the factorisations on most steps.  Every solve is warm-started: DAQP from the
+than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps`` steps; an altitude change counts
+as ``MODEL_UPDATE_FT_PER_FPS`` ft per ft/s) and when a declared fault begins, which spares the factorisations on
+most steps.  Every solve is warm-started: DAQP from the
 previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back to that
 shifted plan and is counted.  A fault the controller knows of reconfigures it: a loss of authority scales its
 effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed
@@ -75,6 +76,9 @@ WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  #
 #: (``k_a`` unless given), so that it may be penalised on its own (the paper's regime-dependent flap penalty).
 INPUT_WEIGHT_NAMES = ("k_r", "k_a", "k_flap", "k_rr", "k_ra")
 _UNSET = (None,) * len(WEIGHT_NAMES)
+#: A climb or descent of this many feet refreshes the model as a 1 ft/s move of the scheduling velocity does: near
+#: 180 ft/s both change the dynamic pressure by about 1% (density falls by 2.8e-5 per ft near sea level).
+MODEL_UPDATE_FT_PER_FPS = 400.0
 
 
 @dataclass(frozen=True)
@@ -334,9 +338,9 @@ class MPCController:
             return self._model_faults
         return [EffectorFaultModel(index=i, scale=e) for i, e in sorted(seen.items())]
 
-    def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel]) -> None:
+    def _update_model(self, u: float, w: float, faults: list[EffectorFaultModel], altitude_ft: float) -> None:
         t0 = time.perf_counter()
-        at_p = self.lpv.weights(u, w)
+        at_p = self.lpv.weights(u, w, altitude_ft=altitude_ft)
         A = at_p.interpolate(self.lpv.A)
         B = at_p.interpolate(self.lpv.B).copy()
         for f in faults:
@@ -350,7 +354,7 @@ class MPCController:
         self._Ad, self._Bd = Ad, Bd
         A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
         self.solver.update_matrices(self._m["H"], A_con)
-        self._model_p = (u, w)
+        self._model_p = (u, w, altitude_ft)
         self._model_faults = faults
         self._model_stopped = self.regime.stopped
         self._model_age = 0
@@ -407,15 +411,17 @@ class MPCController:
             self.reset(measurement)
         # the model: at the commanded flight condition, refreshed when it has moved enough
         rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.air_velocity_body_ft_s)))
-        moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1])
+        alt = measurement.altitude_ft
+        moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1],
+                                                              (alt - self._model_p[2]) / MODEL_UPDATE_FT_PER_FPS)
         refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
                                                    and moved > 0.1 * cfg.model_update_fps)
         faults = self._known_faults(t_s, measurement.effectors, refresh)
         if refresh or faults != self._model_faults or self.regime.stopped != self._model_stopped:
-            self._update_model(vx, vz, faults)
+            self._update_model(vx, vz, faults, alt)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
-        at_cmd = self.lpv.weights(vx, vz)
+        at_cmd = self.lpv.weights(vx, vz, altitude_ft=alt)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
         lo, hi, u_trim = self._bounds(rotor_range, faults, u_trim)

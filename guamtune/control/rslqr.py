@@ -6,7 +6,7 @@ tracked outputs ``z = [Vx, Vz, Vy, psi_dot]`` (heading frame): ``d/dt [x_i; x] =
 ``K = [K_i, K_x]`` computed with weights normalised by the paper's scale factors (Bryson's rule).  In
 flight, gains are interpolated at the measured heading-frame velocity through the air (relative to the steady
 wind the measurement gives: the LPV model's velocity); the trim feed-forward and the state reference at the
-commanded one, also through the air, plus the coordinated-turn bank and rates; ``u = u_trim - K_x dx - K_i x_i``,
+commanded one, also through the air, plus the coordinated-turn bank and rates; both at the measured altitude; ``u = u_trim - K_x dx - K_i x_i``,
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 
@@ -96,7 +96,7 @@ RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
 
 @dataclass(frozen=True)
 class RSLQRGains:
-    """Gains on the LPV grid: ``K[i_u, i_w, i_turn]`` is (13, 12) acting on ``[x_i (4), dx (8)]``."""
+    """Gains on the LPV grid: ``K[i_u, i_w, i_turn, i_alt]`` is (13, 12) acting on ``[x_i (4), dx (8)]``."""
 
     K: np.ndarray
     design: RSLQRDesign
@@ -108,8 +108,8 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign(), regime: Rot
     Q0 = np.diag(np.r_[np.asarray(design.integral_weights) / INTEGRAL_SCALE**2,
                        np.asarray(design.state_weights) / OUTPUT_SCALE**2])
     R = np.diag(np.asarray(design.input_weights) / INPUT_SCALE**2)
-    K = np.zeros(lpv.A.shape[:3] + (13, 12))
-    for idx in np.ndindex(*lpv.A.shape[:3]):
+    K = np.zeros(lpv.grid.shape + (13, 12))
+    for idx in np.ndindex(*lpv.grid.shape):
         Q = Q0.copy()
         lift = regime.lift_fraction(float(np.hypot(lpv.grid.u_fps[idx[0]], lpv.grid.w_fps[idx[1]])))
         Q[2, 2] *= WING_BORNE_VY_INTEGRAL + (1.0 - WING_BORNE_VY_INTEGRAL) * lift  # the Vy integral
@@ -174,8 +174,9 @@ class RSLQRController:
         vx, vy, vz = cmd.velocity_heading_ft_s
         z_ref = np.array([vx, vz, vy, cmd.psi_dot_rad_s])
         rotor_range = self.regime.update(t_s, float(np.linalg.norm(measurement.air_velocity_body_ft_s)))
-        K = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1]).interpolate(self.gains.K)
-        at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
+        alt = measurement.altitude_ft
+        K = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1], altitude_ft=alt).interpolate(self.gains.K)
+        at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz, altitude_ft=alt)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
         x_ref = turn_reference_states(x_trim, cmd.velocity_heading_ft_s, cmd.psi_dot_rad_s, cmd.phi_rad)[0]

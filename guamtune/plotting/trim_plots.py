@@ -13,7 +13,7 @@ from guamtune.units import RAD_S_TO_RPM
 def plot_trim_schedule(model: LPVModel, path: str | os.PathLike[str], guam_table=None, title: str = "Trim schedule") -> None:
     """Rotor speeds (front N1/N3/N5/N7, rear N2/N4/N6/N8), pusher, pitch, flap and surfaces against airspeed.
 
-    One line per climb rate of the grid (level flight, turn rate 0).  ``guam_table`` (a DataFrame of
+    One line per climb rate of the grid (level flight, turn rate 0, the grid's lowest altitude).  ``guam_table`` (a DataFrame of
     NASA's ``trim_table_poly.csv``), when given, is drawn as markers at the same climb rates so that the
     schedule can be compared with GUAM's own.
     """
@@ -21,6 +21,7 @@ def plot_trim_schedule(model: LPVModel, path: str | os.PathLike[str], guam_table
 
     u = np.asarray(model.grid.u_fps)
     it = int(np.argmin(np.abs(np.asarray(model.grid.turn_rate_rps))))
+    ia = int(np.argmin(model.grid.altitude_ft))
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), sharex=True)
     panels = [
         ("front rotors N1, N3, N5, N7 [RPM]", lambda x, e: e[:, [0, 2, 4, 6]] * RAD_S_TO_RPM),
@@ -34,8 +35,8 @@ def plot_trim_schedule(model: LPVModel, path: str | os.PathLike[str], guam_table
     styles = ["-", "--", ":", "-."]
     for ax, (label, getter) in zip(axes.flat, panels):
         for iw, w in enumerate(model.grid.w_fps):
-            ok = model.success[:, iw, it]
-            vals = getter(model.x_trim[:, iw, it], model.u_trim[:, iw, it])
+            ok = model.success[:, iw, it, ia]
+            vals = getter(model.x_trim[:, iw, it, ia], model.u_trim[:, iw, it, ia])
             for j in range(vals.shape[1]):
                 ax.plot(u[ok], vals[ok, j], color=colors[iw % len(colors)], lw=1.1, ls=styles[j % len(styles)],
                         label=f"guamtune, w = {w:g} ft/s" if j == 0 else None)
@@ -63,15 +64,13 @@ def plot_lpv_eigenvalues(model: LPVModel, path: str | os.PathLike[str]) -> None:
     u = np.asarray(model.grid.u_fps)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
     cmap = plt.get_cmap("viridis")
-    for iu in range(model.A.shape[0]):
-        for iw in range(model.A.shape[1]):
-            for it in range(model.A.shape[2]):
-                if not model.success[iu, iw, it]:
-                    continue
-                ev = np.linalg.eigvals(model.A[iu, iw, it])
-                c = cmap(u[iu] / max(u.max(), 1.0))
-                ax1.plot(ev.real, ev.imag, "o", ms=3, color=c, alpha=0.7)
-                ax2.plot(np.full(ev.size, u[iu]), ev.real, "o", ms=2.5, color=c, alpha=0.7)
+    for idx in np.ndindex(*model.grid.shape):
+        if not model.success[idx]:
+            continue
+        ev = np.linalg.eigvals(model.A[idx])
+        c = cmap(u[idx[0]] / max(u.max(), 1.0))
+        ax1.plot(ev.real, ev.imag, "o", ms=3, color=c, alpha=0.7)
+        ax2.plot(np.full(ev.size, u[idx[0]]), ev.real, "o", ms=2.5, color=c, alpha=0.7)
     ax1.axvline(0.0, color="k", lw=0.8)
     ax1.set_xlabel("real part [1/s]")
     ax1.set_ylabel("imaginary part [rad/s]")
@@ -81,5 +80,5 @@ def plot_lpv_eigenvalues(model: LPVModel, path: str | os.PathLike[str]) -> None:
     ax2.axhline(0.0, color="k", lw=0.8)
     ax2.set_xlabel("airspeed u [ft/s]")
     ax2.set_ylabel("real part [1/s]")
-    ax2.set_title("stability: real parts against airspeed (all climb rates)")
+    ax2.set_title("stability: real parts against airspeed (all climb rates and altitudes)")
     save_figure(fig, path)

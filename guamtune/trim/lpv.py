@@ -1,13 +1,18 @@
 """The LPV model of the vehicle: trims and linear models on a grid of scheduling parameters, interpolated.
 
-The scheduling parameter ``p = (u_fps, w_fps, turn_rate_rps)`` is the heading-frame velocity of the trim
-(GUAM's trim-table grid) and the turn rate.  ``LPVModel.weights(p)`` gives the grid points around ``p`` and
+The scheduling parameter ``p = (u_fps, w_fps, turn_rate_rps, altitude_ft)`` is the heading-frame velocity of the
+trim through the air (GUAM's trim-table grid), the turn rate and the altitude (the trim's density and speed of
+sound are the standard atmosphere's there).  ``LPVModel.weights(p)`` gives the grid points around ``p`` and
 their multilinear weights, with which the controllers schedule the model and their gains; ``LPVModel.at(p)``
 interpolates with them ``A, B, C, D``, the trim state and the trim effectors.  The default grid resolves the
 rotor regime (``guamtune.vehicle.regime``): points every 2.5 ft/s across the fade band and on both sides of its
 edges, and one exactly at the rotor stop, so that a scheduling point above the band only uses grid points with
 the rotors stopped.  Its climb rates reach 13 ft/s up and down (NASA's long flights climb and descend at up to
-13 ft/s).  Altitude is not a scheduling parameter yet: every trim is at sea level.  A built model
+13 ft/s).  Its altitudes are sea level and 5,000 ft: between them the models change by up to 15% (wing-borne ``B``,
+the dynamic pressure; the polynomial model's rotor-borne branches are dimensional schedules that do not change with
+density) and the midpoint of the two is within 2% of the trims at 2,500 ft away from the rotor stop (density is
+nearly linear in altitude there), so a third altitude would double the build for little.  Above 5,000 ft the models
+are those of 5,000 ft.  A built model
 is cached on disk under a key that changes with the vehicle, the grid, the trim schedule, the linearisation
 method and the code that makes the model (``MODEL_MODULES``).
 """
@@ -19,6 +24,7 @@ import hashlib
 import importlib
 import inspect
 import json
+import math
 import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -31,7 +37,7 @@ from guamtune.trim.linearize import LinearModel, linearize
 from guamtune.trim.equilibrium import TrimResult, TrimSchedule, trim
 from guamtune.vehicle.base import Vehicle
 
-LPV_FORMAT_VERSION = "1"
+LPV_FORMAT_VERSION = "2"  # 2: the altitude axis
 #: The modules whose code makes an LPV model besides the vehicle's own (whose fingerprint covers its kernels and
 #: data): the trim problem and its cost, the linearisation, the build here, the scale factors of the finite
 #: differences (the envelope) and the unit conversions, and the plant's facade and equations of motion (its kernels).
@@ -69,10 +75,16 @@ class LPVGrid:
     u_fps: tuple[float, ...] = field(default_factory=default_airspeeds)
     w_fps: tuple[float, ...] = (-13.0, -7.5, -3.75, 0.0, 5.85, 11.7, 13.0)
     turn_rate_rps: tuple[float, ...] = (0.0,)
+    altitude_ft: tuple[float, ...] = (0.0, 5000.0)
 
     @property
-    def shape(self) -> tuple[int, int, int]:
-        return (len(self.u_fps), len(self.w_fps), len(self.turn_rate_rps))
+    def shape(self) -> tuple[int, int, int, int]:
+        return (len(self.u_fps), len(self.w_fps), len(self.turn_rate_rps), len(self.altitude_ft))
+
+    @property
+    def size(self) -> int:
+        """The number of grid points (trims)."""
+        return math.prod(self.shape)
 
 
 def _axis_weights(axis: tuple[float, ...], value: float) -> list[tuple[int, float]]:
@@ -89,24 +101,27 @@ def _axis_weights(axis: tuple[float, ...], value: float) -> list[tuple[int, floa
 @dataclass(frozen=True)
 class ScheduleWeights:
     """Multilinear interpolation on an ``LPVGrid``: the grid points around a scheduling point (``indices``,
-    ``(i_u, i_w, i_turn)``) and their weights, which sum to 1 (zero weights left out)."""
+    ``(i_u, i_w, i_turn, i_alt)``) and their weights, which sum to 1 (zero weights left out)."""
 
-    indices: tuple[tuple[int, int, int], ...]
+    indices: tuple[tuple[int, int, int, int], ...]
     weights: tuple[float, ...]
 
     @classmethod
-    def on(cls, grid: LPVGrid, u_fps: float, w_fps: float, turn_rate_rps: float) -> "ScheduleWeights":
+    def on(cls, grid: LPVGrid, u_fps: float, w_fps: float, turn_rate_rps: float,
+           altitude_ft: float = 0.0) -> "ScheduleWeights":
         indices, weights = [], []
         for iu, wu in _axis_weights(grid.u_fps, u_fps):
             for iw, ww in _axis_weights(grid.w_fps, w_fps):
                 for it, wt in _axis_weights(grid.turn_rate_rps, turn_rate_rps):
-                    if wu * ww * wt > 0.0:
-                        indices.append((iu, iw, it))
-                        weights.append(wu * ww * wt)
+                    for ia, wa in _axis_weights(grid.altitude_ft, altitude_ft):
+                        if wu * ww * wt * wa > 0.0:
+                            indices.append((iu, iw, it, ia))
+                            weights.append(wu * ww * wt * wa)
         return cls(tuple(indices), tuple(weights))
 
     def interpolate(self, arr: np.ndarray) -> np.ndarray:
-        """``sum weight * arr[index]``: the scheduled value of ``arr``, an array indexed ``[i_u, i_w, i_turn, ...]``."""
+        """``sum weight * arr[index]``: the scheduled value of ``arr``, an array indexed like the grid
+        (``[i_u, i_w, i_turn, i_alt, ...]``)."""
         out = self.weights[0] * arr[self.indices[0]]
         for idx, wt in zip(self.indices[1:], self.weights[1:]):
             out += wt * arr[idx]
@@ -115,7 +130,7 @@ class ScheduleWeights:
 
 @dataclass(frozen=True)
 class LPVModel:
-    """Linear models on a grid; arrays indexed ``[i_u, i_w, i_turn, ...]``."""
+    """Linear models on a grid; arrays indexed ``[i_u, i_w, i_turn, i_alt, ...]``."""
 
     grid: LPVGrid
     A: np.ndarray
@@ -128,16 +143,17 @@ class LPVModel:
     success: np.ndarray
     key: str
 
-    def weights(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0) -> ScheduleWeights:
+    def weights(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0,
+                altitude_ft: float = 0.0) -> ScheduleWeights:
         """The grid points around ``p`` and their multilinear weights; outside the grid the nearest edge.
 
         ``.interpolate(arr)`` schedules any array indexed like the grid (the model's, or gains designed on it).
         """
-        return ScheduleWeights.on(self.grid, u_fps, w_fps, turn_rate_rps)
+        return ScheduleWeights.on(self.grid, u_fps, w_fps, turn_rate_rps, altitude_ft)
 
-    def at(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0) -> LinearModel:
+    def at(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0, altitude_ft: float = 0.0) -> LinearModel:
         """The model interpolated at ``p``; outside the grid the nearest edge is used."""
-        wts = self.weights(u_fps, w_fps, turn_rate_rps)
+        wts = self.weights(u_fps, w_fps, turn_rate_rps, altitude_ft)
         return LinearModel(A=wts.interpolate(self.A), B=wts.interpolate(self.B), C=wts.interpolate(self.C),
                            D=wts.interpolate(self.D), x_trim=wts.interpolate(self.x_trim),
                            u_trim=wts.interpolate(self.u_trim))
@@ -189,38 +205,41 @@ def build_lpv(
     method: str = "central",
     progress: Callable[[int, int, TrimResult], None] | None = None,
 ) -> LPVModel:
-    """Trim and linearise at every grid point, marching in speed so each trim seeds the next.
+    """Trim (at the standard atmosphere of each altitude) and linearise at every grid point, marching in speed so
+    each trim seeds the next.
 
     A grid point without an equilibrium keeps ``success=False`` and its residual, and takes the linear
     model of its nearest converged neighbour in speed, so that interpolation stays defined.
     """
     plant = Plant(vehicle)
-    nu, nw, nt = grid.shape
-    A = np.zeros((nu, nw, nt, 8, 8))
-    B = np.zeros((nu, nw, nt, 8, 13))
-    C = np.zeros((nu, nw, nt, 8, 8))
-    D = np.zeros((nu, nw, nt, 8, 13))
-    X = np.zeros((nu, nw, nt, 8))
-    U = np.zeros((nu, nw, nt, 13))
-    res = np.zeros((nu, nw, nt))
-    ok = np.zeros((nu, nw, nt), dtype=bool)
+    shape = grid.shape
+    A = np.zeros(shape + (8, 8))
+    B = np.zeros(shape + (8, 13))
+    C = np.zeros(shape + (8, 8))
+    D = np.zeros(shape + (8, 13))
+    X = np.zeros(shape + (8,))
+    U = np.zeros(shape + (13,))
+    res = np.zeros(shape)
+    ok = np.zeros(shape, dtype=bool)
     done = 0
-    for iw, w in enumerate(grid.w_fps):
-        for it, turn in enumerate(grid.turn_rate_rps):
-            seed = None
-            for iu, u in enumerate(grid.u_fps):
-                result = trim(vehicle, u, w, turn, schedule=schedule, initial=seed, plant=plant)
-                res[iu, iw, it] = result.residual
-                ok[iu, iw, it] = result.success
-                if result.success:
-                    seed = result
-                    lm = linearize(plant, result, method)
-                    A[iu, iw, it], B[iu, iw, it], C[iu, iw, it], D[iu, iw, it] = lm.A, lm.B, lm.C, lm.D
-                    X[iu, iw, it], U[iu, iw, it] = lm.x_trim, lm.u_trim
-                done += 1
-                if progress is not None:
-                    progress(done, nu * nw * nt, result)
-            _fill_failed(ok[:, iw, it], (A[:, iw, it], B[:, iw, it], C[:, iw, it], D[:, iw, it], X[:, iw, it], U[:, iw, it]))
+    for ia, alt in enumerate(grid.altitude_ft):
+        for iw, w in enumerate(grid.w_fps):
+            for it, turn in enumerate(grid.turn_rate_rps):
+                seed = None
+                for iu, u in enumerate(grid.u_fps):
+                    result = trim(vehicle, u, w, turn, altitude_ft=alt, schedule=schedule, initial=seed, plant=plant)
+                    idx = (iu, iw, it, ia)
+                    res[idx] = result.residual
+                    ok[idx] = result.success
+                    if result.success:
+                        seed = result
+                        lm = linearize(plant, result, method)
+                        A[idx], B[idx], C[idx], D[idx], X[idx], U[idx] = lm.A, lm.B, lm.C, lm.D, lm.x_trim, lm.u_trim
+                    done += 1
+                    if progress is not None:
+                        progress(done, grid.size, result)
+                line = (slice(None), iw, it, ia)
+                _fill_failed(ok[line], (A[line], B[line], C[line], D[line], X[line], U[line]))
     return LPVModel(grid=grid, A=A, B=B, C=C, D=D, x_trim=X, u_trim=U, residual=res, success=ok,
                     key=lpv_key(vehicle, grid, schedule, method))
 
