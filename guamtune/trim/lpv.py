@@ -8,11 +8,14 @@ interpolates with them ``A, B, C, D``, the trim state and the trim effectors.  T
 rotor regime (``guamtune.vehicle.regime``): points every 2.5 ft/s across the fade band and on both sides of its
 edges, and one exactly at the rotor stop, so that a scheduling point above the band only uses grid points with
 the rotors stopped.  Its climb rates reach 13 ft/s up and down (NASA's long flights climb and descend at up to
-13 ft/s).  Its altitudes are sea level and 5,000 ft: between them the models change by up to 15% (wing-borne ``B``,
-the dynamic pressure; the polynomial model's rotor-borne branches are dimensional schedules that do not change with
-density) and the midpoint of the two is within 2% of the trims at 2,500 ft away from the rotor stop (density is
-nearly linear in altitude there), so a third altitude would double the build for little.  Above 5,000 ft the models
-are those of 5,000 ft.  A built model
+13 ft/s).  Its altitudes are sea level and 5,000 ft (measured on the polynomial model, ``A`` and ``B`` in the paper's
+normalised variables): from sea level to 2,500 ft the models change by 3% (``A``, the damping) and, wing-borne, 8%
+(``B``, the dynamic pressure; NASA's rotor-borne schedules are forces, not coefficients, and barely see the
+density), and the midpoint of the sea-level and 5,000 ft models is within 0.6% of a linearisation at 2,500 ft
+(density is nearly linear in altitude), except from 140 to 162.5 ft/s: there, at altitude, the wing nears its lift
+limit before the rotor stop and the trims change branch with altitude (rotors recruited, flap) in steps that a
+finer altitude spacing would not follow either.  So a third altitude (half as many trims again) would buy little.  Above 5,000 ft the models are
+those of 5,000 ft.  A built model
 is cached on disk under a key that changes with the vehicle, the grid, the trim schedule, the linearisation
 method and the code that makes the model (``MODEL_MODULES``).
 """
