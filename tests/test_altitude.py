@@ -127,3 +127,48 @@ def test_a_wing_borne_flight_at_5000_ft_tracks_better_scheduled_on_altitude(poly
     assert scheduled["rms_path_deviation_ft"] < 0.7 * sea_level["rms_path_deviation_ft"]
     if controller == "mpc_tuned":
         assert scheduled["max_path_deviation_ft"] < 10.0 < 30.0 < sea_level["max_path_deviation_ft"]
+
+
+@pytest.mark.parametrize("altitude_ft", [0.0, 2500.0, 5000.0, 7000.0])
+def test_no_interpolation_across_the_rotor_stop_at_any_altitude(lpv, altitude_ft):
+    """At and above the rotor stop (160 ft/s) every grid point a scheduling point uses has the lift rotors at rest,
+    whatever the altitude (the regime is one of airspeed; the altitude axis only adds corners)."""
+    for u_fps in (160.0, 161.0, 165.0):
+        for w_fps in (-13.0, -5.0, 0.0, 13.0):
+            wts = lpv.weights(u_fps, w_fps, altitude_ft=altitude_ft)
+            assert {i[3] for i in wts.indices} <= set(range(len(lpv.grid.altitude_ft)))
+            assert all(lpv.grid.u_fps[i[0]] >= 160.0 and not lpv.u_trim[i][:8].any() for i in wts.indices)
+
+
+def test_the_mpc_refreshes_its_model_when_the_altitude_has_moved_enough(polynomial_vehicle):
+    """Level at 180 ft/s: a flight 600 ft above the model's altitude keeps the model (600 / MODEL_UPDATE_FT_PER_FPS
+    = 1.5 < 2 ft/s), one 1,000 ft above it refreshes it there."""
+    from guamtune.control.mpc import MODEL_UPDATE_FT_PER_FPS, MPCConfig, MPCController
+    from guamtune.control.outer_loop import ReferencePoint
+    from guamtune.simulation.simulate import simulate
+    from guamtune.trim.lpv import build_lpv
+
+    assert MODEL_UPDATE_FT_PER_FPS == 400.0 and MPCConfig().model_update_fps == 2.0
+    lpv = build_lpv(polynomial_vehicle, LPVGrid(u_fps=(175.0, 180.0, 185.0), w_fps=(0.0,), altitude_ft=(0.0, 5000.0)))
+
+    class Level:
+        altitude_ft = 1000.0
+
+        def sample(self, t):
+            return ReferencePoint(np.array([180.0 * t, 0.0, -self.altitude_ft]), np.array([180.0, 0.0, 0.0]), 0.0, 0.0)
+
+        def preview(self, t, n):
+            return np.tile([180.0, 0.0, 0.0], (n, 1)), np.zeros(n), np.zeros(n)
+
+    plant, ref = Plant(polynomial_vehicle), Level()
+    ctrl = MPCController(lpv, MPCConfig(), ref)
+    updates = []
+    for h in (1000.0, 1600.0, 2000.0):
+        ref.altitude_ft = h
+        r = trim(polynomial_vehicle, 180.0, altitude_ft=h, plant=plant)
+        x0 = plant.initial_state(position_ned_ft=(0, 0, -h), velocity_body_ft_s=r.velocity_body_ft_s,
+                                 euler_rad=(r.phi_rad, r.theta_rad, 0.0), effectors13=r.effectors)
+        simulate(plant, ctrl, x0, 0.1)
+        updates.append(ctrl.statistics.model_updates)
+    assert updates == [1, 1, 2]
+    assert ctrl._model_p[2] == pytest.approx(2000.0, abs=0.5)
