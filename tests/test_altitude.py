@@ -64,7 +64,8 @@ def test_wing_borne_trims_at_5000_ft_fly_at_a_higher_angle_of_attack(polynomial_
 
 def _normalised(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``[A, B]`` in the paper's normalised states and inputs (so that every entry weighs alike)."""
-    return np.hstack([A * OUTPUT_SCALE[None, :] / OUTPUT_SCALE[:, None], B * INPUT_SCALE[None, :] / OUTPUT_SCALE[:, None]])
+    rows = OUTPUT_SCALE[:, None]
+    return np.hstack([A * OUTPUT_SCALE[None, :] / rows, B * INPUT_SCALE[None, :] / rows])
 
 
 @pytest.mark.parametrize("u_fps, w_fps", [(40.0, 0.0), (120.0, -7.5), (180.0, 0.0), (200.0, 5.85)])
@@ -100,7 +101,8 @@ def cruise_at_5000_ft(tmp_path_factory) -> Path:
     """The shipped wing-borne climbing turn (168 ft/s), flown from 5,000 ft instead of 1,000 ft, its first 20 s."""
     text = (REPO / "configs" / "scenarios" / "cruise_climb_turn.yaml").read_text()
     assert text.count("  altitude_ft: 1000.0\n") == 1 and "\ndt_s:" in text
-    text = text.replace("  altitude_ft: 1000.0\n", "  altitude_ft: 5000.0\n").replace("\ndt_s:", "\nduration_s: 20.0\ndt_s:")
+    text = text.replace("  altitude_ft: 1000.0\n", "  altitude_ft: 5000.0\n")
+    text = text.replace("\ndt_s:", "\nduration_s: 20.0\ndt_s:")
     path = tmp_path_factory.mktemp("altitude") / "cruise_5000.yaml"
     path.write_text(text)
     return path

@@ -6,7 +6,8 @@ tracked outputs ``z = [Vx, Vz, Vy, psi_dot]`` (heading frame): ``d/dt [x_i; x] =
 ``K = [K_i, K_x]`` computed with weights normalised by the paper's scale factors (Bryson's rule).  In
 flight, gains are interpolated at the measured heading-frame velocity through the air (relative to the steady
 wind the measurement gives: the LPV model's velocity); the trim feed-forward and the state reference at the
-commanded one, also through the air, plus the coordinated-turn bank and rates; both at the measured altitude; ``u = u_trim - K_x dx - K_i x_i``,
+commanded one, also through the air, plus the coordinated-turn bank and rates; both at the measured altitude;
+``u = u_trim - K_x dx - K_i x_i``,
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 

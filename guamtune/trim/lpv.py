@@ -14,10 +14,10 @@ normalised variables): from sea level to 2,500 ft the models change by 3% (``A``
 density), and the midpoint of the sea-level and 5,000 ft models is within 0.6% of a linearisation at 2,500 ft
 (density is nearly linear in altitude), except from 140 to 162.5 ft/s: there, at altitude, the wing nears its lift
 limit before the rotor stop and the trims change branch with altitude (rotors recruited, flap) in steps that a
-finer altitude spacing would not follow either.  So a third altitude (half as many trims again) would buy little.  Above 5,000 ft the models are
-those of 5,000 ft.  A built model
-is cached on disk under a key that changes with the vehicle, the grid, the trim schedule, the linearisation
-method and the code that makes the model (``MODEL_MODULES``).
+finer altitude spacing would not follow either.  So a third altitude (half as many trims again) would buy little.
+Above 5,000 ft the models are those of 5,000 ft.  A built model is cached on disk under a key that changes with
+the vehicle, the grid, the trim schedule, the linearisation method and the code that makes the model
+(``MODEL_MODULES``).
 """
 
 from __future__ import annotations
