@@ -182,7 +182,8 @@ class EffectivenessEstimator(RotorMonitor):
         self.history_t_s.append(t_s)
         self.history.append(self.applied_force_fraction())
         vx, vz = tracked_outputs(x8)[:2]  # the model at the measured velocity, wing-borne while the rotors rest
-        self._prediction = None if spinning_up else (x8, surfaces13, (regime.scheduling_speed(vx), vz))
+        schedule = (regime.scheduling_speed(vx), vz, 0.0, float(measurement.altitude_ft))  # u, w, turn rate, altitude
+        self._prediction = None if spinning_up else (x8, surfaces13, schedule)
         if spinning_up:
             self._rotor_speed = None
 
@@ -198,15 +199,15 @@ class EffectivenessEstimator(RotorMonitor):
         k = np.searchsorted(np.asarray(self.history_t_s), time_s + 1e-9, side="right") - 1
         return np.asarray(self.history)[np.maximum(k, 0)]
 
-    def _model(self, schedule: tuple[float, float]):
+    def _model(self, schedule: tuple[float, ...]):
         at = self.lpv.weights(*schedule)
         Ad, Bd = discretize(at.interpolate(self.lpv.A), at.interpolate(self.lpv.B), self.ts)
         return Ad, Bd, at.interpolate(self.lpv.x_trim), at.interpolate(self.lpv.u_trim)
 
-    def residual(self, x0: np.ndarray, surfaces0: np.ndarray, schedule: tuple[float, float], command: np.ndarray,
+    def residual(self, x0: np.ndarray, surfaces0: np.ndarray, schedule: tuple[float, ...], command: np.ndarray,
                  x1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The weighted residual (6,) of ``x1`` against the prediction from ``x0`` over one sample (the LPV model at
-        ``schedule``: heading-frame u, w), and each rotor's weighted contribution (6, 9), in accelerations (per
+        ``schedule``: heading-frame u, w[, turn rate, altitude]), and each rotor's weighted contribution (6, 9), in accelerations (per
         second of the sample)."""
         Ad, Bd, x_trim, u_trim = self._model(schedule)
         n = len(self.effectiveness)

@@ -6,7 +6,8 @@ tracked outputs ``z = [Vx, Vz, Vy, psi_dot]`` (heading frame): ``d/dt [x_i; x] =
 ``K = [K_i, K_x]`` computed with weights normalised by the paper's scale factors (Bryson's rule).  In
 flight, gains are interpolated at the measured heading-frame velocity through the air (relative to the steady
 wind the measurement gives: the LPV model's velocity); the trim feed-forward and the state reference at the
-commanded one, also through the air, plus the coordinated-turn bank and rates; ``u = u_trim - K_x dx - K_i x_i``,
+commanded one, also through the air, plus the coordinated-turn bank and rates; both at the measured altitude;
+``u = u_trim - K_x dx - K_i x_i``,
 clipped to the effector bounds; the integrators are clamped (anti-windup): trims often sit on a bound (the
 rear rotors on their 550 RPM floor near 140 ft/s), so freezing them on saturation would disable them.
 
@@ -149,7 +150,7 @@ RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
 
 @dataclass(frozen=True)
 class RSLQRGains:
-    """Gains on the LPV grid: ``K[i_u, i_w, i_turn]`` is (13, 12) acting on ``[x_i (4), dx (8)]``."""
+    """Gains on the LPV grid: ``K[i_u, i_w, i_turn, i_alt]`` is (13, 12) acting on ``[x_i (4), dx (8)]``."""
 
     K: np.ndarray
     design: RSLQRDesign
@@ -161,8 +162,8 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign(), regime: Rot
     Q0 = np.diag(np.r_[np.asarray(design.integral_weights) / INTEGRAL_SCALE**2,
                        np.asarray(design.state_weights) / OUTPUT_SCALE**2])
     R = np.diag(np.asarray(design.input_weights) / INPUT_SCALE**2)
-    K = np.zeros(lpv.A.shape[:3] + (13, 12))
-    for idx in np.ndindex(*lpv.A.shape[:3]):
+    K = np.zeros(lpv.grid.shape + (13, 12))
+    for idx in np.ndindex(*lpv.grid.shape):
         Q = Q0.copy()
         lift = regime.lift_fraction(float(np.hypot(lpv.grid.u_fps[idx[0]], lpv.grid.w_fps[idx[1]])))
         Q[2, 2] *= WING_BORNE_VY_INTEGRAL + (1.0 - WING_BORNE_VY_INTEGRAL) * lift  # the Vy integral
@@ -219,7 +220,8 @@ class RSLQRController:
                     self.effectiveness[f.index] = f.scale
 
     def _reference_motion(self, t_s: float, ref, psi_rad: float, velocity_heading_ft_s: np.ndarray,
-                          theta_trim_rad: float, wind_ned_ft_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+                          theta_trim_rad: float, wind_ned_ft_s: np.ndarray,
+                          altitude_ft: float) -> tuple[np.ndarray, np.ndarray, float]:
         """The reference's coordinated-turn bank and crab angle (its air velocity's direction less its ground
         velocity's; rad) now and at the next sample, and the rate of the trim pitch along it (rad/s, the commanded
         velocity moved by the reference's change): fed forward as the roll, pitch and heading rates of turn entries,
@@ -230,7 +232,8 @@ class RSLQRController:
         banks = np.arctan(np.hypot(v[:, 0], v[:, 1]) * np.array([ref.psi_dot_rad_s, psi_dot[0]]) / G_FT_S2)
         crabs = np.arctan2(air[:, 1] * v[:, 0] - air[:, 0] * v[:, 1], air[:, 0] * v[:, 0] + air[:, 1] * v[:, 1])
         vx, _, vz = velocity_heading_ft_s + heading_rotation(psi_rad) @ (vel[0] - ref.velocity_ned_ft_s)
-        theta_next = self.lpv.weights(self.regime.scheduling_speed(vx), vz).interpolate(self.lpv.x_trim)[3]
+        theta_next = self.lpv.weights(self.regime.scheduling_speed(vx), vz,
+                                      altitude_ft=altitude_ft).interpolate(self.lpv.x_trim)[3]
         return banks, crabs, (theta_next - theta_trim_rad) / self.sample_time_s
 
     def update(self, t_s: float, measurement) -> np.ndarray:
@@ -246,13 +249,14 @@ class RSLQRController:
         z = tracked_outputs(x8)
         rotor_range = self.regime.update(t_s, airspeed)
         vx, vy, vz = cmd.velocity_heading_ft_s
-        at_z = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1])
+        alt = measurement.altitude_ft
+        at_z = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1], altitude_ft=alt)
         K = at_z.interpolate(self.gains.K)
-        at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz)
+        at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz, altitude_ft=alt)
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
         banks, crabs, theta_dot = self._reference_motion(t_s, ref, psi, cmd.velocity_heading_ft_s, float(x_trim[3]),
-                                                        measurement.wind_ned_ft_s)
+                                                        measurement.wind_ned_ft_s, alt)
         psi_dot = cmd.psi_dot_rad_s
         if wing_borne > 0.0:  # no sideslip: the nose into the turn (see the module docstring)
             theta = float(x_trim[3])
