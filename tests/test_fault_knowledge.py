@@ -109,7 +109,8 @@ def _short_faulted(tmp_path: Path, name: str) -> Path:
 
 
 def _evaluate(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([str(GUAMTUNE), "evaluate", *args], capture_output=True, text=True, timeout=300)
+    # 600 s: on a fresh cache the first call builds the blended vehicle's LPV model (700 trims, 3 min on a busy machine)
+    return subprocess.run([str(GUAMTUNE), "evaluate", *args], capture_output=True, text=True, timeout=600)
 
 
 def test_evaluate_compares_several_controllers_in_one_table(tmp_path):
