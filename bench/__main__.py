@@ -1,4 +1,5 @@
-"""``python -m bench [vehicle] [lpv] [--out FILE]``: run benchmarks, print and write their JSON."""
+"""``python -m bench [vehicle] [lpv] [closed_loop] [plant] [--out FILE]``: run benchmarks, print them (as a table where
+the suite has one, else JSON) and write their JSON."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from pathlib import Path
 
 import bench.common  # noqa: F401  (one core: sets the thread counts before numpy is imported)
 
-SUITES = {"vehicle": "bench.bench_vehicle", "lpv": "bench.bench_lpv", "closed_loop": "bench.bench_closed_loop"}
+SUITES = {"vehicle": "bench.bench_vehicle", "lpv": "bench.bench_lpv", "closed_loop": "bench.bench_closed_loop",
+          "plant": "bench.bench_plant"}
 
 
 def main() -> None:
@@ -26,9 +28,10 @@ def main() -> None:
                "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     for name in names:
         t0 = time.perf_counter()
-        results[name] = importlib.import_module(SUITES[name]).run()
+        suite = importlib.import_module(SUITES[name])
+        results[name] = suite.run()
         results[name]["suite_wall_s"] = time.perf_counter() - t0
-        print(json.dumps({name: results[name]}, indent=2))
+        print(suite.table(results[name]) if hasattr(suite, "table") else json.dumps({name: results[name]}, indent=2))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")

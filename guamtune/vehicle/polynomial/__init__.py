@@ -54,7 +54,8 @@ class PolynomialVehicle(Vehicle):
 
     @property
     def kernel(self) -> VehicleKernel:
-        return VehicleKernel(self.kernels.forces_moments, self._params)
+        """The specialised kernel with the tables built in; its ``params`` are the switches alone (``P[9]``)."""
+        return VehicleKernel(self.kernels.forces_moments_constant, (self._params[9],))
 
     def forces_moments(self, x, rotors, surfaces, rho, a) -> np.ndarray:
         out = np.empty(6)

@@ -118,9 +118,30 @@ def rotor_coefficients(P, jx, jz, mtip, g, pw, out):
 # </specialised>
 
 
+@njit_inline
+def same_value(x, y):
+    """``x`` and ``y`` are the same float, zeros of one sign (so that functions of them agree bit for bit)."""
+    return x == y and math.copysign(1.0, x) == math.copysign(1.0, y)
+
+
+@njit_inline
+def earlier_same_flow(geo, k, vb0, vb1, vb2, vh0, vh1, vh2):
+    """An earlier row of ``geo`` with these body and hub velocities (its angles are then those of rotor ``k``), or -1."""
+    for j in range(k):
+        if (same_value(geo[j, 0], vb0) and same_value(geo[j, 1], vb1) and same_value(geo[j, 2], vb2)
+                and same_value(geo[j, 3], vh0) and same_value(geo[j, 4], vh1) and same_value(geo[j, 5], vh2)):
+            return j
+    return -1
+
+
 @njit
 def isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, out):
-    """Sum of the 9 isolated propulsors' forces and moments about the CG (body axes), ``nrev`` in rev/s."""
+    """Sum of the 9 isolated propulsors' forces and moments about the CG (body axes), ``nrev`` in rev/s.
+
+    Rotors mounted alike see the same flow when the body does not rotate (four of the lift rotors, and two pairs):
+    their flow angles are computed once (``geo``: per rotor its body and hub velocities, speed and the cosines and sines
+    of its inflow and flow angles; a NaN row is a rotor not turning).
+    """
     hub, arm, diam, spin, pusher = P[18], P[19], P[20], P[21], P[17]
     for j in range(6):
         out[j] = 0.0
@@ -129,9 +150,11 @@ def isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, out):
     c = np.empty(6)
     g = np.empty(5)
     pw = np.empty(5 * (MAX_POWER + 1))
+    geo = np.empty((9, 11))
     for k in range(9):
         n = nrev[k]
         if n <= 0.01:
+            geo[k, 0] = np.nan
             continue
         dx, dy, dz = arm[k, 0], arm[k, 1], arm[k, 2]
         vb0 = u + q * dz - r * dy
@@ -141,14 +164,23 @@ def isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, out):
         vh0 = M[0, 0] * vb0 + M[0, 1] * vb1 + M[0, 2] * vb2
         vh1 = M[1, 0] * vb0 + M[1, 1] * vb1 + M[1, 2] * vb2
         vh2 = M[2, 0] * vb0 + M[2, 1] * vb1 + M[2, 2] * vb2
-        vmag = math.sqrt(vb0 * vb0 + vb1 * vb1 + vb2 * vb2)
-        inflow = math.acos(clip(vh0 / math.sqrt(vh0 * vh0 + vh1 * vh1 + vh2 * vh2), -1.0, 1.0))
-        flow = math.atan2(vh1, vh2)
+        same = earlier_same_flow(geo, k, vb0, vb1, vb2, vh0, vh1, vh2)
+        if same >= 0:
+            for i in range(11):
+                geo[k, i] = geo[same, i]
+        else:
+            inflow = math.acos(clip(vh0 / math.sqrt(vh0 * vh0 + vh1 * vh1 + vh2 * vh2), -1.0, 1.0))
+            flow = math.atan2(vh1, vh2)
+            geo[k, 0], geo[k, 1], geo[k, 2], geo[k, 3], geo[k, 4], geo[k, 5] = vb0, vb1, vb2, vh0, vh1, vh2
+            geo[k, 6] = math.sqrt(vb0 * vb0 + vb1 * vb1 + vb2 * vb2)
+            geo[k, 7], geo[k, 8] = math.cos(inflow), math.sin(inflow)
+            geo[k, 9], geo[k, 10] = math.cos(flow), math.sin(flow)
+        vmag = geo[k, 6]
         d = diam[k]
         J = vmag / (n * d)
         mtip = math.pi * n * d / a
-        jx = J * math.cos(inflow)
-        jz = J * math.sin(inflow)
+        jx = J * geo[k, 7]
+        jz = J * geo[k, 8]
         if k < 8:
             rotor_coefficients(P, clip(jx, -0.2, 0.2), clip(jz, 0.0, 1.9), mtip, g, pw, c)
             if spin[k] == 1.0:
@@ -162,7 +194,7 @@ def isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, out):
             c[1] = c[2] = c[4] = c[5] = 0.0
         kt = rho * n * n * d**4
         kq = kt * d
-        cf, sf = math.cos(flow), math.sin(flow)
+        cf, sf = geo[k, 9], geo[k, 10]
         # flow frame -> hub (R_f) -> body (M^T), for thrust then torque
         t0, t1, t2 = c[0] * kt, c[1] * kt, c[2] * kt
         h0, h1, h2 = t0, cf * t1 + sf * t2, -sf * t1 + cf * t2

@@ -1,0 +1,174 @@
+"""Issue 17: the polynomial model's forces and moments per regime as the plant calls them (its vehicle kernel in a
+compiled loop), and the plant alone replaying the integration calls of an all-regime flight, each against the
+pure-Python/numpy execution of the same code.  Times are CPU time of this thread (robust on a shared machine),
+medians of repeats, one core."""
+
+from __future__ import annotations
+
+import inspect
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench.common import guam_data_dir
+
+SCENARIO = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "all_regime.yaml"
+RHO, A = 0.0023769, 1116.45
+SURFACES = np.radians([1.0, -1.0, 0.5, 0.5, 0.2])
+LIFT = np.full(8, 100.0)  # rad/s, 955 RPM
+#: One point per branch of the model (MODEL.md): body velocity and rates, rotors N1..N9 (rad/s).
+REGIMES = {
+    "hover, one model (u 0)": (np.zeros(6), np.r_[LIFT, 0.0]),
+    "hover, two models blended (u 20 ft/s)": (np.array([20.0, 0.5, 2.0, 0.01, 0.02, 0.01]), np.r_[LIFT, 0.0]),
+    "hover-transition blend (u 60, N9 716 RPM)": (np.array([60.0, 0.5, 6.0, 0.01, 0.02, 0.01]), np.r_[LIFT, 75.0]),
+    "transition (u 100, N9 907 RPM)": (np.array([100.0, 0.5, 6.0, 0.01, 0.02, 0.01]), np.r_[LIFT, 95.0]),
+    "transition, slow pusher (u 100, N9 573 RPM)": (np.array([100.0, 0.5, 6.0, 0.01, 0.02, 0.01]), np.r_[LIFT, 60.0]),
+    "transition-cruise blend (u 120, lift 286 RPM)": (np.array([120.0, 0.0, 8.0, 0.0, 0.01, 0.0]), np.r_[np.full(8, 30.0), 110.0]),
+    "cruise (u 180)": (np.array([180.0, 0.0, 12.0, 0.01, 0.02, 0.0]), np.r_[np.zeros(8), 115.0]),
+    "cruise-glider blend (u 180, N9 382 RPM)": (np.array([180.0, 0.0, 12.0, 0.01, 0.02, 0.0]), np.r_[np.zeros(8), 40.0]),
+    "glider (u 180)": (np.array([180.0, 0.0, 12.0, 0.01, 0.02, 0.0]), np.zeros(9)),
+}
+
+
+def _median_cpu(fn, number: int, repeat: int) -> float:
+    """Median CPU seconds of one of ``number`` calls over ``repeat`` runs (after a warm-up)."""
+    fn(min(number, 10))
+    runs = []
+    for _ in range(repeat):
+        t0 = time.thread_time()
+        fn(number)
+        runs.append((time.thread_time() - t0) / number)
+    return statistics.median(runs)
+
+
+def _aero_per_regime(veh) -> dict:
+    from numba import njit
+
+    kernel = veh.kernel
+    fm = kernel.fm
+
+    @njit
+    def calls(x, rotors, surfaces, rho, a, params, out, n):
+        for _ in range(n):
+            x[0] += 1e-13  # a new input each call
+            fm(x, rotors, surfaces, rho, a, params, out)
+
+    ref = veh.reference_kernels()
+    out, st = np.empty(6), np.empty(6)
+    rows = {}
+    for name, (x, rotors) in REGIMES.items():
+        assert veh.is_valid(x, rotors, SURFACES, RHO, A), name
+        xs = x.copy()
+        fast = _median_cpu(lambda n: calls(xs, rotors, SURFACES, RHO, A, kernel.params, out, n), 20000, 9)
+        slow = _median_cpu(lambda n: [ref.forces_moments_full(x, rotors, SURFACES, RHO, A, veh.params, out, st)
+                                      for _ in range(n)], 10, 5)
+        rows[name] = {"compiled_us": fast * 1e6, "reference_us": slow * 1e6, "speedup": slow / fast}
+    return rows
+
+
+def _record_flight():
+    """Fly all_regime with the RSLQR, recording every call of the plant's integration; return the plant, the calls and
+    the flight's state log."""
+    from guamtune.control.specs import load_controller
+    from guamtune.flight import FlightSetup
+    from guamtune.scenario.scenario import load_scenario
+    from guamtune.simulation.plant import Plant
+
+    scenario = load_scenario(SCENARIO)
+    setup = FlightSetup.load([scenario], [("polynomial", guam_data_dir())])
+    signature = inspect.signature(Plant.integrate_into)
+    original = Plant.integrate_into
+    record: dict = {"calls": []}
+
+    def integrate_into(self, *args, **kwargs):
+        bound = signature.bind(self, *args, **kwargs)
+        a = dict(bound.arguments)
+        if not record["calls"]:
+            record.update(plant=self, logs=a["state_log"], first=a["state_log"][a["i0"]].copy(),
+                          effector_shape=a["effector_log"].shape, memory=a["fault_memory"].copy(),
+                          domain=None if a.get("domain_record") is None else a["domain_record"].copy())
+        record["calls"].append({k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in a.items()
+                                if k not in ("self", "state_log", "effector_log", "fault_memory", "domain_record")})
+        return original(self, *args, **kwargs)
+
+    Plant.integrate_into = integrate_into
+    try:
+        result = setup.fly(load_controller("rslqr"), scenario.name)
+    finally:
+        Plant.integrate_into = original
+    assert result.metrics["completed"], "the recorded flight did not complete"
+    return record
+
+
+def _replay(record) -> tuple[float, np.ndarray, int]:
+    """Integrate the recorded calls again; (CPU seconds, final state log, steps)."""
+    plant = record["plant"]
+    x_log = np.zeros_like(record["logs"])
+    eff_log = np.zeros(record["effector_shape"])
+    first = record["calls"][0]["i0"]
+    x_log[first] = record["first"]
+    memory = record["memory"].copy()
+    domain = None if record["domain"] is None else record["domain"].copy()
+    steps = 0
+    t0 = time.thread_time()
+    for call in record["calls"]:
+        done, _ = plant.integrate_into(x_log, eff_log, fault_memory=memory, domain_record=domain, **call)
+        steps += done
+    return time.thread_time() - t0, x_log, steps
+
+
+def _plant_alone() -> dict:
+    from guamtune.simulation.plant_numpy import numpy_derivative
+
+    record = _record_flight()
+    flown = record["logs"]
+    _replay(record)  # warm-up
+    runs, last = [], None
+    for _ in range(5):
+        seconds, x_log, steps = _replay(record)
+        runs.append(seconds)
+        last = x_log
+    assert np.array_equal(last[: steps + 1], flown[: steps + 1]), "the replay does not reproduce the flight"
+    calls = record["calls"]
+    simulated = sum(c["n_steps"] * c["dt_s"] for c in calls)
+    # the reference: four numpy derivatives per RK4 step, timed at states spread over the flight
+    plant = record["plant"]
+    picks = np.linspace(0, len(calls) - 1, 25).astype(int)
+    per_derivative = []
+    for i in picks:
+        state = flown[calls[i]["i0"]]
+        cmd = calls[i]["commands13"]
+        t_s = calls[i]["t0_s"]
+        per_derivative.append(_median_cpu(lambda n: [numpy_derivative(plant, state, cmd, t_s) for _ in range(n)], 3, 3))
+    ref_step = 4.0 * statistics.fmean(per_derivative)
+    wall = statistics.median(runs)
+    return {"scenario": "all_regime (the RSLQR's recorded commands)", "simulated_s": simulated, "steps": steps,
+            "integrate_calls": len(calls), "cpu_s": wall, "cpu_s_runs": runs, "realtime_factor": simulated / wall,
+            "us_per_step": wall / steps * 1e6, "reference_us_per_step": ref_step * 1e6,
+            "reference_realtime_factor": simulated / (ref_step * steps), "speedup": ref_step * steps / wall,
+            "note": "reference: four numpy derivatives per RK4 step (plant_numpy calling the vehicle's Python entry), "
+                    "timed at 25 states of the flight"}
+
+
+def run() -> dict:
+    from guamtune.vehicle import load_vehicle
+
+    veh = load_vehicle("polynomial", guam_data=guam_data_dir())
+    return {"aero_per_regime": _aero_per_regime(veh), "plant_alone": _plant_alone()}
+
+
+def table(result: dict) -> str:
+    """The result as a table a user reads."""
+    lines = ["Polynomial forces and moments per call, as the plant calls them (CPU us, median)",
+             f"  {'regime':48s} {'compiled':>9s} {'reference':>10s} {'speedup':>8s}"]
+    for name, row in result["aero_per_regime"].items():
+        lines.append(f"  {name:48s} {row['compiled_us']:9.2f} {row['reference_us']:10.0f} {row['speedup']:7.0f}x")
+    p = result["plant_alone"]
+    lines += ["", f"Plant alone, {p['scenario']}: {p['simulated_s']:.0f} s simulated, {p['steps']} RK4 steps, "
+              f"{p['integrate_calls']} calls",
+              f"  compiled : {p['cpu_s']:.3f} s CPU, {p['us_per_step']:.2f} us per step, {p['realtime_factor']:.0f}x real time",
+              f"  reference: {p['reference_us_per_step']:.0f} us per step, {p['reference_realtime_factor']:.2f}x real time "
+              f"(compiled {p['speedup']:.0f}x faster)"]
+    return "\n".join(lines)
