@@ -35,10 +35,10 @@ def _product(coef: float, factors: list[tuple[int, int]], name: str) -> str:
     return "*".join(parts)
 
 
-def _model_source(fn: str, table, m: int, nslots: int, var_prefix: str) -> list[str]:
+def _model_source(fn: str, table, m: int, nslots: int, var_prefix: str, decorator: str = "@njit") -> list[str]:
     """Lines of a function ``fn(g, out)`` evaluating model ``m`` of ``table`` like ``kernels.eval_terms``."""
     stride = kernels.MAX_POWER + 1
-    lines = ["@njit", f"def {fn}(g, out):"]
+    lines = [decorator, f"def {fn}(g, out):"]
     used = sorted({int(i) // stride for t in range(table.term_start[m, 0], table.term_start[m, -1])
                    for i in table.term_index[t] if int(i) % stride})
     for v in used:
@@ -59,7 +59,7 @@ def _eval_aero_source(tables: PolynomialTables) -> str:
     for m in range(n):
         lines += _model_source(f"_aero_model_{m}", tables.aero, m, len(STATIC_SLOTS), "x")
         lines.append("")
-    lines += ["", "@njit", "def eval_aero(P, m, g, out):",
+    lines += ["", "@njit_inline", "def eval_aero(P, m, g, out):",
               '    """Model ``m`` at ``g``: straight-line code generated from the database."""']
     for m in range(n):
         lines.append(f"    {'if' if m == 0 else 'elif'} m == {m}:")
@@ -69,7 +69,8 @@ def _eval_aero_source(tables: PolynomialTables) -> str:
 
 def _rotor_source(tables: PolynomialTables) -> str:
     (s0, c0), (s1, c1) = tables.rotor_derived
-    lines = _model_source("_rotor_model", tables.rotor, 0, len(ROTOR_SLOTS), "x")
+    # inlined: a call per rotor would update the reference counts of its two arrays
+    lines = _model_source("_rotor_model", tables.rotor, 0, len(ROTOR_SLOTS), "x", "@njit_inline")
     neg = [float(x) for x in tables.rotor_negate]
     lines += ["", "", "@njit_inline", "def rotor_coefficients(P, jx, jz, mtip, g, pw, out):",
               '    """Isolated lift-rotor model ``[C_Tx, C_Ty, C_Tz, C_Qx, C_Qy, C_Qz]``: generated straight-line code."""',

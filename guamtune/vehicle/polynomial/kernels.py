@@ -145,6 +145,11 @@ def isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, out):
     hub, arm, diam, spin, pusher = P[18], P[19], P[20], P[21], P[17]
     for j in range(6):
         out[j] = 0.0
+    idle = True  # no rotor turns (the static blends' pusher corrections at 0 RPM): skip the scratch arrays
+    for k in range(9):
+        idle = idle and nrev[k] <= 0.01
+    if idle:
+        return
     if math.sqrt(u * u + v * v + w * w) < 1e-4:
         u = 1e-4
     c = np.empty(6)
