@@ -69,3 +69,60 @@ def test_compiled_kernels_agree_with_pure_python_reference(polynomial_vehicle, g
     for i in range(len(X)):
         ref.forces_moments_full(X[i], R[i], S[i], rho[i], a[i], polynomial_vehicle.params, out, st)
         np.testing.assert_allclose(fast[i], out, rtol=1e-12, atol=1e-9)
+
+
+def _kernel_rows(vehicle, X, R, S, rho, a):
+    """The plant's vehicle kernel (``vehicle.kernel``, tables built in) called from compiled code, row by row."""
+    from numba import njit
+
+    fm = vehicle.kernel.fm
+
+    @njit
+    def rows(X, R, S, rho, a, params, out, code):
+        for i in range(X.shape[0]):
+            code[i] = fm(X[i], R[i], S[i], rho[i], a[i], params, out[i])
+
+    out, code = np.empty((len(X), 6)), np.empty(len(X), dtype=np.int64)
+    rows(X, R, S, rho, a, vehicle.kernel.params, out, code)
+    return out, code
+
+
+@pytest.mark.parametrize("blended", [False, True])
+def test_plant_kernel_equals_batch(polynomial_vehicle, blended_vehicle, golden, blended):
+    """The plant's kernel, with the tables built in and only the switches passed, is the batch entry bit for bit, and
+    honours the slow-rotor switch: the blended vehicle's kernel flies the points NASA's model leaves."""
+    vehicle = blended_vehicle if blended else polynomial_vehicle
+    X, R, S, rho, a = golden_inputs(golden)
+    R = R.copy()
+    R[::5, 6] = 40.0  # N7 at 382 RPM: outside NASA's model under 49 kt, inside the slow-rotor blending
+    out, code = _kernel_rows(vehicle, X, R, S, rho, a)
+    fm, _, invalid = vehicle.evaluate_batch(X, R, S, rho, a)
+    np.testing.assert_array_equal(out, fm)
+    np.testing.assert_array_equal(code != 0, invalid)
+    other = polynomial_vehicle if blended else blended_vehicle
+    assert (_kernel_rows(other, X, R, S, rho, a)[1] != code).sum() > 100
+
+
+def test_isolated_propulsors_share_flow_angles_exactly(polynomial_vehicle):
+    """Rotors mounted alike share their flow angles when the body does not rotate: the sum over all rotors equals,
+    bit for bit, the sum of each rotor computed alone (where nothing is shared), also at signed zero velocities."""
+    iso = polynomial_vehicle.kernels.isolated_propulsors
+    P = polynomial_vehicle.params
+    nrev = np.r_[np.linspace(14.0, 17.0, 8), 12.0]
+    for u, v, w, p, q, r in [(20.0, 0.0, 2.0, 0.0, 0.0, 0.0), (-3.0, -0.0, 0.0, 0.0, 0.0, 0.0),
+                             (60.0, 1.5, -0.0, 0.0, 0.0, 0.0), (0.0, 0.0, -8.0, 0.0, 0.0, 0.0),
+                             (30.0, 1.0, 2.0, 0.01, -0.02, 0.03)]:
+        together = np.empty(6)
+        iso(P, u, v, w, p, q, r, nrev, 0.0023769, 1116.45, together)
+        alone, one = np.zeros(6), np.empty(6)
+        for k in range(9):
+            only = np.zeros(9)
+            only[k] = nrev[k]
+            iso(P, u, v, w, p, q, r, only, 0.0023769, 1116.45, one)
+            alone += one
+        np.testing.assert_array_equal(together, alone)
+    idle = np.empty(6)
+    iso(P, 20.0, 0.0, 2.0, 0.0, 0.0, 0.0, np.zeros(9), 0.0023769, 1116.45, idle)
+    assert np.array_equal(idle, np.zeros(6))
+    iso(P, 20.0, 0.0, 2.0, 0.0, 0.0, 0.0, np.r_[np.zeros(8), np.nan], 0.0023769, 1116.45, idle)
+    assert np.isnan(idle).all()  # a NaN speed is not "not turning"
