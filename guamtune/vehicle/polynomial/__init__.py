@@ -80,7 +80,11 @@ class PolynomialVehicle(Vehicle):
 
     @property
     def kernel(self) -> VehicleKernel:
-        return VehicleKernel(self.kernels.forces_moments, self._params)
+        """The specialised kernel with the tables built in, its ``params`` the switches alone (``P[9]``); with the
+        rearward hold (a run-time limit) the kernel of the run-time tables."""
+        if self.rearward_hold_kt != 0.0:
+            return VehicleKernel(self.kernels.forces_moments, self._params)
+        return VehicleKernel(self.kernels.forces_moments_constant, (self._params[9],))
 
     def forces_moments(self, x, rotors, surfaces, rho, a) -> np.ndarray:
         out = np.empty(6)
