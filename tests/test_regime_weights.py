@@ -30,7 +30,7 @@ def _output_weight(config, name: str, airspeed_fps: float) -> float:
 def test_a_weight_blends_from_its_hover_through_its_transition_to_its_wing_borne_value():
     config = MPC.config_from_mapping({"w_u": 10.0, "w_u_transition": 20.0, "w_u_wing_borne": 40.0}, "blend")
     assert _output_weight(config, "w_u", 0.0) == pytest.approx(10.0)
-    assert _output_weight(config, "w_u", 90.0) == pytest.approx(10.0)  # the hover value up to the floor release
+    assert _output_weight(config, "w_u", 90.0) == pytest.approx(10.0)  # the hover value up to the hover's end
     # half cosine from 90 to 145 ft/s: halfway (117.5) the mean of hover and transition
     assert _output_weight(config, "w_u", 117.5) == pytest.approx(15.0)
     assert _output_weight(config, "w_u", 145.0) == pytest.approx(20.0)

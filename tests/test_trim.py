@@ -148,7 +148,7 @@ def test_out_of_envelope_is_refused(polynomial_vehicle, plant):
 
 def test_impossible_trim_reports_failure_with_residual(polynomial_vehicle, plant):
     """Wing-borne at 90 ft/s, the wing cannot carry the vehicle: no success, the residual is reported."""
-    sched = TrimSchedule(regime=RotorRegime(floor_release_fps=84.0, fade_start_fps=85.0, fade_end_fps=88.0,
+    sched = TrimSchedule(regime=RotorRegime(hover_end_fps=84.0, fade_start_fps=85.0, fade_end_fps=88.0,
                                             restart_fps=87.0))
     r = trim(polynomial_vehicle, 90.0, plant=plant, schedule=sched)
     assert not r.success

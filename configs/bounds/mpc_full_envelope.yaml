@@ -1,22 +1,19 @@
-# The extended tuning problem over the whole envelope: mpc_extended.yaml's variables (the paper's plus ki), the
+# The extended tuning problem over the whole envelope: mpc_extended.yaml's variables (the paper's plus ki) and the
 # MPC's regime-dependent weights (guamtune.control.regime_weights: a weight's wing-borne value, from 160 ft/s,
-# blended from its hover value across the rotors' fade band) and its propulsor floors (guamtune.control.mpc:
-# the pusher's floor as a fraction of its trim, the turning lift rotors' floor, the speed above which the turning
-# lift rotors follow their trim), scored on the whole-envelope flights, hand-overs both ways, as well as the
-# all-regime pair.  The paper's remark: its MPC kept about -27 deg of flap in cruise, and it proposes a
+# blended from its hover value across the rotors' fade band), scored on the whole-envelope flights, hand-overs
+# both ways, as well as the all-regime pair.  The paper's remark: its MPC kept about -27 deg of flap in cruise, and it proposes a
 # regime-dependent flap penalty: k_flap_wing_borne.
 #
 #   guamtune optimize --bounds configs/bounds/mpc_full_envelope.yaml --out results/mpc_full_envelope --jobs 2
 #
-# The envelope set's train flights are the rotor stop and restart (accel_200: 100 -> 200 -> 100 ft/s, where the
-# all-regime mpc_tuned restarts its rotors at 155 ft/s, overshoots back to 160 and dives), a descending restart and
-# the 11.5-minute whole-envelope flight; its validate flights are the others the issue names.  Racing flies the
+# The envelope set's train flights are the rotor stop and restart (accel_200: 100 -> 200 -> 100 ft/s), a descending
+# restart and the 11.5-minute whole-envelope flight; its validate flights are the others the issue names.  Racing flies the
 # hardest flight first and stops a candidate at its first failed flight.
 # Objectives are metric / reference, as in mpc_extended.yaml (see there for the references); effort and comfort
 # references measured on full_envelope (guamtune evaluate mpc_tuned --baseline rslqr --scenario
 # configs/scenarios/full_envelope.yaml).
 name: mpc_full_envelope
-description: The paper's MPC variables, ki, the wing-borne weights and the propulsor floors, over the whole envelope.
+description: The paper's MPC variables, ki and the wing-borne weights, over the whole envelope.
 
 sets:
   - name: envelope
@@ -51,10 +48,6 @@ variables:
   w_u_wing_borne:     {lower: 1.0,   upper: 1000.0, scale: log}  # unset: w_u (90 with mpc_tuned)
   w_w_wing_borne:     {lower: 0.5,   upper: 500.0,  scale: log}  # unset: w_w (5.3 with mpc_tuned)
   k_flap_wing_borne:  {lower: 0.05,  upper: 500.0,  scale: log}  # the paper's flap penalty; unset: k_a (2.06)
-  # propulsor floors (unset: 0, 0, 1000 = off)
-  pusher_floor_trim_fraction: {lower: 0.0, upper: 0.6}     # 0.5: where the linearised thrust reaches 0
-  rotor_floor_rpm_turning:    {lower: 0.0, upper: 550.0}   # 550: NASA's blend floor
-  rotors_on_trim_above_fps:   {lower: 130.0, upper: 175.0} # from 160 on the rotors are stopped: off
 
 fixed:                          # passed to every candidate as they are
   sample_time_s: 0.05
@@ -111,19 +104,11 @@ constraints:
 
 racing: true
 initial:                        # flown in the first generation: configs/controllers/mpc_tuned.yaml, its wing-borne
-                                # weights at their unset values and floors off (so it flies as shipped; accel_200
-                                # fails), and with the three floors on (accel_200 8.4 ft, transition_descent 8.8 ft,
-                                # full_envelope fails at its final restart)
+                                # weights at their unset values (so it flies as shipped)
   - {w_u: 90.0707, w_w: 5.33224, w_q: 0.0314148, w_theta: 8.78546, w_v: 3.57094, w_p: 1.14059, w_r: 141.777,
      w_phi: 0.00067891, k_a: 2.0552, k_ra: 11.4243, k_r: 0.0842294, k_rr: 0.369821, kx: 0.995057, kp: 0.252498,
      ki: 0.137883, w_theta_wing_borne: 439.273, w_u_wing_borne: 90.0707, w_w_wing_borne: 5.33224,
-     k_flap_wing_borne: 2.0552, pusher_floor_trim_fraction: 0.0, rotor_floor_rpm_turning: 0.0,
-     rotors_on_trim_above_fps: 175.0}
-  - {w_u: 90.0707, w_w: 5.33224, w_q: 0.0314148, w_theta: 8.78546, w_v: 3.57094, w_p: 1.14059, w_r: 141.777,
-     w_phi: 0.00067891, k_a: 2.0552, k_ra: 11.4243, k_r: 0.0842294, k_rr: 0.369821, kx: 0.995057, kp: 0.252498,
-     ki: 0.137883, w_theta_wing_borne: 439.273, w_u_wing_borne: 90.0707, w_w_wing_borne: 5.33224,
-     k_flap_wing_borne: 2.0552, pusher_floor_trim_fraction: 0.5, rotor_floor_rpm_turning: 550.0,
-     rotors_on_trim_above_fps: 145.0}
+     k_flap_wing_borne: 2.0552}
 
 population: 40
 generations: 25

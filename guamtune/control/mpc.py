@@ -16,10 +16,13 @@ offset-free).  Weights from the paper's named gains: ``w^y = [w_u, w_w, w_q, w_t
 ``w^u = k_r`` for the nine propulsors and ``k_a`` for the four surfaces (``k_flap`` for the flap if given); ``w^du = k_rr`` for the propulsors and
 ``k_ra`` for the surfaces; ``k_x``, ``k_p`` are the outer loop's gains (``ki``, an integral gain on the
 position error, is this project's extension, 0 by default).  The lift rotors follow the rotor regime
-(``guamtune.vehicle.regime``) at the measured airspeed, as the trims do: within its floor (550 RPM at low speed)
-and its fading ceiling while they turn; stopped, they leave the effector set: their columns of ``B`` are zeroed
+(``guamtune.vehicle.regime``) at the measured airspeed, as the trims do: within its 550 RPM floor and its fading
+ceiling while they turn, the model and trim taken from trims with turning rotors
+(``RotorRegimeTracker.scheduling_speed``); stopped, they leave the effector set: their columns of ``B`` are zeroed
 and their bounds pinned to [0, 0] (the QP keeps its size, so that its structure and warm start survive the
-hand-over), so they are commanded exactly 0.  A restarting rotor comes back from rest through its spin-up.
+hand-over), so they are commanded exactly 0, and the model and trim are wing-borne ones.  A restarting rotor comes
+back from rest through its spin-up.  In a wing-borne turn the pitch reference carries the load factor by angle of
+attack (``turn_pitch_rad``).
 Every weight may take other values in transition and wing-borne (``<name>_transition``, ``<name>_wing_borne``,
 blended on airspeed with the regime's breakpoints: ``guamtune.control.regime_weights``), followed at each model
 refresh.  Wing-borne the flight path is held by pitch: the pitch weight grows as the rotors' share of the lift
@@ -66,7 +69,7 @@ from guamtune.control.tracking import lpv_state, turn_pitch_rad, turn_reference_
 from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
-from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.units import G_FT_S2
 from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
 from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
@@ -101,9 +104,6 @@ class MPCConfig:
     model_update_fps: float = 2.0
     model_update_max_steps: int = 20
     disturbance_filter: float = 0.8
-    pusher_floor_trim_fraction: float = 0.0
-    rotor_floor_rpm_turning: float = 0.0
-    rotors_on_trim_above_fps: float = 1e3
     solver: str = "daqp"  # "osqp" or "daqp": DAQP measured 3-4x faster per solve here (bench/)
     solver_max_iter: int = 200
     solver_eps: float = 1e-4
@@ -192,12 +192,6 @@ MPC_PARAMETERS: dict[str, Parameter] = parameter_table([
               unit="steps", doc="age after which a tenth of that move refreshes it"),
     Parameter("disturbance_filter", "number", 0.0, 0.999, default=_DEFAULT.disturbance_filter,
               doc="filter constant of the one-step model-error estimate"),
-    Parameter("pusher_floor_trim_fraction", "number", 0.0, 1.0, default=_DEFAULT.pusher_floor_trim_fraction,
-              doc="the pusher's lowest command as a fraction of its trim speed (0.5: where its linearised thrust is 0)"),
-    Parameter("rotor_floor_rpm_turning", "number", 0.0, 1550.0, default=_DEFAULT.rotor_floor_rpm_turning, unit="RPM",
-              doc="the turning lift rotors' lowest command (the regime's ceiling permitting; 550: NASA's blend floor)"),
-    Parameter("rotors_on_trim_above_fps", "number", 0.0, 1e3, default=_DEFAULT.rotors_on_trim_above_fps, unit="ft/s",
-              doc="airspeed above which turning lift rotors follow their trim, outside the QP (1000: never)"),
     Parameter("solver", "choice", default=_DEFAULT.solver, choices=tuple(sorted(SOLVERS)), doc="QP solver"),
     Parameter("solver_max_iter", "integer", 1, 100000, default=_DEFAULT.solver_max_iter,
               doc="iteration limit of a solve"),
@@ -301,8 +295,8 @@ class MPCController:
         self.faults = tuple(faults) if config.fault_knowledge == "declared" else ()
         self.monitor = rotor_monitor(config.fault_knowledge, lpv, config.sample_time_s)
         self.regime = RotorRegimeTracker(regime)
-        self._model_stopped: tuple[bool | None, bool] | None = None
-        self._rotors_on_trim = False
+        self.regime.turning_limit_fps = lpv.turning_speed_limit_fps()
+        self._model_stopped: bool | None = None
         self._z_w = -1.0
         self.qp = CondensedQP(config)
         hc, hp = config.hc, config.hp
@@ -327,7 +321,9 @@ class MPCController:
         self.plan[:] = 0.0
         self.d[:] = 0.0
         self.x_prev = None
+        limit = self.regime.turning_limit_fps
         self.regime = RotorRegimeTracker(self.regime.regime)
+        self.regime.turning_limit_fps = limit
         if self.monitor is not None:
             self.monitor.reset()
 
@@ -357,7 +353,7 @@ class MPCController:
         B = at_p.interpolate(self.lpv.B).copy()
         for f in faults:
             B[:, f.index] *= 0.0 if f.stuck else f.scale
-        if self.regime.stopped or self._rotors_on_trim:
+        if self.regime.stopped:
             B[:, :8] = 0.0
         self._z_w = float(A[1, 1])  # the heave damping Z_w (1/s): the angle of attack a load factor asks for
         Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
@@ -369,7 +365,7 @@ class MPCController:
         self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w, altitude_ft)
         self._model_faults = faults
-        self._model_stopped = (self.regime.stopped, self._rotors_on_trim)
+        self._model_stopped = self.regime.stopped
         self._model_age = 0
         self.statistics.model_updates += 1
         self.statistics.build_time_s.append(time.perf_counter() - t0)
@@ -384,22 +380,6 @@ class MPCController:
             lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
             u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
         return lo, hi, u_trim
-
-    def _propulsor_floors(self, lo: np.ndarray, hi: np.ndarray, u_trim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The propulsors' lower bounds the linear model can answer for: the pusher not below
-        ``pusher_floor_trim_fraction`` of its trim speed (at half of it the linearised thrust, quadratic in speed,
-        reaches zero: below, the model predicts a reverse thrust no propeller makes); the turning lift rotors not
-        below ``rotor_floor_rpm_turning`` (under 550 RPM NASA's transition-cruise blend costs lift) nor, above
-        ``rotors_on_trim_above_fps`` of airspeed, off their trim (the rotors fading out then follow the trim
-        schedule, outside the QP: their columns of ``B`` are zeroed)."""
-        cfg = self.cfg
-        lo, hi = lo.copy(), hi.copy()
-        lo[8] = min(max(lo[8], cfg.pusher_floor_trim_fraction * u_trim[8]), hi[8])
-        if not self.regime.stopped:
-            lo[:8] = np.maximum(lo[:8], np.minimum(cfg.rotor_floor_rpm_turning * RPM_TO_RAD_S, hi[:8]))
-            if self._rotors_on_trim:
-                lo[:8] = hi[:8] = np.clip(u_trim[:8], lo[:8], hi[:8])
-        return lo, hi
 
     def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
@@ -446,14 +426,13 @@ class MPCController:
         # the model: at the commanded flight condition, refreshed when it has moved enough
         airspeed = float(np.linalg.norm(measurement.air_velocity_body_ft_s))
         rotor_range = self.regime.update(t_s, airspeed)
-        self._rotors_on_trim = not self.regime.stopped and airspeed > cfg.rotors_on_trim_above_fps
         alt = measurement.altitude_ft
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1],
                                                               (alt - self._model_p[2]) / MODEL_UPDATE_FT_PER_FPS)
         refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
                                                    and moved > 0.1 * cfg.model_update_fps)
         faults = self._known_faults(t_s, measurement, refresh)
-        if refresh or faults != self._model_faults or (self.regime.stopped, self._rotors_on_trim) != self._model_stopped:
+        if refresh or faults != self._model_faults or self.regime.stopped != self._model_stopped:
             self._update_model(vx, vz, faults, alt)
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
@@ -461,7 +440,6 @@ class MPCController:
         x_trim = at_cmd.interpolate(self.lpv.x_trim)
         u_trim = at_cmd.interpolate(self.lpv.u_trim)
         lo, hi, u_trim = self._bounds(rotor_range, faults, u_trim)
-        lo, hi = self._propulsor_floors(lo, hi, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance
         dx0 = x8 - x_trim

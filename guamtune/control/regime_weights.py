@@ -5,8 +5,8 @@ weight ``w_X`` and any input weight (``k_a``, ``k_ra``, ``k_r``, ``k_rr``, and `
 ``k_a``) may have a ``<name>_transition`` and a ``<name>_wing_borne`` value; the base value is the hover value.
 Blended on the airspeed V with the rotor regime's own breakpoints (``guamtune.vehicle.regime``):
 
-    V <= floor_release (90 ft/s)        the hover value
-    floor_release .. fade_start (145)   half cosine from the hover to the transition value
+    V <= hover_end (90 ft/s)            the hover value
+    hover_end .. fade_start (145)       half cosine from the hover to the transition value
     fade_start .. fade_end (160)        half cosine from the transition to the wing-borne value (1 - lift_fraction)
     V >= fade_end                       the wing-borne value
 
@@ -33,8 +33,8 @@ WING_BORNE_THETA_FACTOR = 50.0
 
 
 def transition_share(regime: RotorRegime, airspeed_fps: float) -> float:
-    """0 up to the floor release, 1 from the fade's start, a half cosine between: the way into transition."""
-    lo, hi = regime.floor_release_fps, regime.fade_start_fps
+    """0 up to the hover's end, 1 from the fade's start, a half cosine between: the way into transition."""
+    lo, hi = regime.hover_end_fps, regime.fade_start_fps
     if airspeed_fps <= lo:
         return 0.0
     if airspeed_fps >= hi:

@@ -188,6 +188,7 @@ class RSLQRController:
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
         self.regime = RotorRegimeTracker(regime)
+        self.regime.turning_limit_fps = lpv.turning_speed_limit_fps()
         self.xi = np.zeros(4)
         self.last_command: np.ndarray | None = None  # for the rotor monitor
         self.knowledge = gains.design.fault_knowledge
@@ -202,7 +203,9 @@ class RSLQRController:
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
         self.monitor.reset()
+        limit = self.regime.turning_limit_fps
         self.regime = RotorRegimeTracker(self.regime.regime)
+        self.regime.turning_limit_fps = limit
 
     def stats(self) -> dict[str, float]:
         """No solver, no statistics."""

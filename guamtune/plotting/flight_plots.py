@@ -154,7 +154,7 @@ def regime_spans(time_s: np.ndarray, airspeed_fps: np.ndarray, regime: RotorRegi
     """``(spans, stops, restarts)``: the ``(regime name, start, end)`` runs over time (hover below the floor
     release, transition to the fade's start, fade to its end, wing-borne from there), and the times the lift
     rotors stop and restart (the regime's hysteresis along the flight)."""
-    edges = (regime.floor_release_fps, regime.fade_start_fps, regime.fade_end_fps)
+    edges = (regime.hover_end_fps, regime.fade_start_fps, regime.fade_end_fps)
     index = np.searchsorted(edges, airspeed_fps, side="right")
     spans, start = [], 0
     for i in range(1, len(time_s) + 1):

@@ -58,7 +58,7 @@ MODEL_MODULES = (
 
 def default_airspeeds(schedule: TrimSchedule = TrimSchedule()) -> tuple[float, ...]:
     """0 to 220 ft/s every 5 ft/s, every 2.5 ft/s from 2.5 ft/s below the rotors' fade band to 2.5 ft/s above
-    its end (the rotor stop), and the floor release and the restart speed.
+    its end (the rotor stop), and the hover's end and the restart speed.
 
     5 ft/s (not 10) because the polynomial model's branches (the pusher's 750 RPM edge, the surfaces'
     authority growing with dynamic pressure near hover) make the linear models vary fast with speed; 2.5 ft/s
@@ -67,7 +67,7 @@ def default_airspeeds(schedule: TrimSchedule = TrimSchedule()) -> tuple[float, .
     regime = schedule.regime
     speeds = set(np.arange(0.0, 220.0 + 1e-9, 5.0).tolist())
     speeds.update(np.arange(regime.fade_start_fps - 2.5, regime.fade_end_fps + 2.5 + 1e-9, 2.5).tolist())
-    speeds.update((regime.floor_release_fps, regime.restart_fps, regime.fade_end_fps))
+    speeds.update((regime.hover_end_fps, regime.restart_fps, regime.fade_end_fps))
     return tuple(sorted(speeds))
 
 
@@ -153,6 +153,14 @@ class LPVModel:
         ``.interpolate(arr)`` schedules any array indexed like the grid (the model's, or gains designed on it).
         """
         return ScheduleWeights.on(self.grid, u_fps, w_fps, turn_rate_rps, altitude_ft)
+
+    def turning_speed_limit_fps(self, min_rotor_rad_s: float = 1.0) -> float:
+        """The highest grid speed up to which every trim has its lift rotors turning (every ``w``, turn rate and
+        altitude): scheduled no faster while the rotors turn, a controller never interpolates across the stop."""
+        turning = np.max(self.u_trim[..., :8], axis=-1) > min_rotor_rad_s
+        turning = turning.reshape(turning.shape[0], -1).all(axis=1)
+        n = len(turning) if turning.all() else int(np.argmin(turning))
+        return float(self.grid.u_fps[max(n - 1, 0)])
 
     def at(self, u_fps: float, w_fps: float = 0.0, turn_rate_rps: float = 0.0, altitude_ft: float = 0.0) -> LinearModel:
         """The model interpolated at ``p``; outside the grid the nearest edge is used."""
