@@ -7,7 +7,7 @@
 #   guamtune optimize --bounds configs/bounds/mpc_full_envelope.yaml --out results/mpc_full_envelope --jobs 2
 #
 # The envelope set's train flights are the rotor stop and restart (accel_200: 100 -> 200 -> 100 ft/s), a descending
-# restart and the 11.5-minute whole-envelope flight; its validate flights are the others the issue names.  Racing flies the
+# restart, a 12 ft/s climbing stop and the 11.5-minute whole-envelope flight; its validate flights are the others the issue names.  Racing flies the
 # hardest flight first and stops a candidate at its first failed flight.
 # Objectives are metric / reference, as in mpc_extended.yaml (see there for the references); effort and comfort
 # references measured on full_envelope (guamtune evaluate mpc_tuned --baseline rslqr --scenario
@@ -18,7 +18,8 @@ description: The paper's MPC variables, ki and the wing-borne weights, over the 
 sets:
   - name: envelope
     train:
-      files: [../scenarios/accel_200.yaml, ../scenarios/transition_descent.yaml, ../scenarios/full_envelope.yaml]
+      files: [../scenarios/accel_200.yaml, ../scenarios/transition_descent.yaml, ../scenarios/transition_climb_12.yaml,
+              ../scenarios/full_envelope.yaml]
     validate:
       files: [../scenarios/transition_climb.yaml, ../scenarios/cruise_climb_turn.yaml,
               ../scenarios/flight_plan_long.yaml]
