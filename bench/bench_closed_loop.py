@@ -1,5 +1,9 @@
-"""Issues 4 and 5: closed-loop all-regime flights with RSLQR and with the adaptive MPC on one core, as multiples
-of real time (medians of repeated flights), and where the MPC's time goes."""
+"""Issues 4, 5 and 17: closed-loop all-regime flights on one core, as multiples of real time (medians of repeated
+flights), the controllers' time per 20 Hz step, and where the MPC's time goes.
+
+Times are the thread's CPU time (``time.thread_time``: on a loaded machine the wall clock counts other processes'
+work too); ``realtime_factor`` is simulated seconds per CPU second of the simulation loop, ``realtime_factor_wall``
+the flight's own wall-clock figure (its metrics')."""
 
 from __future__ import annotations
 
@@ -9,7 +13,24 @@ from pathlib import Path
 
 from bench.common import guam_data_dir
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "configs" / "scenarios"
+
+
+def _timed(fn, total: dict, key: str, per_call: list | None = None):
+    """``fn`` timing each call's thread CPU time into ``total[key]`` (and ``per_call``)."""
+
+    def timed(*args, **kwargs):
+        t0 = time.thread_time()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            dt = time.thread_time() - t0
+            total[key] += dt
+            if per_call is not None:
+                per_call.append(dt)
+
+    return timed
 
 
 def _timed_flight(setup, spec, scenario_name: str) -> dict:
@@ -17,51 +38,48 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
     from guamtune.flight import closed_loop
     from guamtune.simulation.plant import Plant
 
-    timers = {"plant_s": 0.0, "controller_s": 0.0}
-    original_integrate = Plant.integrate_into
-    original_build = closed_loop.build_controller
-
-    def integrate_into(self, *args, **kwargs):
-        t0 = time.perf_counter()
-        try:
-            return original_integrate(self, *args, **kwargs)
-        finally:
-            timers["plant_s"] += time.perf_counter() - t0
+    timers = {"plant_s": 0.0, "controller_s": 0.0, "simulate_s": 0.0, "refresh_s": 0.0, "solve_s": 0.0}
+    steps: list[float] = []
+    original_integrate, original_build, original_simulate = Plant.integrate_into, closed_loop.build_controller, \
+        closed_loop.simulate
+    built = []
 
     def build_controller(*args, **kwargs):
         ctrl = original_build(*args, **kwargs)
-        update = ctrl.update
-
-        def timed_update(t_s, measurement):
-            t0 = time.perf_counter()
-            try:
-                return update(t_s, measurement)
-            finally:
-                timers["controller_s"] += time.perf_counter() - t0
-
-        ctrl.update = timed_update
-        timers["controller"] = ctrl
+        ctrl.update = _timed(ctrl.update, timers, "controller_s", steps)
+        if isinstance(ctrl, MPCController):
+            ctrl._update_model = _timed(ctrl._update_model, timers, "refresh_s")
+            ctrl.solver.solve = _timed(ctrl.solver.solve, timers, "solve_s")
+        built.append(ctrl)
         return ctrl
 
-    Plant.integrate_into = integrate_into
+    Plant.integrate_into = _timed(original_integrate, timers, "plant_s")
     closed_loop.build_controller = build_controller
+    closed_loop.simulate = _timed(original_simulate, timers, "simulate_s")
     try:
         result = setup.fly(spec, scenario_name)
     finally:
-        Plant.integrate_into = original_integrate
-        closed_loop.build_controller = original_build
+        Plant.integrate_into, closed_loop.build_controller, closed_loop.simulate = original_integrate, \
+            original_build, original_simulate
     m = result.metrics
-    out = {"realtime_factor": m["realtime_factor"], "flight_wall_s": m["flight_wall_time_s"],
+    n = max(len(steps), 1)
+    out = {"realtime_factor": m["simulated_time_s"] / timers["simulate_s"], "realtime_factor_wall": m["realtime_factor"],
+           "simulate_cpu_s": timers["simulate_s"], "flight_wall_s": m["flight_wall_time_s"],
            "simulated_s": m["simulated_time_s"], "plant_s": timers["plant_s"], "controller_s": timers["controller_s"],
+           "controller_steps": len(steps), "controller_us_per_step": 1e6 * timers["controller_s"] / n,
+           "controller_us_per_step_median": 1e6 * statistics.median(steps) if steps else 0.0,
            "max_path_deviation_ft": m["max_path_deviation_ft"], "completed": m["completed"]}
-    ctrl = timers["controller"]
+    ctrl = built[0]
     if isinstance(ctrl, MPCController):
         st = ctrl.statistics
-        out["mpc_model_update_s"] = sum(st.build_time_s)
-        out["mpc_solve_s"] = sum(st.solve_time_s)
-        out["mpc_other_s"] = timers["controller_s"] - out["mpc_model_update_s"] - out["mpc_solve_s"]
+        out["mpc_model_update_s"] = timers["refresh_s"]
+        out["mpc_solve_s"] = timers["solve_s"]
+        out["mpc_other_s"] = timers["controller_s"] - timers["refresh_s"] - timers["solve_s"]
         out["mpc_model_updates"] = st.model_updates
-        out["mpc_mean_solve_ms"] = 1e3 * out["mpc_solve_s"] / max(len(st.solve_time_s), 1)
+        out["mpc_refresh_ms"] = 1e3 * timers["refresh_s"] / max(st.model_updates, 1)
+        out["mpc_solve_us_per_step"] = 1e6 * timers["solve_s"] / n
+        out["mpc_step_work_us"] = 1e6 * out["mpc_other_s"] / n  # per step, refreshes and QP solves apart
+        out["mpc_mean_solve_ms"] = 1e3 * timers["solve_s"] / max(len(st.solve_time_s), 1)
         out["mpc_mean_iterations"] = ctrl.stats()["mean_iterations"]
     return out
 
@@ -76,14 +94,37 @@ def run(repeats: int = 3) -> dict:
     scenario = load_scenario(SCENARIOS / "all_regime.yaml")
     setup = FlightSetup.load([scenario], [("polynomial", guam_data_dir())])
     mpc = load_controller("mpc")
-    cases = {"rslqr": load_controller("rslqr"), "mpc_daqp": mpc,
+    cases = {"rslqr": load_controller("rslqr"),
+             "mpc_tuned": load_controller("mpc_tuned"), "mpc_daqp": mpc,
              "mpc_osqp": replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp"))}
-    out = {}
+    out = {"scenario": scenario.name}
     for name, spec in cases.items():
+        setup.fly(spec, scenario.name)  # warm-up (first-use compilation, caches)
         runs = [_timed_flight(setup, spec, scenario.name) for _ in range(repeats)]
         best = sorted(runs, key=lambda r: r["realtime_factor"])[len(runs) // 2]
-        best["realtime_factor_runs"] = [r["realtime_factor"] for r in runs]
-        best["realtime_factor_median"] = statistics.median(best["realtime_factor_runs"])
+        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us"):
+            if key in best:
+                best[f"{key}_runs"] = [r[key] for r in runs]
+                best[f"{key}_median"] = statistics.median(best[f"{key}_runs"])
         out[name] = best
     out["mpc_speedup_daqp_over_osqp"] = out["mpc_daqp"]["realtime_factor_median"] / out["mpc_osqp"]["realtime_factor_median"]
     return out
+
+
+def table(result: dict) -> str:
+    """The result as a table a user reads."""
+    lines = [f"Closed-loop flights, {result['scenario']} (one core, thread CPU time, medians of repeated flights)",
+             f"  {'controller':10s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'step work':>10s} "
+             f"{'QP us/step':>11s} {'refresh ms':>11s} {'plant s':>8s}"]
+    for name in ("rslqr", "mpc_tuned", "mpc_daqp", "mpc_osqp"):
+        r = result[name]
+        mpc = "mpc_step_work_us" in r
+        work = f"{r['mpc_step_work_us_median']:10.1f}" if mpc else f"{'-':>10s}"
+        qp = f"{r['mpc_solve_us_per_step']:11.1f}" if mpc else f"{'-':>11s}"
+        refresh = f"{r['mpc_refresh_ms']:11.2f}" if mpc else f"{'-':>11s}"
+        lines.append(f"  {name:10s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
+                     f"{r['controller_us_per_step_median']:13.1f} {work} {qp} {refresh} {r['plant_s']:8.2f}")
+    lines += ["  (ctrl us/step: the controller's update per 20 Hz step; step work: the MPC's without its model "
+              "refreshes and QP solves)",
+              f"  DAQP over OSQP (paper MPC): {result['mpc_speedup_daqp_over_osqp']:.2f}x"]
+    return "\n".join(lines)

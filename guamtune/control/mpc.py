@@ -296,6 +296,7 @@ class MPCController:
         self.monitor = rotor_monitor(config.fault_knowledge, lpv, config.sample_time_s)
         self.regime = RotorRegimeTracker(regime)
         self.regime.turning_limit_fps = lpv.turning_speed_limit_fps()
+        self._trims = np.concatenate((lpv.x_trim, lpv.u_trim), axis=-1)  # both trims in one interpolation
         self._model_stopped: bool | None = None
         self._z_w = -1.0
         self.qp = CondensedQP(config)
@@ -424,7 +425,7 @@ class MPCController:
         if self.u_prev is None:
             self.reset(measurement)
         # the model: at the commanded flight condition, refreshed when it has moved enough
-        airspeed = float(np.linalg.norm(measurement.air_velocity_body_ft_s))
+        airspeed = measurement.airspeed_ft_s
         rotor_range = self.regime.update(t_s, airspeed)
         alt = measurement.altitude_ft
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1],
@@ -437,8 +438,8 @@ class MPCController:
         self._model_age += 1
         # the trim (the operating point of the deviation model) follows the commanded condition every step
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz, altitude_ft=alt)
-        x_trim = at_cmd.interpolate(self.lpv.x_trim)
-        u_trim = at_cmd.interpolate(self.lpv.u_trim)
+        trims = at_cmd.interpolate(self._trims)
+        x_trim, u_trim = trims[:N_X], trims[N_X:]
         lo, hi, u_trim = self._bounds(rotor_range, faults, u_trim)
         # one-step model error, filtered (offset-free tracking); the prediction was made with the previous step's
         # model and trim, so a model update does not show up as a disturbance

@@ -17,7 +17,7 @@ loop's own pole.  Between the two the heading-rate corrections blend with the sh
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -109,7 +109,8 @@ def heading_rotation(psi: float) -> np.ndarray:
 def air_relative(cmd: InnerLoopCommand, psi_rad: float, wind_ned_ft_s: np.ndarray) -> InnerLoopCommand:
     """``cmd`` with its velocity through air moving at ``wind_ned_ft_s``: the inner loops schedule, trim and track
     in air-relative terms (the LPV model's), the outer loop on the ground track; the bank stays the ground track's."""
-    return replace(cmd, velocity_heading_ft_s=cmd.velocity_heading_ft_s - heading_rotation(psi_rad) @ wind_ned_ft_s)
+    return InnerLoopCommand(cmd.velocity_heading_ft_s - heading_rotation(psi_rad) @ wind_ned_ft_s, cmd.psi_dot_rad_s,
+                            cmd.phi_rad)
 
 
 def outer_loop(gains: OuterLoopGains, position_ned_ft: np.ndarray, psi_rad: float, ref: ReferencePoint,

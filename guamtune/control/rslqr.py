@@ -197,7 +197,9 @@ class RSLQRController:
         self.effectiveness = self.monitor.effectiveness  # what the rotor commands are divided by
         self.position_integral = np.zeros(3)
         self._xi_limit = np.asarray(gains.design.integral_limit)
-        self._pusher_b = lpv.B[..., 0, 8]  # d(du/dt)/dN9 on the grid
+        # the trims and d(du/dt)/dN9 on the grid, stacked: one interpolation for the three; the trim pitch alone
+        self._trims = np.concatenate((lpv.x_trim, lpv.u_trim, lpv.B[..., 0, 8, None]), axis=-1)
+        self._theta_trim = np.ascontiguousarray(lpv.x_trim[..., 3])
         self._wing_borne = 1.0 if gains.design.wing_borne_turns == "coordinated" else 0.0
 
     def reset(self, measurement) -> None:
@@ -236,14 +238,14 @@ class RSLQRController:
         crabs = np.arctan2(air[:, 1] * v[:, 0] - air[:, 0] * v[:, 1], air[:, 0] * v[:, 0] + air[:, 1] * v[:, 1])
         vx, _, vz = velocity_heading_ft_s + heading_rotation(psi_rad) @ (vel[0] - ref.velocity_ned_ft_s)
         theta_next = self.lpv.weights(self.regime.scheduling_speed(vx), vz,
-                                      altitude_ft=altitude_ft).interpolate(self.lpv.x_trim)[3]
+                                      altitude_ft=altitude_ft).interpolate(self._theta_trim)
         return banks, crabs, (theta_next - theta_trim_rad) / self.sample_time_s
 
     def update(self, t_s: float, measurement) -> np.ndarray:
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
         psi = float(measurement.euler_rad[2])
-        airspeed = float(np.linalg.norm(measurement.air_velocity_body_ft_s))
+        airspeed = measurement.airspeed_ft_s
         wing_borne = self._wing_borne * (1.0 - self.regime.regime.lift_fraction(airspeed))
         velocity_ned = dcm_body_to_ned(measurement.quaternion) @ measurement.velocity_body_ft_s
         cmd = outer_loop(self.gains.design.outer_loop, measurement.position_ned_ft, psi, ref, self.position_integral,
@@ -256,8 +258,8 @@ class RSLQRController:
         at_z = self.lpv.weights(self.regime.scheduling_speed(z[0]), z[1], altitude_ft=alt)
         K = at_z.interpolate(self.gains.K)
         at_cmd = self.lpv.weights(self.regime.scheduling_speed(vx), vz, altitude_ft=alt)
-        x_trim = at_cmd.interpolate(self.lpv.x_trim)
-        u_trim = at_cmd.interpolate(self.lpv.u_trim)
+        trims = at_cmd.interpolate(self._trims)
+        x_trim, u_trim, pusher_b = trims[:8], trims[8:21], trims[21]
         banks, crabs, theta_dot = self._reference_motion(t_s, ref, psi, cmd.velocity_heading_ft_s, float(x_trim[3]),
                                                         measurement.wind_ned_ft_s, alt)
         psi_dot = cmd.psi_dot_rad_s
@@ -279,7 +281,7 @@ class RSLQRController:
         u = u_trim - K[:, 4:] @ dx - K[:, :4] @ self.xi
         lo, hi = effector_bounds(rotor_range)
         # rotor-borne, the acceleration the pusher cannot give (beyond a bound) is asked of the pitch
-        deficit = at_cmd.interpolate(self._pusher_b) * (u[8] - min(max(u[8], lo[8]), hi[8]))
+        deficit = pusher_b * (u[8] - min(max(u[8], lo[8]), hi[8]))
         u += K[:, 7] * (self.regime.regime.lift_fraction(airspeed) * math.atan(-deficit / G_FT_S2))
         self._know_rotors(t_s, measurement)
         if np.any(self.effectiveness[:8] < 1.0):

@@ -11,6 +11,7 @@ gives the airspeed, a wind estimate its mean), not the gusts or the turbulence.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -74,10 +75,16 @@ class Measurement:
     def rotor_speeds_rad_s(self) -> np.ndarray:
         return self.effectors[:N_ROTORS]
 
-    @property
+    @functools.cached_property
     def air_velocity_body_ft_s(self) -> np.ndarray:
-        """The body velocity relative to the steady wind: ``v - R^T wind``."""
-        return self.state[3:6] - dcm_body_to_ned(self.state[9:13]).T @ self.wind_ned_ft_s
+        """The body velocity relative to the steady wind: ``v - R^T wind`` (read-only; computed at the first use)."""
+        return _readonly(self.state[3:6] - dcm_body_to_ned(self.state[9:13]).T @ self.wind_ned_ft_s)
+
+    @functools.cached_property
+    def airspeed_ft_s(self) -> float:
+        """The norm of ``air_velocity_body_ft_s`` (``np.linalg.norm``'s arithmetic: the root of the dot product)."""
+        v = self.air_velocity_body_ft_s
+        return math.sqrt(float(v.dot(v)))
 
 
 class Controller(Protocol):

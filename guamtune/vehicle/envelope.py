@@ -18,6 +18,7 @@ this one table.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -53,12 +54,24 @@ MAX_REARWARD_HOLD_KT = 20.0
 
 def effector_bounds(rotor_range_rad_s: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     """The controllers' lower and upper bounds of the 13 commands: the lift rotors within ``rotor_range_rad_s``
-    (the regime's, ``RotorRegime.rotor_bounds_rad_s``), flap -30..0 deg, other surfaces +-30 deg."""
+    (the regime's, ``RotorRegime.rotor_bounds_rad_s``), flap -30..0 deg, other surfaces +-30 deg.
+
+    Read-only arrays, built once per distinct range (the controllers ask every step; the range mostly repeats)."""
     r_lo, r_hi = rotor_range_rad_s
-    lo = np.r_[np.full(8, r_lo), 0.0, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD]
-    hi = np.r_[np.full(8, min(r_hi, ROTOR_MAX_RAD_S)), PUSHER_MAX_RAD_S, FLAP_MAX_RAD, SURFACE_MAX_RAD,
-               SURFACE_MAX_RAD, SURFACE_MAX_RAD]
+    return _effector_bounds(float(r_lo), float(r_hi))
+
+
+@functools.lru_cache(maxsize=64)
+def _effector_bounds(r_lo: float, r_hi: float) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = _BOUNDS_LO.copy(), _BOUNDS_HI.copy()
+    lo[:8], hi[:8] = r_lo, min(r_hi, ROTOR_MAX_RAD_S)
+    lo.flags.writeable = hi.flags.writeable = False
     return lo, hi
+
+
+#: The bounds of the 13 commands but the lift rotors' (filled in by ``effector_bounds``).
+_BOUNDS_LO = np.array([0.0] * 8 + [0.0, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD, -SURFACE_MAX_RAD])
+_BOUNDS_HI = np.array([0.0] * 8 + [PUSHER_MAX_RAD_S, FLAP_MAX_RAD, SURFACE_MAX_RAD, SURFACE_MAX_RAD, SURFACE_MAX_RAD])
 
 
 def command_limits(actuators: ActuatorConfig) -> np.ndarray:
