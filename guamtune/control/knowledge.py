@@ -88,8 +88,10 @@ class RotorMonitor:
 
     def faulted(self) -> dict[int, float]:
         """The rotors whose effectiveness is below 1 by more than ``TOLERANCE``, with it, by index."""
-        return {int(i): float(self.effectiveness[i])
-                for i in np.flatnonzero(self.effectiveness < 1.0 - self.TOLERANCE)}
+        low = self.effectiveness < 1.0 - self.TOLERANCE
+        if not low.any():  # the usual case: every step asks
+            return {}
+        return {int(i): float(self.effectiveness[i]) for i in np.flatnonzero(low)}
 
 
 #: The LPV state's dynamic rows (u, w, q, v, p, r): theta and phi are kinematic, rotors do not act on them.

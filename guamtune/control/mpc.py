@@ -471,11 +471,11 @@ class MPCController:
         self.statistics.solve_time_s.append(time.perf_counter() - t0)
         self.statistics.iterations.append(res.iterations)
         sol = res.x
-        if not res.solved or sol is None or not np.all(np.isfinite(sol)):
+        if not res.solved or sol is None or not np.isfinite(sol).all():
             self.statistics.fallbacks += 1
             sol = warm
         self.plan = np.asarray(sol, dtype=float)
-        u = np.clip(self.u_prev + self.plan[:N_U], lo, hi)
+        u = (self.u_prev + self.plan[:N_U]).clip(lo, hi)
         self.x_prev = x_trim + self._Ad @ dx0 + self._Bd @ (u - u_trim)  # this step's prediction of the next state
         self.u_prev = u
         return u

@@ -284,11 +284,11 @@ class RSLQRController:
         deficit = pusher_b * (u[8] - min(max(u[8], lo[8]), hi[8]))
         u += K[:, 7] * (self.regime.regime.lift_fraction(airspeed) * math.atan(-deficit / G_FT_S2))
         self._know_rotors(t_s, measurement)
-        if np.any(self.effectiveness[:8] < 1.0):
+        if (self.effectiveness[:8] < 1.0).any():
             u = redistribute_rotor_shortfall(u, lo, hi, self.effectiveness, at_z.interpolate(self.lpv.B))
-        u[:9] = np.clip(u[:9], lo[:9], hi[:9]) / self.effectiveness
-        u = np.clip(u, lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
-        self.xi = np.clip(self.xi + self.sample_time_s * err, -self._xi_limit, self._xi_limit)
+        u[:9] = u[:9].clip(lo[:9], hi[:9]) / self.effectiveness
+        u = u.clip(lo, hi)  # stopped rotors: bounds (0, 0), so exactly 0
+        self.xi = (self.xi + self.sample_time_s * err).clip(-self._xi_limit, self._xi_limit)
         self.last_command = u
         return u
 
