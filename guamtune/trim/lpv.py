@@ -112,19 +112,13 @@ class ScheduleWeights:
     @classmethod
     def on(cls, grid: LPVGrid, u_fps: float, w_fps: float, turn_rate_rps: float,
            altitude_ft: float = 0.0) -> "ScheduleWeights":
-        indices, weights = [], []
         on_w = _axis_weights(grid.w_fps, w_fps)  # each axis once (every step asks: the controllers schedule on it)
         on_turn = _axis_weights(grid.turn_rate_rps, turn_rate_rps)
         on_alt = _axis_weights(grid.altitude_ft, altitude_ft)
-        for iu, wu in _axis_weights(grid.u_fps, u_fps):
-            for iw, ww in on_w:
-                for it, wt in on_turn:
-                    for ia, wa in on_alt:
-                        weight = wu * ww * wt * wa
-                        if weight > 0.0:
-                            indices.append((iu, iw, it, ia))
-                            weights.append(weight)
-        return cls(tuple(indices), tuple(weights))
+        cells = [((iu, iw, it, ia), wu * ww * wt * wa) for iu, wu in _axis_weights(grid.u_fps, u_fps)
+                 for iw, ww in on_w for it, wt in on_turn for ia, wa in on_alt]
+        kept = [cell for cell in cells if cell[1] > 0.0]
+        return cls(tuple(index for index, _ in kept), tuple(weight for _, weight in kept))
 
     def interpolate(self, arr: np.ndarray) -> np.ndarray:
         """``sum weight * arr[index]``: the scheduled value of ``arr``, an array indexed like the grid
