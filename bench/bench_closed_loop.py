@@ -63,11 +63,12 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
             original_build, original_simulate
     m = result.metrics
     n = max(len(steps), 1)
-    out = {"realtime_factor": m["simulated_time_s"] / timers["simulate_s"], "realtime_factor_wall": m["realtime_factor"],
+    out = {"realtime_factor": m["simulated_time_s"] / timers["simulate_s"],
+           "realtime_factor_wall": m["realtime_factor"],
            "simulate_cpu_s": timers["simulate_s"], "flight_wall_s": m["flight_wall_time_s"],
            "simulated_s": m["simulated_time_s"], "plant_s": timers["plant_s"], "controller_s": timers["controller_s"],
            "controller_steps": len(steps), "controller_us_per_step": 1e6 * timers["controller_s"] / n,
-           "controller_us_per_step_median": 1e6 * statistics.median(steps) if steps else 0.0,
+           "controller_us_median_step": 1e6 * statistics.median(steps) if steps else 0.0,
            "max_path_deviation_ft": m["max_path_deviation_ft"], "completed": m["completed"]}
     ctrl = built[0]
     if isinstance(ctrl, MPCController):
@@ -124,7 +125,7 @@ def table(result: dict) -> str:
         refresh = f"{r['mpc_refresh_ms']:11.2f}" if mpc else f"{'-':>11s}"
         lines.append(f"  {name:10s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
                      f"{r['controller_us_per_step_median']:13.1f} {work} {qp} {refresh} {r['plant_s']:8.2f}")
-    lines += ["  (ctrl us/step: the controller's update per 20 Hz step; step work: the MPC's without its model "
-              "refreshes and QP solves)",
+    lines += ["  (ctrl us/step: the controller's update per 20 Hz step, mean over the flight; step work: the MPC's "
+              "without its model refreshes and QP solves)",
               f"  DAQP over OSQP (paper MPC): {result['mpc_speedup_daqp_over_osqp']:.2f}x"]
     return "\n".join(lines)
