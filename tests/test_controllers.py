@@ -49,7 +49,12 @@ def _config_value(config, name: str):
     """The value of parameter ``name`` in a config of either kind."""
     from guamtune.control.mpc import INPUT_WEIGHT_NAMES, WEIGHT_NAMES
     from guamtune.control.regime_weights import REGIMES
+    from guamtune.control.rslqr import WEIGHT_ENTRIES, RSLQRDesign
 
+    if isinstance(config, RSLQRDesign):
+        for vector, entries in WEIGHT_ENTRIES.items():
+            if name in entries:
+                return getattr(config, vector)[entries[name][0]]
     if name in WEIGHT_NAMES:
         return config.output_weights[WEIGHT_NAMES.index(name)]
     for regime in REGIMES:
@@ -100,9 +105,28 @@ def test_a_bounds_file_tunes_the_kind_it_names_and_the_evaluator_reads_that_kind
     assert load_bounds(write_bounds(tmp_path)).controller == "mpc"  # the default
     # a candidate is checked as a controller file of the evaluator's kind (no scenario: nothing flies)
     assert FlightEvaluator((), "rslqr")({"sample_time_s": 0.05}, [])["status"] == "ok"
-    out = FlightEvaluator((), "rslqr")({"sample_time_s": 0.05, "w_u": 1.0}, [])
-    assert out["status"] == "error" and "key 'w_u': unknown key" in out["error"]
-    assert FlightEvaluator((), "mpc")({"w_u": 1.0}, [])["status"] == "ok"
+    out = FlightEvaluator((), "rslqr")({"sample_time_s": 0.05, "k_a": 1.0}, [])
+    assert out["status"] == "error" and "key 'k_a': unknown key" in out["error"]
+    assert FlightEvaluator((), "mpc")({"k_a": 1.0}, [])["status"] == "ok"
+
+
+def test_rslqr_scalar_weights_set_entries_of_its_weight_vectors_and_its_gains_are_at_the_top_too():
+    entry = CONTROLLER_KINDS["rslqr"]
+    d = entry.config_from_mapping({"w_theta": 2.0, "wi_vz": 3.0, "r_lift": 0.5, "r_surfaces": 4.0, "kx": 0.3,
+                                   "ki": 0.05}, "candidate")
+    assert d.state_weights == (1.0, 1.0, 1.0, 2.0, 1.0, 1.0, 1.0, 1.0)
+    assert d.integral_weights == (1.0, 3.0, 1.0, 1.0)
+    assert d.input_weights == (0.5,) * 8 + (1.0,) + (4.0,) * 4
+    assert (d.outer_loop.kx, d.outer_loop.kp, d.outer_loop.ki) == (0.3, 0.1, 0.05)
+    assert d == entry.config_from_mapping({"state_weights": [1, 1, 1, 2, 1, 1, 1, 1], "integral_weights": [1, 3, 1, 1],
+                                           "input_weights": [0.5] * 8 + [1.0] + [4.0] * 4,
+                                           "outer_loop": {"kx": 0.3, "ki": 0.05}}, "file")
+    for mapping, message in (({"state_weights": [1] * 8, "w_theta": 2.0},
+                              "key 'w_theta': sets entries of 'state_weights', which is given too"),
+                             ({"kx": 0.3, "outer_loop": {"kx": 0.2}}, "key 'kx': is also given under 'outer_loop'"),
+                             ({"r_pusher": 0.0}, "key 'r_pusher': must be")):
+        with pytest.raises(GuamtuneInputError, match=re.escape(message)):
+            entry.config_from_mapping(mapping, "candidate")
 
 
 

@@ -189,6 +189,22 @@ def test_evaluate_flies_each_controller_with_each_knowledge_asked_and_overlays_t
     assert (out / "short" / "trajectory_3d.png").is_file() and (out / "short" / "rotors_front.png").is_file()
 
 
+def test_the_comparison_has_the_estimators_columns_when_a_controller_estimated(tmp_path):
+    out = tmp_path / "out"
+    res = _evaluate("rslqr", "--fault-knowledge", "measured", "--fault-knowledge", "estimated", "--scenario",
+                    str(_short_faulted(tmp_path, "short")), "--out", str(out), "--no-figures")
+    assert res.returncode == 0, res.stderr
+    table = pd.read_csv(out / "comparison.csv")
+    assert list(table.columns[-3:]) == ["estimator isolated rotor", "estimator detection delay [s]",
+                                        "estimator final error"]
+    measured, estimated = (table[table["controller"] == f"rslqr_{m}"].iloc[0] for m in ("measured", "estimated"))
+    assert measured[table.columns[-3:]].isna().all()  # no estimator flew there
+    m = json.loads((out / "metrics.json").read_text())["scenarios"]["short"]["rslqr_estimated"]
+    assert estimated["estimator detection delay [s]"] == pytest.approx(m["estimator_detection_delay_s"], rel=1e-12)
+    assert estimated["estimator final error"] == pytest.approx(m["estimator_final_error"], rel=1e-12)
+    assert 0.0 < m["estimator_final_error"] < 1.0
+
+
 def test_evaluate_refuses_a_controller_twice(tmp_path):
     res = _evaluate("rslqr", "--baseline", "rslqr", "--scenario", str(HOVER), "--out", str(tmp_path / "out"))
     assert res.returncode == 2 and "the controller name(s) rslqr are given more than once" in res.stderr

@@ -59,7 +59,8 @@ def error_of(path: Path) -> str:
 # ------------------------------------------------------------------------------------------------ shipped
 
 
-@pytest.mark.parametrize("name", ["all_regime", "all_regime_n7_50", "hover_to_60"])
+@pytest.mark.parametrize("name", ["all_regime", "all_regime_n7_50", "all_regime_n7_eff50", "all_regime_n9_50",
+                                  "all_regime_n3_0", "hover_to_60"])
 def test_shipped_scenarios_load_and_are_commented(name):
     path = SCENARIOS / f"{name}.yaml"
     s = load_scenario(path)
@@ -78,6 +79,19 @@ def test_shipped_all_regime_pair_differs_only_by_the_n7_fault():
     assert nominal.faults == ()
     assert faulty.faults == (Fault(effector="N7", kind="scale", start_time_s=0.0, factor=0.5),)
     assert faulty.plant_options().faults == faulty.faults
+
+
+@pytest.mark.parametrize("name, fault", [
+    ("all_regime_n7_eff50", Fault(effector="N7", kind="effectiveness", start_time_s=0.0, factor=0.5)),
+    ("all_regime_n9_50", Fault(effector="N9", kind="scale", start_time_s=0.0, factor=0.5)),
+    ("all_regime_n3_0", Fault(effector="N3", kind="scale", start_time_s=0.0, factor=0.0))])
+def test_shipped_fault_cases_are_all_regime_n7_50_with_another_fault(name, fault):
+    paper = load_scenario(SCENARIOS / "all_regime_n7_50.yaml")
+    case = load_scenario(SCENARIOS / f"{name}.yaml")
+    assert dict(case.trajectory.parameters) == dict(paper.trajectory.parameters)
+    assert case.initial == paper.initial and case.abort == paper.abort and case.wind == paper.wind
+    assert case.vehicle == paper.vehicle and case.vehicle.slow_rotor_blending  # N3 at 0 RPM needs it
+    assert case.faults == (fault,) and case.duration_s == paper.duration_s
 
 
 def test_shipped_short_scenario_is_under_a_minute():

@@ -70,6 +70,60 @@ def test_shipped_bounds_files_load():
     assert 2 <= len(quick.variables) <= 3 and quick.population * quick.generations <= 200
 
 
+def test_shipped_rslqr_bounds_are_the_mpc_search_over_the_rslqr_from_the_shipped_rslqr():
+    from guamtune.control.specs import load_controller
+    from guamtune.control.registry import CONTROLLER_KINDS
+
+    rslqr, mpc = (load_bounds(ROOT / "configs" / "bounds" / f"{n}.yaml") for n in ("rslqr", "mpc_extended"))
+    assert (rslqr.controller, mpc.controller) == ("rslqr", "mpc")
+    same = ("scenario_names", "objectives", "constraint_labels", "population", "generations", "seed",
+            "hypervolume_reference")
+    assert [getattr(rslqr, k) for k in same] == [getattr(mpc, k) for k in same]
+    assert [c.metric for c in rslqr.constraints] == [c.metric for c in mpc.constraints]
+    names = [v.name for v in rslqr.variables]
+    assert {"kx", "kp", "ki", "w_theta", "wi_vx", "r_pusher"} <= set(names) and "r_lift" in rslqr.fixed
+    # the first generation's seed is the shipped controller, exactly
+    (seed,) = rslqr.initial
+    candidate = CONTROLLER_KINDS["rslqr"].config_from_mapping({**rslqr.fixed, **dict(zip(names, seed))}, "seed")
+    assert candidate == load_controller(ROOT / "configs" / "controllers" / "rslqr.yaml").config
+
+
+#: A shipped bounds file of each controller kind: its variables and initial candidates are flown by
+#: test_every_controller_kind_is_optimised_with_real_flights.
+SHIPPED_BOUNDS_OF_KIND = {"rslqr": "rslqr.yaml", "mpc": "mpc_extended.yaml"}
+
+
+@pytest.mark.parametrize("kind", sorted(SHIPPED_BOUNDS_OF_KIND))
+def test_every_controller_kind_is_optimised_with_real_flights(tmp_path, kind, guam_data_dir):
+    from guamtune.control.registry import CONTROLLER_KINDS
+    from guamtune.control.specs import load_controller
+
+    assert set(SHIPPED_BOUNDS_OF_KIND) == set(CONTROLLER_KINDS)  # a new kind needs a shipped search
+    short = tmp_path / "short.yaml"  # hover_to_60's first 2 s
+    short.write_text(HOVER.read_text().replace("name: hover_to_60", "name: short") + "duration_s: 2.0\n")
+    doc = yaml.safe_load((ROOT / "configs" / "bounds" / SHIPPED_BOUNDS_OF_KIND[kind]).read_text())
+    doc["scenarios"] = [str(short)]
+    for o in doc["objectives"]:
+        o["scenario"] = "short"
+    doc.update(population=3, generations=1)
+    bounds = tmp_path / "tiny.yaml"
+    bounds.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "run"
+    res = subprocess.run([str(Path(sys.executable).with_name("guamtune")), "optimize", "--bounds", str(bounds),
+                          "--out", str(out)], capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "GUAMTUNE_GUAM_DATA": str(guam_data_dir)})
+    assert res.returncode == 0, res.stderr
+    spec = RunSpec.load(out)
+    h = history_frame(out, spec)
+    assert spec.controller == kind and len(h) == 3 and set(h["aero"]) == {"polynomial"}
+    first = h[h["index"] == 0].iloc[0]  # the shipped seed, flown: a real flight's metrics
+    assert first["status"] == "ok" and first["feasible"]
+    assert 0.0 < first["obj.tracking"] * 55.0 < 5.0  # ft of path deviation in 2 s of hover
+    knee = load_controller(out / "controllers" / "knee.yaml")
+    assert knee.kind == kind
+    assert (out / "controllers" / "knee.yaml").read_text().startswith(f"# {kind.upper()} parameters chosen by")
+
+
 @pytest.fixture
 def small(tmp_path):
     return load_bounds(write_bounds(tmp_path))

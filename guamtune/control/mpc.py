@@ -55,8 +55,8 @@ import numpy as np
 
 from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
 from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, rotor_monitor
-from guamtune.control.outer_loop import OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, air_relative, outer_loop, \
-    outer_loop_values
+from guamtune.control.outer_loop import OUTER_GAIN_NAMES, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, \
+    add_top_gain, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.qp import SOLVERS
 from guamtune.control.regime_weights import REGIMES, WING_BORNE_THETA_FACTOR, regime_factors, regime_parameters, \
@@ -145,7 +145,6 @@ class MPCConfig:
         return any(v is not None for v in (*self.input_weights_transition, *self.input_weights_wing_borne))
 
 
-OUTER_GAIN_NAMES = ("kx", "kp", "ki")
 _DEFAULT = MPCConfig()
 _OUTPUT_NAMES = ("forward velocity u", "vertical velocity w", "pitch rate q", "pitch theta", "lateral velocity v",
                  "roll rate p", "yaw rate r", "bank phi")
@@ -215,9 +214,7 @@ def mpc_config_from_section(sec: Section) -> MPCConfig:
         elif name in _REGIME_WEIGHTS:
             regime[name] = value
         elif name in OUTER_GAIN_NAMES:
-            if name in outer:
-                sec.fail(name, "is also given under 'outer_loop': give it once")
-            outer[name] = value
+            add_top_gain(sec, name, value, outer)
         else:
             kw[name] = value
     sec.done([*MPC_PARAMETERS, "outer_loop"])

@@ -73,6 +73,17 @@ OUTER_LOOP_PARAMETERS = parameter_table([
 ])
 
 
+#: The outer-loop gains every kind also takes at the top of its mapping (a search's variables are top-level keys).
+OUTER_GAIN_NAMES = ("kx", "kp", "ki")
+
+
+def add_top_gain(sec: Section, name: str, value: float, outer: dict[str, float]) -> None:
+    """Put the gain ``name`` given at the top of ``sec`` into ``outer`` (its ``outer_loop:`` values): once only."""
+    if name in outer:
+        sec.fail(name, "is also given under 'outer_loop': give it once")
+    outer[name] = value
+
+
 def outer_loop_values(sec: Section) -> dict[str, float]:
     """The outer-loop gains a controller file's ``outer_loop:`` mapping gives, checked (unknown keys rejected)."""
     out = read_parameters(sec, OUTER_LOOP_PARAMETERS)

@@ -44,7 +44,8 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor, rotor_monitor
-from guamtune.control.outer_loop import OuterLoopGains, Reference, air_relative, outer_loop, outer_loop_values
+from guamtune.control.outer_loop import OUTER_GAIN_NAMES, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, \
+    add_top_gain, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
 from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outputs, turn_reference_states
 from guamtune.io.strict_yaml import Section
@@ -105,25 +106,55 @@ class RSLQRDesign:
         value finite, of its type and within its range."""
         kw = read_parameters(sec, RSLQR_PARAMETERS)
         outer = outer_loop_values(sec.section("outer_loop"))
+        for name in OUTER_GAIN_NAMES:
+            if name in kw:
+                add_top_gain(sec, name, kw.pop(name), outer)
+        for vector, entries in WEIGHT_ENTRIES.items():
+            given = [name for name in entries if name in kw]
+            if given and vector in kw:
+                sec.fail(given[0], f"sets entries of '{vector}', which is given too: give one of them")
+            weights = list(kw.get(vector, getattr(_DEFAULT, vector)))
+            for name in given:
+                value = kw.pop(name)
+                for i in entries[name]:
+                    weights[i] = value
+            if given:
+                kw[vector] = tuple(weights)
         if outer:
             kw["outer_loop"] = OuterLoopGains(**outer)
         sec.done([*RSLQR_PARAMETERS, "outer_loop"])
         return cls(**kw)
 
 
-_DESIGN = RSLQRDesign()
-#: Every key of a controller file's ``rslqr:`` mapping but ``outer_loop``.
+_DEFAULT = RSLQRDesign()
+#: Scalar weights (the variables a search may vary): each sets entries of a weight vector (their indices), which a
+#: file then does not give too.  The input weights in three groups: lift rotors, pusher, surfaces.
+WEIGHT_ENTRIES: dict[str, dict[str, tuple[int, ...]]] = {
+    "integral_weights": {f"wi_{n}": (i,) for i, n in enumerate(("vx", "vz", "vy", "psi_dot"))},
+    "state_weights": {f"w_{n}": (i,) for i, n in enumerate(("u", "w", "q", "theta", "v", "p", "r", "phi"))},
+    "input_weights": {"r_lift": tuple(range(8)), "r_pusher": (8,), "r_surfaces": (9, 10, 11, 12)},
+}
+_WEIGHT_DOCS = {"integral_weights": "the {} error integral", "state_weights": "the {} error",
+                "input_weights": "the {} commands"}
+_GROUP_DOCS = {"r_lift": "lift rotors N1..N8", "r_pusher": "pusher N9", "r_surfaces": "surfaces"}
+#: Every key of a controller file's ``rslqr:`` mapping but ``outer_loop`` (and so every parameter a search may
+#: vary or fix).
 RSLQR_PARAMETERS: dict[str, Parameter] = parameter_table([
-    Parameter("sample_time_s", "number", 0.005, 0.2, default=_DESIGN.sample_time_s, unit="s",
+    Parameter("sample_time_s", "number", 0.005, 0.2, default=_DEFAULT.sample_time_s, unit="s",
               doc="control period (and of the discretised design)"),
-    Parameter("integral_weights", "vector", 0.0, default=_DESIGN.integral_weights, length=4,
+    Parameter("integral_weights", "vector", 0.0, default=_DEFAULT.integral_weights, length=4,
               doc="LQR weights of the Vx, Vz, Vy, psi_dot error integrals (normalised)"),
-    Parameter("state_weights", "vector", 0.0, default=_DESIGN.state_weights, length=8,
+    Parameter("state_weights", "vector", 0.0, default=_DEFAULT.state_weights, length=8,
               doc="LQR weights of u, w, q, theta, v, p, r, phi (normalised)"),
-    Parameter("input_weights", "vector", 0.0, default=_DESIGN.input_weights, lower_open=True, length=13,
+    Parameter("input_weights", "vector", 0.0, default=_DEFAULT.input_weights, lower_open=True, length=13,
               doc="LQR weights of N1..N9, flap, aileron, elevator, rudder (normalised; R must be invertible)"),
-    Parameter("integral_limit", "vector", 0.0, default=_DESIGN.integral_limit, unit="[ft, ft, ft, rad]",
+    Parameter("integral_limit", "vector", 0.0, default=_DEFAULT.integral_limit, unit="[ft, ft, ft, rad]",
               length=4, doc="clamp of the error integrals (anti-windup)"),
+    *(Parameter(name, "number", 0.0, default=getattr(_DEFAULT, vector)[idx[0]], lower_open=vector == "input_weights",
+                doc=f"LQR weight of {_WEIGHT_DOCS[vector].format(_GROUP_DOCS.get(name, name.split('_', 1)[1]))} "
+                    f"(entries of {vector})")
+      for vector, entries in WEIGHT_ENTRIES.items() for name, idx in entries.items()),
+    *(OUTER_LOOP_PARAMETERS[name] for name in OUTER_GAIN_NAMES),
     FAULT_KNOWLEDGE,
 ])
 

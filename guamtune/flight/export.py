@@ -81,18 +81,27 @@ COMPARISON_COLUMNS = (
     ("fault knowledge", "fault_knowledge"),
     ("stop reason", "stop_reason"),
 )
+#: The estimator's columns (``guamtune.control.knowledge``), when a flight of the table had knowledge ``estimated``.
+ESTIMATOR_COLUMNS = (
+    ("estimator isolated rotor", "estimator_isolated_rotor"),
+    ("estimator detection delay [s]", "estimator_detection_delay_s"),
+    ("estimator final error", "estimator_final_error"),
+)
 
 
 def comparison_frame(results: Mapping[str, Mapping[str, Mapping[str, Any]]], controllers: list[str]) -> pd.DataFrame:
     """One row per (controller, scenario) of ``results`` (scenario -> controller -> metrics), controllers in the
-    order of ``controllers``: the columns of ``COMPARISON_COLUMNS``."""
+    order of ``controllers``: the columns of ``COMPARISON_COLUMNS``, and ``ESTIMATOR_COLUMNS`` when a flight has
+    the estimator's record (empty in the other flights' rows)."""
+    estimated = any(ESTIMATOR_COLUMNS[0][1] in m for per in results.values() for m in per.values())
+    columns = COMPARISON_COLUMNS + (ESTIMATOR_COLUMNS if estimated else ())
     rows = []
     for name in controllers:
         for scenario, per in results.items():
             if name in per:
                 rows.append({"controller": name, "scenario": scenario,
-                             **{header: per[name].get(key) for header, key in COMPARISON_COLUMNS}})
-    return pd.DataFrame(rows, columns=["controller", "scenario", *(h for h, _ in COMPARISON_COLUMNS)])
+                             **{header: per[name].get(key) for header, key in columns}})
+    return pd.DataFrame(rows, columns=["controller", "scenario", *(h for h, _ in columns)])
 
 
 def write_comparison(out_dir: str | os.PathLike[str], frame: pd.DataFrame) -> tuple[Path, Path]:

@@ -166,7 +166,7 @@ def write_controller(path: Path, label: str, row: pd.Series, spec: RunSpec, out_
     what = "the knee of the Pareto front" if label == KNEE else f"the front's best {label[len('best_'):]}"
     objectives = {o.name: float(row[f"obj.{o.name}"]) for o in spec.objectives}
     lines = [
-        f"# MPC parameters chosen by guamtune optimize: {what}.",
+        f"# {spec.controller.upper()} parameters chosen by guamtune optimize: {what}.",
         f"# Search directory: {out_dir.resolve()}",
         f"# Bounds: {spec.bounds_path}; scenarios: {', '.join(spec.scenario_names)}",
         f"# Search {row['search']}, eval_id {row['eval_id']} (generation {row['generation']}, index {row['index']}),"
