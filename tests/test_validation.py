@@ -131,7 +131,7 @@ BAD_BOUNDS = [
     ("fixed value nan", _replace(BOUNDS, "hc: 10,", "hc: 10, kp: .nan,"), "fixed.kp", "fixed:",
      "must be a finite number"),
     ("parameter of another kind", _replace(BOUNDS, "name: small\n", "name: small\ncontroller: rslqr\n"),
-     "variables.w_u", "  w_u: {", "the RSLQR has no parameter 'w_u' (parameters: sample_time_s, integral_weights"),
+     "variables.hp", "  hp: {", "the RSLQR has no parameter 'hp' (parameters: sample_time_s, integral_weights"),
     ("unknown controller kind", _replace(BOUNDS, "name: small\n", "name: small\ncontroller: lqg\n"), "controller",
      "controller: lqg", "must be one of rslqr, mpc, got 'lqg'"),
 ]
