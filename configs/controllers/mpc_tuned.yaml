@@ -3,9 +3,11 @@
 # polynomial model, its first generation seeded with the paper's defaults and the front of earlier, smaller
 # searches (guamtune optimize --initial); 999 evaluations in 61 min on two cores.
 #
-# Flown with the polynomial model, max path deviation: all_regime 0.221 ft, all_regime_n7_50 0.342 ft with fault
-# knowledge measured (0.288 ft declared, the search's; 0.426 ft none), against the RSLQR's 1.07 ft and 1.18 ft
-# (measured) and the paper-default MPC's 28.9 ft and 26.5 ft (measured), no constraint violation.
+# Flown with the polynomial model (session 4's code), max path deviation: all_regime 0.221 ft, all_regime_n7_50
+# 0.302 ft with fault knowledge measured, against the RSLQR's 1.084 ft and 1.091 ft; over the whole envelope
+# (tuned on none of it) accel_200 4.61, transition_climb 5.55, transition_climb_12 12.4, transition_descent 1.54,
+# cruise_climb_turn 4.80, full_envelope 5.28, flight_plan_long 6.11 ft, no constraint violation. Its re-tune over
+# the whole envelope is configs/bounds/mpc_full_envelope.yaml (results/mpc_full_envelope).
 # tests/test_tuned_controller.py flies it against the RSLQR.
 name: mpc_tuned
 description: Adaptive LPV MPC tuned by NSGA-II (best tracking of a 40 x 25 search of mpc_extended.yaml).
