@@ -98,3 +98,17 @@ def test_unreachable_scheduler_is_bad_input(tmp_path):
         from guamtune.tuning.backends import DaskBackend
 
         DaskBackend(AnalyticEvaluator.for_bounds(bounds), "tcp://127.0.0.1:9", timeout_s=1.0)
+
+
+def test_a_run_names_its_bounds_file_relative_to_the_checkout(tmp_path, monkeypatch):
+    """Committed run directories name the bounds file as the checkout does (configs/bounds/x.yaml), not by the
+    absolute path of the machine that ran them; outside the working directory the path stays absolute."""
+    from guamtune.tuning.rundir import _portable
+
+    (tmp_path / "configs" / "bounds").mkdir(parents=True)
+    inside = tmp_path / "configs" / "bounds" / "x.yaml"
+    inside.write_text("name: x\n")
+    monkeypatch.chdir(tmp_path)
+    assert _portable(inside) == "configs/bounds/x.yaml"
+    monkeypatch.chdir(inside.parent)
+    assert _portable(tmp_path / "elsewhere.yaml") == str((tmp_path / "elsewhere.yaml").resolve())

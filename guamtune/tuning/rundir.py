@@ -45,7 +45,7 @@ class RunSpec:
     @classmethod
     def from_bounds(cls, bounds: TuningBounds) -> "RunSpec":
         return cls(bounds.name, bounds.variables, bounds.objectives, bounds.constraint_labels, dict(bounds.fixed),
-                   bounds.scenario_names, str(bounds.path.resolve()), bounds.hypervolume_reference, bounds.controller)
+                   bounds.scenario_names, _portable(bounds.path), bounds.hypervolume_reference, bounds.controller)
 
     @classmethod
     def load(cls, out_dir: Path) -> "RunSpec":
@@ -55,6 +55,16 @@ class RunSpec:
         return cls(data["name"], tuple(Variable(**v) for v in fp["variables"]),
                    tuple(Objective(**o) for o in fp["objectives"]), tuple(data["constraint_labels"]), fp["fixed"],
                    tuple(fp["scenarios"]), data["bounds"], data["hypervolume_reference"], fp.get("controller", "mpc"))
+
+
+def _portable(path: Path) -> str:
+    """The bounds file as a committed run should name it: relative to the working directory (a checkout's root)
+    when it lies below it, else absolute."""
+    full = path.resolve()
+    try:
+        return full.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(full)
 
 
 def read_run_file(out_dir: Path) -> dict[str, Any]:
@@ -136,7 +146,7 @@ def open_run_dir(out_dir: Path, bounds: TuningBounds, *, resume: bool, overwrite
         "format": FORMAT,
         "name": bounds.name,
         "created": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-        "bounds": str(bounds.path.resolve()),
+        "bounds": _portable(bounds.path),
         "scenario_files": {s.name: str(s.path) for s in bounds.scenarios},
         "constraint_labels": list(bounds.constraint_labels),
         "hypervolume_reference": bounds.hypervolume_reference,
