@@ -83,7 +83,7 @@ def test_the_full_envelope_bounds_file_loads_with_the_wing_borne_weights_and_mpc
     assert ("envelope", "max") in {(o.scenario, o.aggregate) for o in bounds.objectives}
     assert (bounds.population, bounds.generations) == (40, 25)
     start = bounds.decode(bounds.initial_search_points()[0])
-    tuned = load_controller(REPO / "configs" / "controllers" / "mpc_tuned.yaml").config
+    tuned = load_controller(REPO / "configs" / "controllers" / "mpc_tuned_all_regime.yaml").config
     candidate = MPC.config_from_mapping({**bounds.fixed, **start}, "candidate")
     cruise = regime_shares(REGIME, 200.0)
     assert np.allclose(candidate.output_weight_factors(cruise) * candidate.output_weights,
@@ -93,8 +93,9 @@ def test_the_full_envelope_bounds_file_loads_with_the_wing_borne_weights_and_mpc
 
 @pytest.mark.parametrize("name", ["hover_to_60", "transition_climb"])  # the second through the fade and the stop
 def test_the_new_keys_at_their_unset_values_fly_as_unset(polynomial_vehicle, lpv, name):
-    """mpc_tuned.yaml with every regime value written out at what unset means (the base weight; w_theta's wing-borne
-    value 50 x w_theta; the flap's k_a) flies bit for bit as the file without them."""
+    """mpc_tuned_all_regime.yaml (no regime keys) with every regime value written out at what unset means (the
+    base weight; w_theta's wing-borne value 50 x w_theta; the flap's k_a) flies bit for bit as the file without
+    them."""
     import dataclasses
 
     from guamtune.control.mpc import WEIGHT_NAMES, WING_BORNE_THETA_FACTOR
@@ -103,7 +104,7 @@ def test_the_new_keys_at_their_unset_values_fly_as_unset(polynomial_vehicle, lpv
     from guamtune.scenario.scenario import load_scenario
 
     scenario = load_scenario(REPO / "configs" / "scenarios" / f"{name}.yaml")
-    tuned = load_controller(REPO / "configs" / "controllers" / "mpc_tuned.yaml")
+    tuned = load_controller(REPO / "configs" / "controllers" / "mpc_tuned_all_regime.yaml")
     cfg = tuned.config
     explicit = {f"{n}_{r}": w * (WING_BORNE_THETA_FACTOR if (n, r) == ("w_theta", "wing_borne") else 1.0)
                 for n, w in zip(WEIGHT_NAMES, cfg.output_weights) if w > 0 for r in ("transition", "wing_borne")}

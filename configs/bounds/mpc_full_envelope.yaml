@@ -10,7 +10,7 @@
 # restart, a 12 ft/s climbing stop and the 11.5-minute whole-envelope flight; its validate flights are the others the issue names.  Racing flies the
 # hardest flight first and stops a candidate at its first failed flight.
 # Objectives are metric / reference, as in mpc_extended.yaml (see there for the references); effort and comfort
-# references measured on full_envelope (guamtune evaluate mpc_tuned --baseline rslqr --scenario
+# references measured on full_envelope (guamtune evaluate mpc_tuned_all_regime --baseline rslqr --scenario
 # configs/scenarios/full_envelope.yaml).
 name: mpc_full_envelope
 description: The paper's MPC variables, ki and the wing-borne weights, over the whole envelope.
@@ -45,16 +45,16 @@ variables:
   kp:      {lower: 0.02,   upper: 0.4}                  # heading error -> heading rate; paper 0.1
   ki:      {lower: 0.0,    upper: 0.3}                  # extension: integral of the position error (1/s^2)
   # wing-borne values (from 160 ft/s; hover value below 145 ft/s, a half cosine across the fade band)
-  w_theta_wing_borne: {lower: 10.0,  upper: 2000.0, scale: log}  # unset: 50 x w_theta (439 with mpc_tuned)
-  w_u_wing_borne:     {lower: 1.0,   upper: 1000.0, scale: log}  # unset: w_u (90 with mpc_tuned)
-  w_w_wing_borne:     {lower: 0.5,   upper: 500.0,  scale: log}  # unset: w_w (5.3 with mpc_tuned)
+  w_theta_wing_borne: {lower: 10.0,  upper: 2000.0, scale: log}  # unset: 50 x w_theta (439 with mpc_tuned_all_regime)
+  w_u_wing_borne:     {lower: 1.0,   upper: 1000.0, scale: log}  # unset: w_u (90 with mpc_tuned_all_regime)
+  w_w_wing_borne:     {lower: 0.5,   upper: 500.0,  scale: log}  # unset: w_w (5.3 with mpc_tuned_all_regime)
   k_flap_wing_borne:  {lower: 0.05,  upper: 500.0,  scale: log}  # the paper's flap penalty; unset: k_a (2.06)
 
 fixed:                          # passed to every candidate as they are
   sample_time_s: 0.05
   hp: 50
   hc: 10
-  fault_knowledge: measured     # as mpc_tuned.yaml flies
+  fault_knowledge: measured     # as mpc_tuned_all_regime.yaml flies
 
 objectives:                     # of the envelope set's train flights: aggregate max | mean | quantile(q) | cvar(alpha)
   - name: tracking_envelope
@@ -74,7 +74,7 @@ objectives:                     # of the envelope set's train flights: aggregate
     metric: control_effort_rms
     set: envelope
     aggregate: mean
-    reference: 0.26             # the RSLQR on full_envelope: 0.2558 (mpc_tuned 0.2557); all_regime's 0.41 is not this flight's
+    reference: 0.26             # the RSLQR on full_envelope: 0.2558 (mpc_tuned_all_regime 0.2557); all_regime's 0.41 is not this flight's
   - name: comfort
     metric: rms_jerk_g_s
     set: envelope
@@ -104,7 +104,7 @@ constraints:
     max: 0.0
 
 racing: true
-initial:                        # flown in the first generation: configs/controllers/mpc_tuned.yaml, its wing-borne
+initial:                        # flown in the first generation: configs/controllers/mpc_tuned_all_regime.yaml, its wing-borne
                                 # weights at their unset values (so it flies as shipped)
   - {w_u: 90.0707, w_w: 5.33224, w_q: 0.0314148, w_theta: 8.78546, w_v: 3.57094, w_p: 1.14059, w_r: 141.777,
      w_phi: 0.00067891, k_a: 2.0552, k_ra: 11.4243, k_r: 0.0842294, k_rr: 0.369821, kx: 0.995057, kp: 0.252498,
