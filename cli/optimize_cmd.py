@@ -221,15 +221,16 @@ def plot_pareto_command(
         console().print(str(path))
 
 
-def _validate(directory: Path, bounds, evaluator, jobs: int, scheduler: Optional[str]) -> None:
-    """Fly the search's chosen controllers on the validate splits; print and write the table and the figure."""
+def _validate(directory: Path, bounds, evaluator, jobs: int, scheduler: Optional[str], controllers=()) -> None:
+    """Fly the search's chosen controllers (and ``controllers``) on the validate splits; print and write the table
+    and the figure."""
     from guamtune.plotting.validation import plot_validation
     from guamtune.tuning.validate import validate_run
 
     err = console(stderr=True)
     n = sum(len(s.validate) for s in bounds.sets)
     err.print(f"validate: the chosen controllers fly the {n} validate flights of {directory}")
-    v = validate_run(directory, bounds, evaluator, jobs=jobs, scheduler=scheduler)
+    v = validate_run(directory, bounds, evaluator, jobs=jobs, scheduler=scheduler, controllers=controllers)
     figure = plot_validation(v.table, v.csv.with_name("validation.png"))
     con = console()
     table = Table(title=f"train vs validate ({v.flights_flown} flights flown)")
@@ -250,9 +251,14 @@ def validate_command(
         "--scheduler", help="Dask scheduler address (tcp://HOST:PORT): fly on its cluster.")] = None,
     aero: ScenarioAeroOption = None,
     guam_data: ScenarioGuamDataOption = None,
+    controllers: Annotated[Optional[list[str]], typer.Option(
+        "--controller", help="Also fly this controller (a shipped name or a controller file, any kind) on the "
+                             "validate flights, as a baseline beside the chosen ones (repeatable).")] = None,
 ) -> None:
     """Fly a search's chosen controllers (knee, best of each objective) on its sets' validate flights, never flown
-    in the search; write DIR/validate/validation.{md,csv,png} (train against validate)."""
+    in the search, and any --controller beside them; write DIR/validate/validation.{md,csv,png} (train against
+    validate)."""
+    from guamtune.control.specs import load_controller
     from guamtune.errors import GuamtuneInputError
     from guamtune.tuning import load_bounds
     from guamtune.tuning.rundir import read_run_file
@@ -261,8 +267,9 @@ def validate_command(
         raise GuamtuneInputError("--jobs and --scheduler exclude each other: the cluster's workers run the jobs.")
     path = bounds_file or Path(read_run_file(directory)["bounds"])
     bounds = load_bounds(path)
+    specs = [load_controller(c) for c in controllers or ()]
     check_writable(directory / "validate", "the validate folder", directory=True)
-    _validate(directory, bounds, _make_evaluator(bounds, aero, guam_data), jobs, scheduler)
+    _validate(directory, bounds, _make_evaluator(bounds, aero, guam_data), jobs, scheduler, specs)
 
 
 def rescore_command(

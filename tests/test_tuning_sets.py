@@ -322,6 +322,25 @@ def test_real_flights_kill_9_then_resume_at_flight_granularity(tmp_path):
     h = history_frame(out, RunSpec.from_bounds(b))
     assert [sorted(json.loads(m)) for m in h["metrics"]] == [[f"tiny/train/{i:03d}" for i in range(3)]] * 4
 
+    # validate, with a shipped controller of another kind flying beside the chosen ones (validate --controller)
+    from guamtune.control.specs import load_controller
+    from guamtune.flight.setup import FlightSetup, vehicle_request
+    from guamtune.tuning.sets import flight_scenario
+    from guamtune.tuning.validate import validate_run
+
+    rslqr = load_controller("rslqr")
+    v = validate_run(out, b, evaluator, controllers=[rslqr])
+    row = v.table[v.table["controller"] == "rslqr"]
+    assert list(row["split"]) == ["validate"] and int(row["flights"].iloc[0]) == 2
+    flights = b.sets[0].validate
+    scenarios = [flight_scenario(f) for f in flights]
+    setup = FlightSetup.load(scenarios, [vehicle_request(sc) for sc in scenarios])
+    direct = max(setup.fly(rslqr, f.name).metrics["max_path_deviation_ft"] for f in flights)
+    assert row["max max_path_deviation_ft"].iloc[0] == pytest.approx(direct, rel=1e-12)  # the same flights
+    assert validate_run(out, b, evaluator, controllers=[rslqr]).flights_flown == 0  # recorded in validate/
+    with pytest.raises(GuamtuneInputError, match="name 'rslqr' is taken"):
+        validate_run(out, b, evaluator, controllers=[rslqr, rslqr])
+
 
 def test_shipped_robust_bounds_load():
     from guamtune.simulation.effectors import SURFACE_NAMES

@@ -21,7 +21,7 @@ def plot_validation(table: pd.DataFrame, path: Path) -> Path:
         labels = list(dict.fromkeys(t["controller"]))
         x = np.arange(len(labels))
         for k, (split, stat) in enumerate([(s, a) for s in ("train", "validate") for a in ("max", "quantile(0.9)")]):
-            rows = t[t["split"] == split].set_index("controller").loc[labels]
+            rows = t[t["split"] == split].set_index("controller").reindex(labels)  # a --controller has no train row
             ax.bar(x + (k - 1.5) * 0.2, rows[f"{stat} {DEVIATION}"], 0.2, label=f"{split}, {stat}",
                    color=("C0" if split == "train" else "C1"), alpha=1.0 if stat == "max" else 0.55)
             if split == "validate" and stat == "max":

@@ -120,7 +120,8 @@ def evaluate_candidate(evaluator: Evaluator, params: Mapping[str, Any], scenario
     """Call the evaluator once, never raising: an exception becomes an error outcome; timed, tagged with the host."""
     start = time.perf_counter()
     try:
-        outcome = _outcome(evaluator(dict(params), tuple(scenario_names)), scenario_names)
+        given = dict(params) if isinstance(params, Mapping) else params  # a mapping, or a whole controller
+        outcome = _outcome(evaluator(given, tuple(scenario_names)), scenario_names)
     except Exception as exc:  # the candidate fails, not the search
         outcome = Outcome("error", _one_line(f"{type(exc).__name__}: {exc}") or type(exc).__name__)
     return Outcome(outcome.status, outcome.error, outcome.metrics, time.perf_counter() - start, outcome.aero,

@@ -61,12 +61,17 @@ class FlightEvaluator:
         vehicles = self._setup().vehicles
         return {e[0]: vehicles[e[0]].aero + (f" ({e[3]})" if e[3] else "") for e in self.scenarios}
 
-    def __call__(self, params: Mapping[str, Any], scenario_names: Sequence[str]) -> dict[str, Any]:
-        try:
-            config = CONTROLLER_KINDS[self.controller].config_from_mapping(params, "candidate parameters")
-        except GuamtuneInputError as exc:
-            return {"metrics": {}, "status": "error", "error": str(exc)}
-        spec = ControllerSpec(kind=self.controller, name="candidate", config=config, source="search")
+    def __call__(self, params: Mapping[str, Any] | ControllerSpec, scenario_names: Sequence[str]) -> dict[str, Any]:
+        """Fly ``params`` (a candidate's parameters of the evaluator's kind, or a whole controller of any kind,
+        as ``guamtune validate --controller`` flies) on the scenarios named."""
+        if isinstance(params, ControllerSpec):
+            spec = params
+        else:
+            try:
+                config = CONTROLLER_KINDS[self.controller].config_from_mapping(params, "candidate parameters")
+            except GuamtuneInputError as exc:
+                return {"metrics": {}, "status": "error", "error": str(exc)}
+            spec = ControllerSpec(kind=self.controller, name="candidate", config=config, source="search")
         setup = self._setup()
         metrics, status, errors, aero = {}, "ok", [], ""
         for name in scenario_names:

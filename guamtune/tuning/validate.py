@@ -6,19 +6,23 @@ flight, on any backend; recorded as they finish in ``validate/flights.csv``, so 
 what is missing), and writes ``validate/validation.csv`` and ``validate/validation.md``: per controller, set and
 split (train from the search's history, validate flown here) the flights, those failed (not completed), those
 violating a constraint of the set, and each set objective's aggregate, with the worst and the 90 % quantile of
-the maximum path deviation.
+the maximum path deviation.  Other controllers (``controllers``: shipped or any controller files, of any kind,
+e.g. the baselines a tuned controller is to beat) fly the same validate flights beside them, and join the table
+with their validate rows (they flew no train flight of the search).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import pandas as pd
 
+from guamtune.control.specs import ControllerSpec
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.backends import Evaluator, make_backend
 from guamtune.tuning.bounds import TuningBounds
@@ -69,9 +73,15 @@ def _rows(label: str, eval_id: str, set_name: str, split: str, metrics: Mapping[
     return row
 
 
+def _spec_hash(spec: ControllerSpec) -> str:
+    """The flight-log key of a whole controller (its kind and every parameter), unlike any candidate's."""
+    return "controller-" + hashlib.sha256(f"{spec.kind}|{spec.config!r}".encode()).hexdigest()[:16]
+
+
 def validate_run(out_dir: Path, bounds: TuningBounds, evaluator: Evaluator, jobs: int = 1,
-                 scheduler: str | None = None) -> Validation:
-    """Fly the chosen controllers of the search in ``out_dir`` on the validate splits; write the table."""
+                 scheduler: str | None = None, controllers: Sequence[ControllerSpec] = ()) -> Validation:
+    """Fly the chosen controllers of the search in ``out_dir`` (and ``controllers``) on the validate splits;
+    write the table."""
     out_dir = Path(out_dir)
     check_same_sets(out_dir, bounds)
     sets = [s for s in bounds.sets if s.validate]
@@ -91,11 +101,23 @@ def validate_run(out_dir: Path, bounds: TuningBounds, evaluator: Evaluator, jobs
         params = controller_parameters(row, spec)
         h = param_hash({v.name: params[v.name] for v in spec.variables})
         candidates[label] = (row, params, h)
+    labels = set(candidates)
+    for spec in controllers:
+        if spec.name in labels:
+            raise GuamtuneInputError(f"--controller {spec.source}: its name '{spec.name}' is taken (by a chosen "
+                                     "controller or another --controller); name it otherwise in its file.")
+        labels.add(spec.name)
+    others = {spec.name: (spec, _spec_hash(spec)) for spec in controllers}
     tasks, owners = [], []
     for label, (row, params, h) in candidates.items():
         for f in (f for s in sets for f in s.validate):
             if (h, f.name) not in log.flown and (h, f.name) not in owners:
                 tasks.append((params, (f.name,)))
+                owners.append((h, f.name))
+    for label, (spec, h) in others.items():
+        for f in (f for s in sets for f in s.validate):
+            if (h, f.name) not in log.flown and (h, f.name) not in owners:
+                tasks.append((spec, (f.name,)))
                 owners.append((h, f.name))
     backend = make_backend(evaluator, jobs, scheduler)
     try:
@@ -113,6 +135,11 @@ def validate_run(out_dir: Path, bounds: TuningBounds, evaluator: Evaluator, jobs
             rows.append(_rows(label, row["eval_id"], s.name, "train", train,
                               {f.name: ("ok" if f.name in train else "missing") for f in s.train}, bounds))
             rows.append(_rows(label, row["eval_id"], s.name, "validate", {n: r.metrics for n, r in flown.items()},
+                              {n: r.status for n, r in flown.items()}, bounds))
+    for label, (spec, h) in others.items():
+        flown = {name: r for (hh, name), r in log.flown.items() if hh == h}
+        for s in sets:
+            rows.append(_rows(label, str(spec.source), s.name, "validate", {n: r.metrics for n, r in flown.items()},
                               {n: r.status for n, r in flown.items()}, bounds))
     table = pd.DataFrame(rows)
     csv_path, md_path = folder / "validation.csv", folder / "validation.md"
