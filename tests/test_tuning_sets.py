@@ -171,6 +171,8 @@ def test_racing_skips_flights_and_changes_no_score(tmp_path, jobs):
     assert not any(r.status == "skipped" for r in ff)
     assert skipped and len(flown_r) + len(skipped) == len(ff)
     assert all(r.error == "racing: set rob: 2 failed (limit 1)" for r in skipped)
+    saved = json.loads((tmp_path / "raced" / "summary.json").read_text())["flights"]["racing_saved"]
+    assert saved == {"infeasible": len(skipped), "dominated": 0}  # mean effort: no lower bound dominated here
     # a candidate that failed by racing: its history says so, and names the flights that failed
     failed = hr[hr["status"] == "diverged"]
     assert failed["error"].str.contains("set rob: 2 train flights failed \\(max_failures 1\\)").all()
@@ -179,6 +181,101 @@ def test_racing_skips_flights_and_changes_no_score(tmp_path, jobs):
     kx = hr["param.kx"]
     assert (hr.loc[(kx > 0.25) & (kx <= 0.3) & (hr["param.w_u"] <= 60), "status"] == "ok").all()
     print(f"racing: {len(flown_r)} flights flown, {len(skipped)} skipped, of {len(ff)} without racing")
+
+
+#: The dominance racing test's problem: tracking (ZDT1's f1) and position (ZDT1's g) have no trade-off, so that
+#: offspring are often dominated by a whole population; position is the mean of the worst half of the flights
+#: (cvar(0.5)), so that a lower bound from a few flights is below the truth.
+RACE = SET.replace("{name: effort, metric: control_effort_rms, set: rob, aggregate: mean, reference: 1.0}",
+                   "{name: position, metric: max_position_error_ft, set: rob, aggregate: cvar(0.5), reference: 10.0}"
+                   ).replace("generations: 4", "generations: 8")
+
+
+def _recording_populations(monkeypatch) -> list[list[tuple[str, tuple[float, ...]]]]:
+    """Every generation's surviving population of the searches run from here on: (param hash, F) in order."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from guamtune.tuning import engine
+    from guamtune.tuning.history import param_hash
+
+    populations: list[list[tuple[str, tuple[float, ...]]]] = []
+
+    class Recording(NSGA2):
+        def tell(self, *args, **kwargs):
+            out = super().tell(*args, **kwargs)
+            b = self.problem.tuning
+            populations.append([(param_hash({v.name: b.decode(x)[v.name] for v in b.variables}), tuple(F))
+                                for x, F in zip(self.pop.get("X"), self.pop.get("F"))])
+            return out
+
+    monkeypatch.setattr(engine, "NSGA2", Recording)
+    return populations
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_dominance_racing_never_changes_the_search(tmp_path, monkeypatch, jobs):
+    """The same seed raced and unraced: the same surviving population every generation, the same front and
+    hypervolume, fewer flights flown; every candidate racing stopped is off the front."""
+    populations = _recording_populations(monkeypatch)
+    b = _bounds(tmp_path, RACE, "race.yaml")
+    raced = _run(b, tmp_path / "raced", jobs=jobs, sleep_s=0.005 if jobs > 1 else 0.0)
+    n_raced_pops = len(populations)
+    full = _run(dataclasses.replace(b, racing=False), tmp_path / "full")
+    assert n_raced_pops == b.generations and len(populations) == 2 * b.generations
+    for g in range(b.generations):  # (a) the survivors of every generation, in order, and their objectives
+        assert populations[g] == populations[b.generations + g], f"generation {g}"
+    spec = RunSpec.from_bounds(b)
+    cols = ["eval_id", "param_hash", "status", "obj.tracking", "obj.position"]
+    pd.testing.assert_frame_equal(raced.front[cols], full.front[cols])  # (b)
+    assert [s.hypervolume for s in raced.generations] == [s.hypervolume for s in full.generations]
+    assert raced.chosen == full.chosen
+    fr, ff = read_flights(tmp_path / "raced" / FLIGHTS_FILE), read_flights(tmp_path / "full" / FLIGHTS_FILE)
+    flown_r = [r for r in fr if r.status != "skipped"]
+    dominated = [r for r in fr if r.status == "skipped" and r.error.startswith("racing: dominated by ")]
+    # (c) (two processes decide a flight or two late: flights of 5 ms leave dominance nothing to stop)
+    assert (len(flown_r) < len(ff) and dominated) if jobs == 1 else len(flown_r) <= len(ff)
+    assert all(int(r.error.split()[3]) >= b.population for r in dominated)
+    assert not {r.param_hash for r in fr if r.status == "skipped"} & set(raced.front["param_hash"])  # (d)
+    # a candidate stopped as dominated: status raced, its objectives lower bounds of the unraced run's
+    hr, hf = history_frame(tmp_path / "raced", spec), history_frame(tmp_path / "full", spec)
+    assert list(hr["eval_id"]) == list(hf["eval_id"]) and list(hr["param_hash"]) == list(hf["param_hash"])
+    r = hr["status"] == "raced"
+    assert (r.any() or jobs > 1) and not hr.loc[r, "feasible"].any() and hr.loc[r, "error"].str.contains("lower bounds").all()
+    objs = ["obj.tracking", "obj.position"]
+    assert (hr.loc[r, objs].to_numpy() <= hf.loc[r, objs].to_numpy() + 1e-12).all()
+    pd.testing.assert_frame_equal(hr.loc[~r, objs], hf.loc[~r, objs])
+    assert (hf.loc[r, "status"] != "raced").all()
+    summary = json.loads((tmp_path / "raced" / "summary.json").read_text())
+    saved = summary["flights"]["racing_saved"]
+    assert saved["dominated"] == len(dominated) and saved["infeasible"] + saved["dominated"] == len(fr) - len(
+        flown_r)
+    assert summary["flights"]["raced_candidates_this_session"] == int(r.sum())
+    # re-scored, a raced candidate is not re-scorable: no objectives, on no front
+    again = rescore(tmp_path / "raced", b)
+    assert (again.loc[r, "status"] == "raced").all() and again.loc[r, "obj.tracking"].isna().all()
+    assert again.loc[r, "error"].str.startswith("not re-scorable").all()
+    print(f"dominance racing: {len(flown_r)} flights flown of {len(ff)} ({saved}), {int(r.sum())} candidates raced")
+
+
+def test_lower_bounds_by_hand(tmp_path):
+    from guamtune.tuning.problem import lower_bounds
+
+    b = _bounds(tmp_path, RACE, "race.yaml")
+    names = [f"rob/train/{i:03d}" for i in range(6)]
+    m = {n: {"max_path_deviation_ft": 10.0 * (i + 1), "max_position_error_ft": float(i),
+             "attitude_violation_time_s": 0.0} for i, n in enumerate(names)}
+    # all flown: exactly score's objectives
+    assert lower_bounds(b, m, names) == score(b, "ok", "", m).objectives
+    # two flown (50, 60 ft; 4, 5 ft): max 60/50; cvar(0.5) of [4, 5, 0, 0, 0, 0] = mean of 5, 4, 0, over 10
+    lb = lower_bounds(b, m, names[4:])
+    assert lb == pytest.approx((60.0 / 50.0, 0.3))
+    for flown in (names[:1], names[2:], names[1:4]):  # never above the truth, whatever is flown
+        assert all(lo <= hi for lo, hi in zip(lower_bounds(b, m, flown), score(b, "ok", "", m).objectives))
+    # a maximised objective, or a negative value so far: no bound
+    up = _bounds(tmp_path, RACE.replace("reference: 10.0}", "reference: 10.0, sense: maximise}"), "up.yaml")
+    assert lower_bounds(up, m, names[4:])[1] == -math.inf
+    m[names[4]]["max_position_error_ft"] = -1.0
+    assert lower_bounds(b, m, names[4:])[1] == -math.inf
 
 
 def test_flights_run_hardest_first(tmp_path):

@@ -108,6 +108,7 @@ class AnalyticEvaluator:
                 "max_path_deviation_ft": 10.0 + 40.0 * f1 + offset,
                 "control_effort_rms": f2,
                 "rms_jerk_g_s": 0.1 * (1.0 + f1 * f2),
+                "max_position_error_ft": 5.0 * g + 0.5 * offset,  # ZDT1's g alone: no trade-off with tracking
                 "attitude_violation_time_s": max(0.0, u[-1] - 0.95) * 10.0,
                 "diverged": False,
             }

@@ -16,7 +16,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     initial:     [{param: value, ...}]   candidates of the first generation (each names every variable; the rest
                  of the first generation is random; duplicates are flown once), e.g. the paper's defaults
     population, generations, seed, hypervolume_reference (default 2.0)
-    racing:      true (default) | false: stop flying a candidate once its flights so far make it fail
+    racing:      true (default) | false: stop flying a candidate once its flights so far make it fail, or once
+                 it is certainly dominated (``guamtune.tuning.flights``: rank-safe, it never changes the search)
 
 An objective or constraint may be of a set instead of a scenario: ``set: NAME`` and ``aggregate: max | min |
 mean | quantile(q) | cvar(alpha)`` (default max) of the metric over the set's train flights (those with a
@@ -87,6 +88,10 @@ METRIC_NAMES = frozenset({
     "n_nonfinite_samples", "time_outside_model_domain_s", "model_domain_exit_time_s",
 })
 SOLVER_PREFIX = "solver_"
+#: The metrics that are never negative (distances, RMS and maximum magnitudes, times, counts, fractions, 0/1,
+#: shaft power): dominance racing pads a candidate's unflown flights with 0 for a lower bound of an objective of
+#: one of them (``model_domain_exit_time_s`` is -1 for a run that never left the domain).
+NONNEGATIVE_METRICS = METRIC_NAMES - {"model_domain_exit_time_s"}
 
 
 @dataclass(frozen=True)
@@ -194,7 +199,7 @@ class TuningBounds:
     initial_files: tuple[Path, ...] = ()  # controller files some of them came from (``with_initial_controllers``)
     controller: str = "mpc"  # the kind tuned: a key of CONTROLLER_KINDS
     sets: tuple[ScenarioSet, ...] = ()
-    racing: bool = True  # stop flying a candidate once its flights make it fail (``guamtune.tuning.flights``)
+    racing: bool = True  # stop flying a failed or certainly dominated candidate (``guamtune.tuning.flights``)
 
     @property
     def scenario_names(self) -> tuple[str, ...]:

@@ -38,11 +38,12 @@ from guamtune.tuning.backends import RETRIES, WORKER_TIMEOUT_S, Evaluator, Infra
     make_backend
 from guamtune.tuning.backends import Outcome
 from guamtune.tuning.bounds import TuningBounds
-from guamtune.tuning.flights import FLIGHTS_FILE, SKIPPED, FlightLog, FlightRecord, combine, hardest_first, \
-    over_limits
+from guamtune.tuning.flights import DOMINATED, FLIGHTS_FILE, SKIPPED, FlightLog, FlightRecord, combine, dominators, \
+    hardest_first, over_limits, saved_by_racing
 from guamtune.tuning.history import EvaluationRecord, HistoryWriter, Key, eval_id, param_hash, read_history_rows, \
     record_from_row
-from guamtune.tuning.problem import IntegerRepair, Score, StartingSampling, TuningProblem, score, score_outcome
+from guamtune.tuning.problem import RACED, IntegerRepair, Score, StartingSampling, TuningProblem, lower_bounds, score, \
+    score_outcome
 from guamtune.tuning.results import choose, history_frame, hypervolume, nondominated, pareto_front, write_controller, \
     write_pareto
 from guamtune.tuning.rundir import HISTORY_FILE, PARETO_FILE, SUMMARY_FILE, RunSpec, open_run_dir, write_json_atomic
@@ -168,6 +169,10 @@ class _Run:
         self.writer: HistoryWriter | None = None
         self.flight_log: FlightLog | None = None
         self.flights_flown = self.flights_skipped = self.flights_replayed = 0
+        self.skipped_dominated = self.raced = 0
+        # per search: (param hash, objectives) of the fully evaluated feasible members of the survival pool
+        # (the parents, then this generation's offspring as they finish): what dominance racing compares with
+        self.pools: list[list[tuple[str, np.ndarray]]] = [[] for _ in range(options.searches)]
 
     # ------------------------------------------------------------------ evaluation of a batch
 
@@ -185,7 +190,10 @@ class _Run:
         self.generation_records.append(record)
         if s.feasible:
             self.feasible_F[record.search].append(np.array(s.objectives))
-        if s.failed:
+            self.pools[record.search].append((record.param_hash, np.array(s.objectives)))
+        if s.status == RACED:
+            self.raced += 1
+        elif s.failed:
             self.failed_total += 1
         if record.aero:
             self.aero.add(record.aero)
@@ -219,14 +227,17 @@ class _Run:
              scores: list[Score | None]) -> None:
         """Fly the flights of the candidates ``todo`` (one task each, hardest flights first, every candidate's
         first flight before any second one), those in the flight log taken from it; each candidate recorded once
-        its last flight is in (flown, or skipped by racing)."""
+        its last flight is in (flown, or skipped by racing: see ``guamtune.tuning.flights``)."""
         b, log = self.bounds, self.flight_log
         flights = hardest_first(b, log.records)
         positions: dict[str, list[int]] = {}
-        for j, (_, _, _, h, _) in enumerate(todo):
+        searches: dict[str, set[int]] = {}
+        for j, (_, key, _, h, _) in enumerate(todo):
             positions.setdefault(h, []).append(j)
+            searches.setdefault(h, set()).add(key[0])
         outcomes: dict[str, dict[str, Outcome]] = {h: {} for h in positions}
         skipped: dict[str, list[str]] = {h: [] for h in positions}
+        reasons: dict[int, str] = {}  # task -> why racing skipped it
         tasks, owners = [], []
         for f in flights:
             for h, js in positions.items():
@@ -241,19 +252,41 @@ class _Run:
 
         def finish(h: str) -> None:
             outcome = combine(b, outcomes[h], skipped[h])
-            s = score_outcome(b, outcome)
+            s, objectives = score_outcome(b, outcome), None
+            if skipped[h] and outcome.status == "ok":  # stopped as dominated (a failed one's status is not ok)
+                objectives = lower_bounds(b, outcome.metrics, list(outcomes[h]))
+                n = min(dominators(objectives, self.pools[k], h) for k in searches[h])
+                s = Score(RACED, f"{DOMINATED}{n} evaluated members of its survival pool; {len(skipped[h])} of "
+                                 f"{len(b.flight_names)} flights skipped, its objectives are lower bounds", None, None)
             for j in positions[h]:
                 pos, key, variables, _, _ = todo[j]
-                record = EvaluationRecord(*key, h, variables, s.status, s.error, s.objectives, s.constraints,
-                                          s.feasible, outcome.metrics, outcome.wall_time_s, outcome.worker,
-                                          outcome.aero, _now())
+                record = EvaluationRecord(*key, h, variables, s.status, s.error, objectives or s.objectives,
+                                          s.constraints, s.feasible, outcome.metrics, outcome.wall_time_s,
+                                          outcome.worker, outcome.aero, _now())
                 self.writer.append(record)
                 scores[pos] = s
                 self.evaluated += 1
                 self._finished(record, s, replayed=False)
 
-        def raced_out(i: int) -> bool:
-            return b.racing and bool(over_limits(b, outcomes[owners[i][0]]))
+        def raced_out(i: int) -> bool:  # asked from the backend's dispatching thread: it reads copies
+            if not b.racing:
+                return False
+            h = owners[i][0]
+            done = dict(outcomes[h])
+            over = over_limits(b, done)
+            if over:
+                reasons[i] = "racing: " + "; ".join(f"{what}: {len(failed)} failed (limit {limit})"
+                                                    for what, failed, limit in over)
+                return True
+            pools = [list(self.pools[k]) for k in searches[h]]
+            if not all(len(pool) >= b.population for pool in pools):
+                return False
+            lower = lower_bounds(b, {f: o.metrics.get(f, {}) for f, o in done.items()}, list(done))
+            n = min(dominators(lower, pool, h) for pool in pools)
+            if n >= b.population:
+                reasons[i] = f"{DOMINATED}{n} evaluated members"
+                return True
+            return False
 
         for h, n in left.items():
             if n == 0:
@@ -262,11 +295,10 @@ class _Run:
             for i, outcome in self.backend.run(tasks, skip=raced_out):
                 h, f = owners[i]
                 if outcome is None:
-                    reason = "; ".join(f"{what}: {len(failed)} failed (limit {limit})"
-                                       for what, failed, limit in over_limits(b, outcomes[h]))
-                    log.append(FlightRecord(h, f, SKIPPED, f"racing: {reason}", {}, finished_at=_now()))
+                    log.append(FlightRecord(h, f, SKIPPED, reasons[i], {}, finished_at=_now()))
                     skipped[h].append(f)
                     self.flights_skipped += 1
+                    self.skipped_dominated += reasons[i].startswith(DOMINATED)
                 else:
                     log.append(FlightRecord.of(h, f, outcome, _now()))
                     outcomes[h][f] = outcome
@@ -322,6 +354,7 @@ class _Run:
         for gen in range(b.generations):
             t0, n_eval0, n_replay0 = time.perf_counter(), self.evaluated, self.replayed
             self.generation_records = []
+            self.pools = [self._parents(a) for a in algorithms]
             pops = [a.ask() for a in algorithms]
             keys = [(k, gen, i) for k, pop in enumerate(pops) for i in range(len(pop))]
             merged = Population.create(*[ind for pop in pops for ind in pop])
@@ -339,6 +372,15 @@ class _Run:
             for cb in self.callbacks:
                 cb.generation_finished(self.stats[-1])
 
+    def _parents(self, algorithm: NSGA2) -> list[tuple[str, np.ndarray]]:
+        """(param hash, objectives) of the feasible members of a search's population (none before generation 0)."""
+        pop = algorithm.pop
+        if pop is None or len(pop) == 0:
+            return []
+        return [(param_hash({n: p[n] for n in self.variable_names}), np.array(F, dtype=float))
+                for X, F, ok in zip(pop.get("X"), pop.get("F"), pop.get("FEAS"))
+                if bool(np.all(ok)) for p in (self.bounds.decode(X),)]
+
     def _stats(self, gen: int, done: int, evaluated: int, replayed: int, wall: float) -> GenerationStats:
         b, recs = self.bounds, self.generation_records
         per_search = [np.array(F) for F in self.feasible_F]
@@ -348,7 +390,7 @@ class _Run:
         return GenerationStats(
             generation=gen, generations=b.generations, evaluations_done=done,
             evaluations_total=self.options.searches * b.population * b.generations, evaluated=evaluated,
-            replayed=replayed, failed=sum(r.status != "ok" for r in recs),
+            replayed=replayed, failed=sum(r.status not in ("ok", RACED) for r in recs),
             hypervolume=hypervolume(front, b.hypervolume_reference),
             hypervolume_per_search=tuple(hypervolume(F[nondominated(F)], b.hypervolume_reference) if len(F) else 0.0
                                          for F in per_search),
@@ -394,7 +436,10 @@ class _Run:
                             "evaluated_this_session": self.evaluated, "replayed": self.replayed,
                             "failed": self.failed_total, "lost_to_infrastructure": self.backend.lost},
             "flights": {"flown_this_session": self.flights_flown, "skipped_this_session": self.flights_skipped,
-                        "from_the_flight_log": self.flights_replayed, "racing": b.racing},
+                        "skipped_dominated_this_session": self.skipped_dominated,
+                        "from_the_flight_log": self.flights_replayed, "racing": b.racing,
+                        "racing_saved": saved_by_racing(self.flight_log.records) if self.flight_log else {},
+                        "raced_candidates_this_session": self.raced},
             "per_generation": [s.as_dict() for s in self.stats],
             "chosen": dict(chosen or {}),
             "sessions": sessions,

@@ -13,6 +13,20 @@ give (scored like a failed run), which is what makes racing safe: once its fligh
 (``over_limits``), flying the rest of them cannot change its score, so racing (``bounds.racing``) does not.
 Flights are flown hardest first (``hardest_first``): most often failed, then the largest value of the first
 objective's metric, over the flights of this search so far, so that racing stops early.
+
+Dominance racing (rank-safe): racing also stops a candidate whose objectives' lower bounds (``lower_bounds``
+of ``guamtune.tuning.problem``: its unflown flights counted 0, for minimised non-negative metrics) are
+dominated by at least ``population`` fully evaluated feasible members of its survival pool, other than itself
+(``dominators``): its search's parents and the offspring of this generation finished so far.  Its true
+objectives are dominated by them too, so NSGA-II's survival ranks it behind fronts that already hold
+``population`` members: it does not survive, whatever its other flights give.  It dominates no survivor (what it
+dominates those members dominate), so the survivors' fronts, their order (pymoo's Pareto ranks, fronts in
+index order), crowding and the split front's random tie-breaks are the same whether it is flown or not.  The
+search sees it as failed (infeasible, like a failed run: with ``population`` feasible members no infeasible
+one survives); its history row has status ``raced``, its objectives the lower bounds, never on a front.  In
+generation 0 every candidate survives, and a pool of ``population`` candidates holds ``population - 1`` others:
+none is stopped.  A skipped flight's reason says which rule skipped it (``racing: dominated by N evaluated
+members`` or the failure limits exceeded); ``summary.json``'s ``flights.racing_saved`` counts both.
 """
 
 from __future__ import annotations
@@ -25,6 +39,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
+import numpy as np
+
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.backends import Outcome
 from guamtune.tuning.bounds import TuningBounds
@@ -33,6 +49,8 @@ from guamtune.tuning.history import _cut_torn_tail, _line
 FLIGHTS_FILE = "flights.csv"
 COLUMNS = ("param_hash", "flight", "status", "error", "wall_time_s", "worker", "aero", "finished_at", "metrics")
 SKIPPED = "skipped"
+#: How the reason of a flight skipped by dominance racing begins (the other reasons name the failure limits).
+DOMINATED = "racing: dominated by "
 
 
 @dataclass(frozen=True)
@@ -125,6 +143,25 @@ def over_limits(bounds: TuningBounds, outcomes: Mapping[str, Outcome]) -> list[t
         if len(failed) > limit:
             out.append((what, failed, limit))
     return out
+
+
+def dominators(lower: Sequence[float], pool: Sequence[tuple[str, np.ndarray]], param_hash: str) -> int:
+    """How many members of ``pool`` ((param hash, objectives) of fully evaluated feasible candidates), other than
+    candidate ``param_hash`` itself, dominate the objective vector ``lower`` (none when it has no bound, -inf)."""
+    lb = np.asarray(lower, dtype=float)
+    if not np.all(np.isfinite(lb)):
+        return 0
+    return sum(1 for h, F in pool if h != param_hash and bool(np.all(F <= lb)) and bool(np.any(F < lb)))
+
+
+def saved_by_racing(records: Sequence[FlightRecord]) -> dict[str, int]:
+    """The flights racing skipped in a flight log and nothing flew later, by rule: ``infeasible`` (failure
+    limits) and ``dominated``."""
+    flown = {(r.param_hash, r.flight) for r in records if r.status != SKIPPED}
+    skipped = {(r.param_hash, r.flight): r for r in records
+               if r.status == SKIPPED and (r.param_hash, r.flight) not in flown}.values()
+    dominated = sum(r.error.startswith(DOMINATED) for r in skipped)
+    return {"infeasible": len(skipped) - dominated, "dominated": dominated}
 
 
 def combine(bounds: TuningBounds, outcomes: Mapping[str, Outcome], skipped: Sequence[str] = ()) -> Outcome:

@@ -4,7 +4,9 @@ The problem knows nothing of the algorithm.  Its decision vector is in search co
 value for a log-scaled variable); ``IntegerRepair`` keeps integer variables on whole values, so that a vector
 and the parameters it decodes to are one and the same candidate.  A candidate that failed (diverged, raised,
 or gave a non-finite objective) is infeasible: every objective ``FAIL_F``, every constraint
-``FAIL_G``; pymoo's constraint domination ranks it below every run that finished.
+``FAIL_G``; pymoo's constraint domination ranks it below every run that finished.  So is a candidate racing
+stopped as certainly dominated (status ``raced``, see ``guamtune.tuning.flights``): the search sees it as
+failed, its history row keeps the lower bounds of its objectives (``lower_bounds``).
 """
 
 from __future__ import annotations
@@ -18,13 +20,15 @@ from pymoo.core.problem import Problem
 from pymoo.core.repair import Repair
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 
-from guamtune.tuning.bounds import TuningBounds
+from guamtune.tuning.bounds import NONNEGATIVE_METRICS, TuningBounds
 from guamtune.tuning.backends import Outcome
 from guamtune.tuning.history import Key
 from guamtune.tuning.sets import aggregate
 
 FAIL_F = 1.0e6
 FAIL_G = 1.0e6
+#: The status of a candidate racing stopped as certainly dominated: its flights incomplete, its objectives bounds.
+RACED = "raced"
 
 
 @dataclass(frozen=True)
@@ -85,6 +89,34 @@ def score(bounds: TuningBounds, status: str, error: str, metrics: Mapping[str, M
     F = tuple(o.value(values[o.scenario, o.metric, o.aggregate]) for o in bounds.objectives)
     G = tuple(t.g(values[t.scenario, t.metric, t.aggregate]) for t in bounds.constraint_terms) + (0.0,)
     return Score("ok", "", F, G)
+
+
+def lower_bounds(bounds: TuningBounds, metrics: Mapping[str, Mapping[str, Any]],
+                 flown: Sequence[str]) -> tuple[float, ...]:
+    """Lower bounds of a candidate's objectives from the flights ``flown`` so far (``metrics``: theirs): what
+    ``score`` would give once every flight is in, whatever the others give (-inf: no bound).
+
+    An objective whose flights are all flown is exact.  Otherwise it is bounded when minimised, of a metric of
+    ``NONNEGATIVE_METRICS``, with every value so far >= 0: its aggregate over the known values and a 0 for each
+    unflown flight.  Every aggregate is monotone (none falls when a value rises) and no smaller on a subset
+    holding the known values than on those values with zeros added (``score`` aggregates the finite values
+    only; a flight may fail within a set's ``max_failures``), so the bound holds.
+    """
+    done = set(flown)
+    out = []
+    for o in bounds.objectives:
+        names = [f.name for f in bounds.set_named(o.scenario).train] if o.aggregate else [o.scenario]
+        known = [v for v in (_number(metrics.get(n, {}).get(o.metric)) for n in names if n in done) if v is not None]
+        unflown = sum(n not in done for n in names)
+        if unflown == 0:
+            exact = (aggregate(o.aggregate, known) if o.aggregate else known[0]) if known else None
+            out.append(-math.inf if exact is None else o.value(exact))
+        elif o.sign > 0 and o.metric in NONNEGATIVE_METRICS and all(v >= 0.0 for v in known):
+            padded = known + [0.0] * unflown
+            out.append(o.value(aggregate(o.aggregate, padded) if o.aggregate else padded[0]))
+        else:
+            out.append(-math.inf)
+    return tuple(out)
 
 
 def score_outcome(bounds: TuningBounds, outcome: Outcome) -> Score:

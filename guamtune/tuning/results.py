@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -24,7 +25,7 @@ from guamtune.control.registry import CONTROLLER_KINDS
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import TuningBounds
 from guamtune.tuning.history import read_history_rows
-from guamtune.tuning.problem import score
+from guamtune.tuning.problem import RACED, score
 from guamtune.tuning.rundir import HISTORY_FILE, RunSpec, read_run_file
 
 KNEE = "knee"
@@ -69,7 +70,9 @@ def rescore(out_dir: Path, bounds: TuningBounds) -> pd.DataFrame:
     """A search's history scored by other objectives and constraints, from the per-flight metrics it recorded:
     nothing flies (e.g. the same set with ``aggregate: cvar(0.9)`` instead of ``max``).  ``bounds`` must have
     the run's variables; a candidate lacking a metric the new scores need is an error row.  Failures and
-    racing are the run's: a candidate the run failed stays failed.  Columns as ``history_frame``'s."""
+    racing are the run's: a candidate the run failed stays failed, and one racing stopped as dominated (status
+    ``raced``: its flights incomplete, dominated under the run's scores, maybe not under these) is not
+    re-scorable: it keeps its status, with no objectives, and is on no front.  Columns as ``history_frame``'s."""
     check_same_sets(out_dir, bounds)
     spec = RunSpec.from_bounds(bounds)
     if RunSpec.load(out_dir).variables != spec.variables:
@@ -78,6 +81,8 @@ def rescore(out_dir: Path, bounds: TuningBounds) -> pd.DataFrame:
     rows = []
     for row in read_history_rows(out_dir / HISTORY_FILE):
         s = score(bounds, row["status"], row["error"], json.loads(row["metrics"]))
+        if s.status == RACED:
+            s = replace(s, error=f"not re-scorable (racing stopped its flights): {s.error}")
         F = s.objectives or (np.nan,) * len(spec.objectives)
         G = s.constraints or (np.nan,) * len(spec.constraint_labels)
         rows.append({**{k: row[k] for k in ("eval_id", "param_hash", "metrics")},
