@@ -98,6 +98,135 @@ def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
     assert np.allclose(sc.trajectory.position_ned_ft(t) - base.trajectory.position_ned_ft(t), [0.0, 0.0, -up])
 
 
+def test_sets_without_designs_draw_as_before():
+    """The flights of a set without designs or effectiveness are those of the code before them (digests of the
+    variations drawn by commit 70726b6, which had neither): the RNG stream is consumed as it was."""
+    import hashlib
+
+    def digest(b) -> str:
+        drawn = [{k: v for k, v in dataclasses.asdict(f.variation).items() if k != "design"} | {"path": f.path.name}
+                 for s in b.sets for f in s.train + s.validate]
+        assert all(f.variation.design is None for s in b.sets for f in s.train + s.validate)
+        return hashlib.sha256(json.dumps(drawn, sort_keys=True).encode()).hexdigest()[:16]
+
+    robust = load_bounds(REPO / "configs" / "bounds" / "mpc_robust.yaml")
+    assert digest(_bounds(Path(os.environ.get("TMPDIR", "/tmp")), SET, "before.yaml")) == "d8916bd3a784c9d1"
+    assert digest(robust) == "a72d943e1c956032"
+    # and their fingerprints (the running search on mpc_robust.yaml resumes)
+    fps = "".join(f.sha256 for f in robust.sets[0].train + robust.sets[0].validate)
+    assert hashlib.sha256(fps.encode()).hexdigest() == ("b89a3cbd9a34a8e52908edc295028cbab3580e9cf2c937d57f8e61cc5"
+                                                        "39bc63d")
+
+
+DESIGNS = SET.replace("    base: [", f"""    designs:
+      - base: {HOVER}
+        type: hover_to_cruise
+        cruise_speed_ft_s: [40.0, 200.0]
+        accelerate_s: [70, 80]
+        climb_rate_ft_s: [-1.0, 5.0]
+        turn: [left, right]
+      - base: {REPO / "configs" / "scenarios" / "cruise_climb_turn.yaml"}
+        type: cruise_climbing_turn
+        speed_ft_s: [80.0, 200.0]
+        radius_ft: 4000.0
+        turn_s: 20.0
+    base: [""").replace("kinds: [scale, stuck]", "kinds: [scale, stuck, effectiveness]").replace(
+    "count: 6}", "count: 12}")
+
+
+def test_designs_draw_trajectories_with_ranges(tmp_path):
+    from guamtune.scenario.designs import CruiseClimbingTurn, HoverToCruise
+
+    a, again = (_bounds(tmp_path, DESIGNS, n).sets[0] for n in ("d.yaml", "again.yaml"))
+    assert a == again  # deterministic
+    flights = a.train + a.validate
+    designed = [f for f in flights if f.variation.design]
+    kinds = {dict(f.variation.design)["type"] for f in designed}
+    assert kinds == {"hover_to_cruise", "cruise_climbing_turn"} and len(designed) < len(flights) - 1  # and bases
+    for f in designed:
+        d = dict(f.variation.design)
+        if d["type"] == "hover_to_cruise":
+            assert 40.0 <= d["cruise_speed_ft_s"] <= 200.0 and 70 <= d["accelerate_s"] <= 80
+            assert -1.0 <= d["climb_rate_ft_s"] <= 5.0 and d["turn"] in ("left", "right")
+        else:
+            assert 80.0 <= d["speed_ft_s"] <= 200.0 and d["radius_ft"] == 4000.0 and d["turn_s"] == 20.0
+        sc = flight_scenario(f)
+        params = {k: v for k, v in d.items() if k != "type"}
+        design = (HoverToCruise if d["type"] == "hover_to_cruise" else CruiseClimbingTurn)(**params)
+        end = sc.trajectory.evaluate(sc.trajectory.duration_s - 1e-6)
+        speed = design.cruise_speed_ft_s if d["type"] == "hover_to_cruise" else design.speed_ft_s
+        assert np.hypot(*end.velocity_ned_ft_s[:2]) == pytest.approx(speed, rel=1e-6)  # the drawn trajectory
+        assert sc.duration_s == pytest.approx(design.profile().duration_s)  # the design's, not the base file's
+        # it starts trimmed on its reference: a climbing turn at the drawn speed, a hover_to_cruise at rest
+        assert sc.initial.u_fps == pytest.approx(0.0 if d["type"] == "hover_to_cruise" else speed, abs=1e-6)
+        if f.variation.altitude_ft is not None:
+            assert sc.initial.altitude_ft == f.variation.altitude_ft
+    # the drawn keys are in the fingerprint: another value, another flight
+    f = designed[0]
+    other = dataclasses.replace(f.variation, design=tuple((k, v + 1.0 if isinstance(v, float) else v)
+                                                          for k, v in f.variation.design))
+    from guamtune.tuning.sets import _fingerprint, describe_flight
+
+    assert _fingerprint("x", other) != _fingerprint("x", f.variation)
+    assert dict(f.variation.design)["type"] in describe_flight(f)
+    # effectiveness faults: rotors only, the surfaces drawing the other kinds
+    faults = [f.variation.fault for f in flights if f.variation.fault]
+    assert {k for _, k, _, _ in faults} == {"scale", "stuck", "effectiveness"}
+    assert all(e != "left_elevator" for e, k, _, _ in faults if k == "effectiveness")
+    assert any(e == "left_elevator" for e, _, _, _ in faults)
+    eff = next(f for f in flights if f.variation.fault and f.variation.fault[1] == "effectiveness")
+    fault = flight_scenario(eff).faults[-1]
+    assert (fault.effector, fault.kind, fault.factor) == eff.variation.fault[:3]
+    # what each flight flies, written with the run's inputs
+    from guamtune.tuning.sets import write_set_flights
+
+    write_set_flights(tmp_path / "set_flights.csv", [a])
+    table = pd.read_csv(tmp_path / "set_flights.csv")
+    assert list(table["flight"]) == [f.name for f in flights]
+    assert table["flies"].str.contains("cruise_climbing_turn\\(speed_ft_s=").any()
+
+
+@pytest.mark.parametrize("change, message", [
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.accelerate_s.*ends of its ranges.*too short.*ft/s\^2"),
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.cruise_speed_ft_s\[0\].*must be above 0"),
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.turn\[1\].*must be one of right, left"),
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.speed_ft_s': unknown key for design type 'hover_to_cruise'"),
+    ("climb_rate_ft_s: [-1.0, 5.0]", r"designs\[0\]\.type.*descends to .* abort\.min_altitude_ft"),
+    ("radius_ft: 4000.0", r"designs\[1\]\.type.*bank"),
+    ("kinds: [scale, stuck, effectiveness]", r"faults\.kinds.*effectiveness is a rotor's fault.*left_elevator"),
+    ("factor: [0.3, 0.9]", r"faults\.factor.*within \[0, 1\] with kind effectiveness"),
+])
+def test_bad_designs_and_effectiveness_name_the_bounds_file_and_key(tmp_path, change, message):
+    bad = {r"designs\[0\]\.accelerate_s.*ends of its ranges.*too short.*ft/s\^2": "accelerate_s: [20, 80]",
+           r"designs\[0\]\.cruise_speed_ft_s\[0\].*must be above 0": "accelerate_s: [70, 80]\n"
+           "        cruise_speed_ft_s: [0.0, 100.0]",
+           r"designs\[0\]\.turn\[1\].*must be one of right, left": "accelerate_s: [70, 80]\n        turn: [left, up]",
+           r"designs\[0\]\.speed_ft_s': unknown key for design type 'hover_to_cruise'": "accelerate_s: [70, 80]\n"
+           "        speed_ft_s: 3.0",
+           r"designs\[0\]\.type.*descends to .* abort\.min_altitude_ft": "climb_rate_ft_s: [-5.0, 5.0]",
+           r"designs\[1\]\.type.*bank": "radius_ft: [1000.0, 4000.0]",
+           r"faults\.kinds.*effectiveness is a rotor's fault.*left_elevator": "kinds: [effectiveness]",
+           r"faults\.factor.*within \[0, 1\] with kind effectiveness": "factor: [0.3, 1.2]"}[message]
+    text = DESIGNS.replace(change, bad)
+    if "turn: [left, up]" in bad:
+        text = text.replace("        turn: [left, right]\n", "", 1)
+    if "cruise_speed_ft_s: [0.0" in bad:
+        text = text.replace("        cruise_speed_ft_s: [40.0, 200.0]\n", "", 1)
+    assert text != DESIGNS
+    with pytest.raises(GuamtuneInputError, match=r"bad\.yaml: key 'sets\[0\]\." + message):
+        _bounds(tmp_path, text, "bad.yaml")
+
+
+def test_shipped_designs_bounds_load():
+    b = load_bounds(REPO / "configs" / "bounds" / "mpc_robust_designs.yaml")
+    (s,) = b.sets
+    assert len(s.train) >= 16 and len(s.validate) >= 16
+    for split in (s.train, s.validate):
+        types = {dict(f.variation.design)["type"] if f.variation.design else f.path.name for f in split}
+        assert types == {"hover_to_cruise", "cruise_climbing_turn", "all_regime.yaml"}
+    assert "effectiveness" in {f.variation.fault[1] for f in s.train + s.validate if f.variation.fault}
+
+
 @pytest.mark.parametrize("change, message", [
     ("effectors: [N1, N7, left_elevator]", "effectors: [N1, N17]"),
     ("train: {count: 6}", "train: {count: 6, files: [HOVER]}"),

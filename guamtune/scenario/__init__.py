@@ -9,6 +9,7 @@ from guamtune.scenario.scenario import (
     Turbulence,
     VehicleSpec,
     Wind,
+    designed_scenario,
     load_scenario,
 )
 from guamtune.scenario.trajectory import (
@@ -34,6 +35,7 @@ __all__ = [
     "Turbulence",
     "VehicleSpec",
     "Wind",
+    "designed_scenario",
     "load_scenario",
     "HEADING_MIN_SPEED_FT_S",
     "ReferenceState",

@@ -51,7 +51,7 @@ import csv
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, Mapping, NoReturn
 
 import numpy as np
 
@@ -107,6 +107,8 @@ HEADING_TOLERANCE_DEG = 1.0
 #: CSV's noise) starts from rest: the initial trim is asked for u = 0, which is well within
 #: ``SPEED_TOLERANCE_FPS`` of the reference.  Anything more negative is flying backwards, outside the trim.
 REST_TOLERANCE_FPS = 0.05
+#: The initial keys a designed trajectory replacing a scenario's own decides (``designed_scenario``).
+DESIGN_DECIDES = ("u_fps", "w_fps", "turn_rate_deg_s")
 #: Largest coordinated-turn bank a reference may need: the attitude constraint of the paper.
 MAX_REFERENCE_BANK_DEG = 30.0
 
@@ -252,7 +254,26 @@ class Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; any mistake raises ``GuamtuneInputError`` naming the file and key."""
+    return _load(Document(path, "scenario"), Path(path))
+
+
+def designed_scenario(path: str | Path, trajectory: Mapping[str, Any]) -> Scenario:
+    """The scenario of file ``path`` with its trajectory replaced by the designed one ``trajectory`` (``{type,
+    its keys}``), validated as the file would be with that ``trajectory:`` section.  The initial keys
+    ``DESIGN_DECIDES`` and ``duration_s`` are left to the new reference (they default to its values at t = 0, so
+    that a design starting at cruise speed starts trimmed there); the initial altitude, position and heading,
+    the vehicle, faults, wind and abort limits are the file's.  Messages name the file, its trajectory replaced."""
     doc = Document(path, "scenario")
+    data = {k: v for k, v in doc.data.items() if k != "duration_s"}
+    data["trajectory"] = dict(trajectory)
+    if isinstance(data.get("initial"), dict):
+        data["initial"] = {k: v for k, v in data["initial"].items() if k not in DESIGN_DECIDES}
+    designed = Document.in_memory(data, str(path))
+    designed.file = f"{path} (its trajectory replaced by a '{trajectory.get('type')}' design)"
+    return _load(designed, Path(path))
+
+
+def _load(doc: Document, path: Path) -> Scenario:
     root = doc.root()
     name = root.text("name", Path(path).stem)
     if not name.strip():

@@ -3,7 +3,8 @@
 ``run.json`` is written first: it records the search's fingerprint (variables, fixed parameters, objectives,
 constraints, scenario hashes, population, seed, the vehicles), the input paths and what the results and
 figures need (``RunSpec``).  A resumed search must have the same fingerprint; its length (generations) and
-the number of searches may change.  Copies of the bounds, scenario and initial controller files go to ``inputs/``.
+the number of searches may change.  Copies of the bounds, scenario and initial controller files go to ``inputs/``,
+with ``set_flights.csv``: what each flight of the sets flies (``guamtune.tuning.sets.write_set_flights``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any, Mapping, TextIO
 
 from guamtune.errors import GuamtuneInputError
 from guamtune.tuning.bounds import Objective, TuningBounds, Variable
+from guamtune.tuning.sets import SET_FLIGHTS_FILE, write_set_flights
 
 RUN_FILE = "run.json"
 HISTORY_FILE = "history.csv"
@@ -160,4 +162,6 @@ def open_run_dir(out_dir: Path, bounds: TuningBounds, *, resume: bool, overwrite
     for i, path in enumerate(bounds.initial_files):
         (inputs / "initial").mkdir(exist_ok=True)
         shutil.copyfile(path, inputs / "initial" / f"{i:02d}_{path.name}")
+    if bounds.sets:
+        write_set_flights(inputs / SET_FLIGHTS_FILE, bounds.sets)
     return lock

@@ -6,7 +6,9 @@ flight, on any backend; recorded as they finish in ``validate/flights.csv``, so 
 what is missing), and writes ``validate/validation.csv`` and ``validate/validation.md``: per controller, set and
 split (train from the search's history, validate flown here) the flights, those failed (not completed), those
 violating a constraint of the set, and each set objective's aggregate, with the worst and the 90 % quantile of
-the maximum path deviation.
+the maximum path deviation; and ``validate/validate_flights.csv``: per controller and validate flight, its status,
+maximum path deviation and what it flies (``guamtune.tuning.sets.describe_flight``: base file, designed trajectory
+and its drawn keys, vehicle, fault, wind, turbulence, altitude).
 """
 
 from __future__ import annotations
@@ -28,9 +30,10 @@ from guamtune.tuning.history import param_hash
 from guamtune.tuning.problem import _number
 from guamtune.tuning.results import check_same_sets, choose, controller_parameters, history_frame, pareto_front
 from guamtune.tuning.rundir import RunSpec
-from guamtune.tuning.sets import aggregate
+from guamtune.tuning.sets import aggregate, describe_flight
 
 VALIDATE_DIR = "validate"
+FLIGHTS_TABLE = "validate_flights.csv"
 DEVIATION = "max_path_deviation_ft"
 
 
@@ -117,6 +120,12 @@ def validate_run(out_dir: Path, bounds: TuningBounds, evaluator: Evaluator, jobs
     table = pd.DataFrame(rows)
     csv_path, md_path = folder / "validation.csv", folder / "validation.md"
     table.to_csv(csv_path, index=False)
+    per_flight = [{"controller": label, "eval_id": row["eval_id"], "set": s.name, "flight": f.name,
+                   "status": log.flown[h, f.name].status if (h, f.name) in log.flown else "missing",
+                   DEVIATION: log.flown[h, f.name].metrics.get(DEVIATION) if (h, f.name) in log.flown else None,
+                   "flies": describe_flight(f)}
+                  for label, (row, _, h) in candidates.items() for s in sets for f in s.validate]
+    pd.DataFrame(per_flight).to_csv(folder / FLIGHTS_TABLE, index=False)
     md_path.write_text(_markdown(table, out_dir), encoding="utf-8")
     return Validation(table, csv_path, md_path, len(tasks))
 
