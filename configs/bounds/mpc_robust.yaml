@@ -8,7 +8,9 @@
 #   guamtune optimize --bounds configs/bounds/mpc_robust.yaml --out results/mpc_robust --jobs N
 #
 # 32 x 20 candidates x 16 flights: a cluster's job (--scheduler), not a laptop's; racing (on by default) stops
-# flying a candidate as soon as one of its flights fails (all_complete), hardest flights first.
+# flying a candidate as soon as one of its flights fails (all_complete), or once it is certainly dominated
+# (rank-safe: it never changes the search), hardest flights first. Designed trajectories with ranges
+# (designs:) and effectiveness faults: configs/bounds/mpc_robust_designs.yaml.
 # Faults that take a lift rotor below 550 RPM at low speed leave NASA's model's domain (the flight stops with that
 # reason) unless the base scenario sets vehicle.slow_rotor_blending.
 name: mpc_robust

@@ -5,7 +5,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     name, description
     controller:  the kind of controller tuned: mpc (default) or rslqr
     scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
-    sets:        [{name, seed, base, vehicle, faults, wind, turbulence, initial_altitude_ft, train, validate}]:
+    sets:        [{name, seed, base, designs, vehicle, faults, wind, turbulence, initial_altitude_ft, train,
+                   validate}]:
                  scenario sets, each with a train split (flown by the search) and a validate split
                  (``guamtune validate``); see
                  ``guamtune.tuning.sets``.  ``scenarios`` may be left out when there are sets.
