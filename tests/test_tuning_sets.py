@@ -217,6 +217,31 @@ def test_bad_designs_and_effectiveness_name_the_bounds_file_and_key(tmp_path, ch
         _bounds(tmp_path, text, "bad.yaml")
 
 
+def test_a_design_starting_at_cruise_speed_starts_trimmed_and_flies(tmp_path):
+    """A wing-borne climbing turn drawn at 150-200 ft/s from a base that starts at 168 ft/s: trimmed at the
+    drawn speed (its reference's at t = 0), and the RSLQR flies it (buildup model)."""
+    from guamtune.control.specs import load_controller
+    from guamtune.flight.setup import FlightSetup
+
+    text = TINY.replace("base: [short.yaml]", f"""designs:
+      - base: {REPO / "configs" / "scenarios" / "cruise_climb_turn.yaml"}
+        type: cruise_climbing_turn
+        speed_ft_s: [150.0, 200.0]
+        radius_ft: 5000.0
+        straight_s: 2.0
+        turn_s: 8.0
+        final_s: 2.0""").replace("    faults: {probability: 1.0, effectors: [N1, left_elevator], kinds: [scale], "
+                                 "factor: [0.5, 0.9],\n             start_time_s: [1, 3]}\n", "")
+    assert "faults" not in text.split("variables:")[0]
+    flight = _bounds(tmp_path, text, "cruise.yaml").sets[0].train[0]
+    sc = flight_scenario(flight)
+    speed = dict(flight.variation.design)["speed_ft_s"]
+    assert 150.0 <= speed <= 200.0 and sc.initial.u_fps == pytest.approx(speed) and sc.duration_s == pytest.approx(22)
+    m = FlightSetup.load([sc]).fly(load_controller("rslqr"), sc.name).metrics
+    assert m["completed"] and m["aero"] == "buildup" and m["trim_residual"] < 1e-6
+    assert m["max_path_deviation_ft"] < 30.0
+
+
 def test_shipped_designs_bounds_load():
     b = load_bounds(REPO / "configs" / "bounds" / "mpc_robust_designs.yaml")
     (s,) = b.sets
