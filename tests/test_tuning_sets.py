@@ -394,7 +394,8 @@ def test_dominance_racing_never_changes_the_search(tmp_path, monkeypatch, jobs):
     hr, hf = history_frame(tmp_path / "raced", spec), history_frame(tmp_path / "full", spec)
     assert list(hr["eval_id"]) == list(hf["eval_id"]) and list(hr["param_hash"]) == list(hf["param_hash"])
     r = hr["status"] == "raced"
-    assert (r.any() or jobs > 1) and not hr.loc[r, "feasible"].any() and hr.loc[r, "error"].str.contains("lower bounds").all()
+    assert r.any() or jobs > 1
+    assert not hr.loc[r, "feasible"].any() and hr.loc[r, "error"].str.contains("lower bounds").all()
     objs = ["obj.tracking", "obj.position"]
     assert (hr.loc[r, objs].to_numpy() <= hf.loc[r, objs].to_numpy() + 1e-12).all()
     pd.testing.assert_frame_equal(hr.loc[~r, objs], hf.loc[~r, objs])

@@ -9,7 +9,7 @@
 #
 # What each flight flies: inputs/set_flights.csv of the run directory.
 name: mpc_robust_designs
-description: Paper's MPC variables; worst-case tracking, mean effort and comfort over 16 designed, faulted, windy flights.
+description: Paper's MPC variables; worst tracking, mean effort and comfort over 16 designed, faulted, windy flights.
 
 sets:
   - name: robust

@@ -20,6 +20,7 @@ from guamtune.errors import GuamtuneInputError
 from guamtune.metrics import metric_label
 from guamtune.plotting.style import plt, save_figure
 from guamtune.tuning.bounds import Objective
+from guamtune.tuning.problem import RACED
 from guamtune.tuning.results import KNEE, choose, history_frame, nondominated, pareto_front
 from guamtune.tuning.rundir import SUMMARY_FILE, RunSpec
 
@@ -51,8 +52,10 @@ def _split(history: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def _title(spec: RunSpec, history: pd.DataFrame, front: pd.DataFrame) -> str:
-    failed = int((history["status"] != "ok").sum())
-    return (f"{spec.name}: {len(history)} evaluations ({failed} failed); front: {len(front)} points\n"
+    raced = int((history["status"] == RACED).sum())
+    failed = int((history["status"] != "ok").sum()) - raced
+    stopped = f", {raced} stopped by racing as dominated" if raced else ""
+    return (f"{spec.name}: {len(history)} evaluations ({failed} failed{stopped}); front: {len(front)} points\n"
             f"(non-dominated in {'both' if len(spec.objectives) == 2 else f'all {len(spec.objectives)}'} objectives; "
             "axes span the front and "
             f"{SHOWN_QUANTILE:.0%} of the runs)")

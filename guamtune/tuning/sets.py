@@ -43,9 +43,9 @@ again: the splits share no flight by construction, and ``load`` asserts it (a fi
 A flight's ``sha256`` (its base file's content and its variation) is its fingerprint: a resumed search must
 fly the same flights.
 
-Aggregates (``aggregate``, checked by ``check_aggregate``) turn a metric's values over a split's flights into one number: ``max``, ``min``,
-``mean``, ``quantile(q)`` (numpy's linear quantile) and ``cvar(alpha)`` (the mean of the worst
-``ceil((1 - alpha) n)`` values, the largest: the metrics are minimised).
+Aggregates (``aggregate``, checked by ``check_aggregate``) turn a metric's values over a split's flights into one
+number: ``max``, ``min``, ``mean``, ``quantile(q)`` (numpy's linear quantile) and ``cvar(alpha)`` (the mean of the
+worst ``ceil((1 - alpha) n)`` values, the largest: the metrics are minimised).
 """
 
 from __future__ import annotations
