@@ -98,7 +98,7 @@ def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
     assert np.allclose(sc.trajectory.position_ned_ft(t) - base.trajectory.position_ned_ft(t), [0.0, 0.0, -up])
 
 
-def test_sets_without_designs_draw_as_before():
+def test_sets_without_designs_draw_as_before(tmp_path):
     """The flights of a set without designs or effectiveness are those of the code before them (digests of the
     variations drawn by commit 70726b6, which had neither): the RNG stream is consumed as it was."""
     import hashlib
@@ -110,7 +110,7 @@ def test_sets_without_designs_draw_as_before():
         return hashlib.sha256(json.dumps(drawn, sort_keys=True).encode()).hexdigest()[:16]
 
     robust = load_bounds(REPO / "configs" / "bounds" / "mpc_robust.yaml")
-    assert digest(_bounds(Path(os.environ.get("TMPDIR", "/tmp")), SET, "before.yaml")) == "d8916bd3a784c9d1"
+    assert digest(_bounds(tmp_path, SET, "before.yaml")) == "d8916bd3a784c9d1"
     assert digest(robust) == "a72d943e1c956032"
     # and their fingerprints (the running search on mpc_robust.yaml resumes)
     fps = "".join(f.sha256 for f in robust.sets[0].train + robust.sets[0].validate)
