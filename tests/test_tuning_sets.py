@@ -98,6 +98,160 @@ def test_sampling_is_deterministic_and_the_splits_disjoint(tmp_path):
     assert np.allclose(sc.trajectory.position_ned_ft(t) - base.trajectory.position_ned_ft(t), [0.0, 0.0, -up])
 
 
+def test_sets_without_designs_draw_as_before(tmp_path):
+    """The flights of a set without designs or effectiveness are those of the code before them (digests of the
+    variations drawn by commit 70726b6, which had neither): the RNG stream is consumed as it was."""
+    import hashlib
+
+    def digest(b) -> str:
+        drawn = [{k: v for k, v in dataclasses.asdict(f.variation).items() if k != "design"} | {"path": f.path.name}
+                 for s in b.sets for f in s.train + s.validate]
+        assert all(f.variation.design is None for s in b.sets for f in s.train + s.validate)
+        return hashlib.sha256(json.dumps(drawn, sort_keys=True).encode()).hexdigest()[:16]
+
+    robust = load_bounds(REPO / "configs" / "bounds" / "mpc_robust.yaml")
+    assert digest(_bounds(tmp_path, SET, "before.yaml")) == "d8916bd3a784c9d1"
+    assert digest(robust) == "a72d943e1c956032"
+    # and their fingerprints (the running search on mpc_robust.yaml resumes)
+    fps = "".join(f.sha256 for f in robust.sets[0].train + robust.sets[0].validate)
+    assert hashlib.sha256(fps.encode()).hexdigest() == ("b89a3cbd9a34a8e52908edc295028cbab3580e9cf2c937d57f8e61cc5"
+                                                        "39bc63d")
+
+
+DESIGNS = SET.replace("    base: [", f"""    designs:
+      - base: {HOVER}
+        type: hover_to_cruise
+        cruise_speed_ft_s: [40.0, 200.0]
+        accelerate_s: [70, 80]
+        climb_rate_ft_s: [-1.0, 5.0]
+        turn: [left, right]
+      - base: {REPO / "configs" / "scenarios" / "cruise_climb_turn.yaml"}
+        type: cruise_climbing_turn
+        speed_ft_s: [80.0, 200.0]
+        radius_ft: 4000.0
+        turn_s: 20.0
+    base: [""").replace("kinds: [scale, stuck]", "kinds: [scale, stuck, effectiveness]").replace(
+    "count: 6}", "count: 12}")
+
+
+def test_designs_draw_trajectories_with_ranges(tmp_path):
+    from guamtune.scenario.designs import CruiseClimbingTurn, HoverToCruise
+
+    a, again = (_bounds(tmp_path, DESIGNS, n).sets[0] for n in ("d.yaml", "again.yaml"))
+    assert a == again  # deterministic
+    flights = a.train + a.validate
+    designed = [f for f in flights if f.variation.design]
+    kinds = {dict(f.variation.design)["type"] for f in designed}
+    assert kinds == {"hover_to_cruise", "cruise_climbing_turn"} and len(designed) < len(flights) - 1  # and bases
+    for f in designed:
+        d = dict(f.variation.design)
+        if d["type"] == "hover_to_cruise":
+            assert 40.0 <= d["cruise_speed_ft_s"] <= 200.0 and 70 <= d["accelerate_s"] <= 80
+            assert -1.0 <= d["climb_rate_ft_s"] <= 5.0 and d["turn"] in ("left", "right")
+        else:
+            assert 80.0 <= d["speed_ft_s"] <= 200.0 and d["radius_ft"] == 4000.0 and d["turn_s"] == 20.0
+        sc = flight_scenario(f)
+        params = {k: v for k, v in d.items() if k != "type"}
+        design = (HoverToCruise if d["type"] == "hover_to_cruise" else CruiseClimbingTurn)(**params)
+        end = sc.trajectory.evaluate(sc.trajectory.duration_s - 1e-6)
+        speed = design.cruise_speed_ft_s if d["type"] == "hover_to_cruise" else design.speed_ft_s
+        assert np.hypot(*end.velocity_ned_ft_s[:2]) == pytest.approx(speed, rel=1e-6)  # the drawn trajectory
+        assert sc.duration_s == pytest.approx(design.profile().duration_s)  # the design's, not the base file's
+        # it starts trimmed on its reference: a climbing turn at the drawn speed, a hover_to_cruise at rest
+        assert sc.initial.u_fps == pytest.approx(0.0 if d["type"] == "hover_to_cruise" else speed, abs=1e-6)
+        if f.variation.altitude_ft is not None:
+            assert sc.initial.altitude_ft == f.variation.altitude_ft
+    # the drawn keys are in the fingerprint: another value, another flight
+    f = designed[0]
+    other = dataclasses.replace(f.variation, design=tuple((k, v + 1.0 if isinstance(v, float) else v)
+                                                          for k, v in f.variation.design))
+    from guamtune.tuning.sets import _fingerprint, describe_flight
+
+    assert _fingerprint("x", other) != _fingerprint("x", f.variation)
+    assert dict(f.variation.design)["type"] in describe_flight(f)
+    # effectiveness faults: rotors only, the surfaces drawing the other kinds
+    faults = [f.variation.fault for f in flights if f.variation.fault]
+    assert {k for _, k, _, _ in faults} == {"scale", "stuck", "effectiveness"}
+    assert all(e != "left_elevator" for e, k, _, _ in faults if k == "effectiveness")
+    assert any(e == "left_elevator" for e, _, _, _ in faults)
+    eff = next(f for f in flights if f.variation.fault and f.variation.fault[1] == "effectiveness")
+    fault = flight_scenario(eff).faults[-1]
+    assert (fault.effector, fault.kind, fault.factor) == eff.variation.fault[:3]
+    # what each flight flies, written with the run's inputs
+    from guamtune.tuning.sets import write_set_flights
+
+    write_set_flights(tmp_path / "set_flights.csv", [a])
+    table = pd.read_csv(tmp_path / "set_flights.csv")
+    assert list(table["flight"]) == [f.name for f in flights]
+    assert table["flies"].str.contains("cruise_climbing_turn\\(speed_ft_s=").any()
+
+
+@pytest.mark.parametrize("change, message", [
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.accelerate_s.*ends of its ranges.*too short.*ft/s\^2"),
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.cruise_speed_ft_s\[0\].*must be above 0"),
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.turn\[1\].*must be one of right, left"),
+    ("accelerate_s: [70, 80]", r"designs\[0\]\.speed_ft_s': unknown key for design type 'hover_to_cruise'"),
+    ("climb_rate_ft_s: [-1.0, 5.0]", r"designs\[0\]\.type.*descends to .* abort\.min_altitude_ft"),
+    ("radius_ft: 4000.0", r"designs\[1\]\.type.*bank"),
+    ("kinds: [scale, stuck, effectiveness]", r"faults\.kinds.*effectiveness is a rotor's fault.*left_elevator"),
+    ("factor: [0.3, 0.9]", r"faults\.factor.*within \[0, 1\] with kind effectiveness"),
+])
+def test_bad_designs_and_effectiveness_name_the_bounds_file_and_key(tmp_path, change, message):
+    bad = {r"designs\[0\]\.accelerate_s.*ends of its ranges.*too short.*ft/s\^2": "accelerate_s: [20, 80]",
+           r"designs\[0\]\.cruise_speed_ft_s\[0\].*must be above 0": "accelerate_s: [70, 80]\n"
+           "        cruise_speed_ft_s: [0.0, 100.0]",
+           r"designs\[0\]\.turn\[1\].*must be one of right, left": "accelerate_s: [70, 80]\n        turn: [left, up]",
+           r"designs\[0\]\.speed_ft_s': unknown key for design type 'hover_to_cruise'": "accelerate_s: [70, 80]\n"
+           "        speed_ft_s: 3.0",
+           r"designs\[0\]\.type.*descends to .* abort\.min_altitude_ft": "climb_rate_ft_s: [-5.0, 5.0]",
+           r"designs\[1\]\.type.*bank": "radius_ft: [1000.0, 4000.0]",
+           r"faults\.kinds.*effectiveness is a rotor's fault.*left_elevator": "kinds: [effectiveness]",
+           r"faults\.factor.*within \[0, 1\] with kind effectiveness": "factor: [0.3, 1.2]"}[message]
+    text = DESIGNS.replace(change, bad)
+    if "turn: [left, up]" in bad:
+        text = text.replace("        turn: [left, right]\n", "", 1)
+    if "cruise_speed_ft_s: [0.0" in bad:
+        text = text.replace("        cruise_speed_ft_s: [40.0, 200.0]\n", "", 1)
+    assert text != DESIGNS
+    with pytest.raises(GuamtuneInputError, match=r"bad\.yaml: key 'sets\[0\]\." + message):
+        _bounds(tmp_path, text, "bad.yaml")
+
+
+def test_a_design_starting_at_cruise_speed_starts_trimmed_and_flies(tmp_path):
+    """A wing-borne climbing turn drawn at 150-200 ft/s from a base that starts at 168 ft/s: trimmed at the
+    drawn speed (its reference's at t = 0), and the RSLQR flies it (buildup model)."""
+    from guamtune.control.specs import load_controller
+    from guamtune.flight.setup import FlightSetup
+
+    text = TINY.replace("base: [short.yaml]", f"""designs:
+      - base: {REPO / "configs" / "scenarios" / "cruise_climb_turn.yaml"}
+        type: cruise_climbing_turn
+        speed_ft_s: [150.0, 200.0]
+        radius_ft: 5000.0
+        straight_s: 2.0
+        turn_s: 8.0
+        final_s: 2.0""").replace("    faults: {probability: 1.0, effectors: [N1, left_elevator], kinds: [scale], "
+                                 "factor: [0.5, 0.9],\n             start_time_s: [1, 3]}\n", "")
+    assert "faults" not in text.split("variables:")[0]
+    flight = _bounds(tmp_path, text, "cruise.yaml").sets[0].train[0]
+    sc = flight_scenario(flight)
+    speed = dict(flight.variation.design)["speed_ft_s"]
+    assert 150.0 <= speed <= 200.0 and sc.initial.u_fps == pytest.approx(speed) and sc.duration_s == pytest.approx(22)
+    m = FlightSetup.load([sc]).fly(load_controller("rslqr"), sc.name).metrics
+    assert m["completed"] and m["aero"] == "buildup" and m["trim_residual"] < 1e-6
+    assert m["max_path_deviation_ft"] < 30.0
+
+
+def test_shipped_designs_bounds_load():
+    b = load_bounds(REPO / "configs" / "bounds" / "mpc_robust_designs.yaml")
+    (s,) = b.sets
+    assert len(s.train) >= 16 and len(s.validate) >= 16
+    for split in (s.train, s.validate):
+        types = {dict(f.variation.design)["type"] if f.variation.design else f.path.name for f in split}
+        assert types == {"hover_to_cruise", "cruise_climbing_turn", "all_regime.yaml"}
+    assert "effectiveness" in {f.variation.fault[1] for f in s.train + s.validate if f.variation.fault}
+
+
 @pytest.mark.parametrize("change, message", [
     ("effectors: [N1, N7, left_elevator]", "effectors: [N1, N17]"),
     ("train: {count: 6}", "train: {count: 6, files: [HOVER]}"),
@@ -171,6 +325,8 @@ def test_racing_skips_flights_and_changes_no_score(tmp_path, jobs):
     assert not any(r.status == "skipped" for r in ff)
     assert skipped and len(flown_r) + len(skipped) == len(ff)
     assert all(r.error == "racing: set rob: 2 failed (limit 1)" for r in skipped)
+    saved = json.loads((tmp_path / "raced" / "summary.json").read_text())["flights"]["racing_saved"]
+    assert saved == {"infeasible": len(skipped), "dominated": 0}  # mean effort: no lower bound dominated here
     # a candidate that failed by racing: its history says so, and names the flights that failed
     failed = hr[hr["status"] == "diverged"]
     assert failed["error"].str.contains("set rob: 2 train flights failed \\(max_failures 1\\)").all()
@@ -179,6 +335,102 @@ def test_racing_skips_flights_and_changes_no_score(tmp_path, jobs):
     kx = hr["param.kx"]
     assert (hr.loc[(kx > 0.25) & (kx <= 0.3) & (hr["param.w_u"] <= 60), "status"] == "ok").all()
     print(f"racing: {len(flown_r)} flights flown, {len(skipped)} skipped, of {len(ff)} without racing")
+
+
+#: The dominance racing test's problem: tracking (ZDT1's f1) and position (ZDT1's g) have no trade-off, so that
+#: offspring are often dominated by a whole population; position is the mean of the worst half of the flights
+#: (cvar(0.5)), so that a lower bound from a few flights is below the truth.
+RACE = SET.replace("{name: effort, metric: control_effort_rms, set: rob, aggregate: mean, reference: 1.0}",
+                   "{name: position, metric: max_position_error_ft, set: rob, aggregate: cvar(0.5), reference: 10.0}"
+                   ).replace("generations: 4", "generations: 8")
+
+
+def _recording_populations(monkeypatch) -> list[list[tuple[str, tuple[float, ...]]]]:
+    """Every generation's surviving population of the searches run from here on: (param hash, F) in order."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from guamtune.tuning import engine
+    from guamtune.tuning.history import param_hash
+
+    populations: list[list[tuple[str, tuple[float, ...]]]] = []
+
+    class Recording(NSGA2):
+        def tell(self, *args, **kwargs):
+            out = super().tell(*args, **kwargs)
+            b = self.problem.tuning
+            populations.append([(param_hash({v.name: b.decode(x)[v.name] for v in b.variables}), tuple(F))
+                                for x, F in zip(self.pop.get("X"), self.pop.get("F"))])
+            return out
+
+    monkeypatch.setattr(engine, "NSGA2", Recording)
+    return populations
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_dominance_racing_never_changes_the_search(tmp_path, monkeypatch, jobs):
+    """The same seed raced and unraced: the same surviving population every generation, the same front and
+    hypervolume, fewer flights flown; every candidate racing stopped is off the front."""
+    populations = _recording_populations(monkeypatch)
+    b = _bounds(tmp_path, RACE, "race.yaml")
+    raced = _run(b, tmp_path / "raced", jobs=jobs, sleep_s=0.005 if jobs > 1 else 0.0)
+    n_raced_pops = len(populations)
+    full = _run(dataclasses.replace(b, racing=False), tmp_path / "full")
+    assert n_raced_pops == b.generations and len(populations) == 2 * b.generations
+    for g in range(b.generations):  # (a) the survivors of every generation, in order, and their objectives
+        assert populations[g] == populations[b.generations + g], f"generation {g}"
+    spec = RunSpec.from_bounds(b)
+    cols = ["eval_id", "param_hash", "status", "obj.tracking", "obj.position"]
+    pd.testing.assert_frame_equal(raced.front[cols], full.front[cols])  # (b)
+    assert [s.hypervolume for s in raced.generations] == [s.hypervolume for s in full.generations]
+    assert raced.chosen == full.chosen
+    fr, ff = read_flights(tmp_path / "raced" / FLIGHTS_FILE), read_flights(tmp_path / "full" / FLIGHTS_FILE)
+    flown_r = [r for r in fr if r.status != "skipped"]
+    dominated = [r for r in fr if r.status == "skipped" and r.error.startswith("racing: dominated by ")]
+    # (c) (two processes decide a flight or two late: flights of 5 ms leave dominance nothing to stop)
+    assert (len(flown_r) < len(ff) and dominated) if jobs == 1 else len(flown_r) <= len(ff)
+    assert all(int(r.error.split()[3]) >= b.population for r in dominated)
+    assert not {r.param_hash for r in fr if r.status == "skipped"} & set(raced.front["param_hash"])  # (d)
+    # a candidate stopped as dominated: status raced, its objectives lower bounds of the unraced run's
+    hr, hf = history_frame(tmp_path / "raced", spec), history_frame(tmp_path / "full", spec)
+    assert list(hr["eval_id"]) == list(hf["eval_id"]) and list(hr["param_hash"]) == list(hf["param_hash"])
+    r = hr["status"] == "raced"
+    assert r.any() or jobs > 1
+    assert not hr.loc[r, "feasible"].any() and hr.loc[r, "error"].str.contains("lower bounds").all()
+    objs = ["obj.tracking", "obj.position"]
+    assert (hr.loc[r, objs].to_numpy() <= hf.loc[r, objs].to_numpy() + 1e-12).all()
+    pd.testing.assert_frame_equal(hr.loc[~r, objs], hf.loc[~r, objs])
+    assert (hf.loc[r, "status"] != "raced").all()
+    summary = json.loads((tmp_path / "raced" / "summary.json").read_text())
+    saved = summary["flights"]["racing_saved"]
+    assert saved["dominated"] == len(dominated) and saved["infeasible"] + saved["dominated"] == len(fr) - len(
+        flown_r)
+    assert summary["flights"]["raced_candidates_this_session"] == int(r.sum())
+    # re-scored, a raced candidate is not re-scorable: no objectives, on no front
+    again = rescore(tmp_path / "raced", b)
+    assert (again.loc[r, "status"] == "raced").all() and again.loc[r, "obj.tracking"].isna().all()
+    assert again.loc[r, "error"].str.startswith("not re-scorable").all()
+    print(f"dominance racing: {len(flown_r)} flights flown of {len(ff)} ({saved}), {int(r.sum())} candidates raced")
+
+
+def test_lower_bounds_by_hand(tmp_path):
+    from guamtune.tuning.problem import lower_bounds
+
+    b = _bounds(tmp_path, RACE, "race.yaml")
+    names = [f"rob/train/{i:03d}" for i in range(6)]
+    m = {n: {"max_path_deviation_ft": 10.0 * (i + 1), "max_position_error_ft": float(i),
+             "attitude_violation_time_s": 0.0} for i, n in enumerate(names)}
+    # all flown: exactly score's objectives
+    assert lower_bounds(b, m, names) == score(b, "ok", "", m).objectives
+    # two flown (50, 60 ft; 4, 5 ft): max 60/50; cvar(0.5) of [4, 5, 0, 0, 0, 0] = mean of 5, 4, 0, over 10
+    lb = lower_bounds(b, m, names[4:])
+    assert lb == pytest.approx((60.0 / 50.0, 0.3))
+    for flown in (names[:1], names[2:], names[1:4]):  # never above the truth, whatever is flown
+        assert all(lo <= hi for lo, hi in zip(lower_bounds(b, m, flown), score(b, "ok", "", m).objectives))
+    # a maximised objective, or a negative value so far: no bound
+    up = _bounds(tmp_path, RACE.replace("reference: 10.0}", "reference: 10.0, sense: maximise}"), "up.yaml")
+    assert lower_bounds(up, m, names[4:])[1] == -math.inf
+    m[names[4]]["max_position_error_ft"] = -1.0
+    assert lower_bounds(b, m, names[4:])[1] == -math.inf
 
 
 def test_flights_run_hardest_first(tmp_path):

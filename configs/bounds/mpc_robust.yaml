@@ -10,9 +10,11 @@
 #
 # Sized for two cores in about an hour (16 x 6 candidates, each up to 16 flights of 45-250 s): it refines the
 # whole-envelope tune (its first generation holds mpc_tuned.yaml, a better member of its search and the
-# all-regime tune); racing (on by default) stops a candidate's flights as soon as one fails (completes), hardest
-# flights first.  Rotor faults keep factors >= 0.6: below that a lift rotor at hover turns under 550 RPM, outside
-# NASA's model (the flight stops with that reason) unless the scenario sets vehicle.slow_rotor_blending.
+# all-regime tune); racing (on by default) stops a candidate's flights as soon as one fails (completes), or
+# once it is certainly dominated (rank-safe: it never changes the search), hardest flights first.  Rotor faults
+# keep factors >= 0.6: below that a lift rotor at hover turns under 550 RPM, outside NASA's model (the flight
+# stops with that reason) unless the scenario sets vehicle.slow_rotor_blending.
+# Designed trajectories with ranges (designs:) and effectiveness faults: configs/bounds/mpc_robust_designs.yaml.
 name: mpc_robust
 description: The whole-envelope MPC variables; worst-case tracking, mean effort and comfort over 16 faulted, windy flights.
 

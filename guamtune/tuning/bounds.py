@@ -5,7 +5,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     name, description
     controller:  the kind of controller tuned: mpc (default) or rslqr
     scenarios:   [paths, relative to the file]; objectives and constraints name them by their ``name`` key
-    sets:        [{name, seed, base, vehicle, faults, wind, turbulence, initial_altitude_ft, train, validate}]:
+    sets:        [{name, seed, base, designs, vehicle, faults, wind, turbulence, initial_altitude_ft, train,
+                   validate}]:
                  scenario sets, each with a train split (flown by the search) and a validate split
                  (``guamtune validate``); see
                  ``guamtune.tuning.sets``.  ``scenarios`` may be left out when there are sets.
@@ -16,7 +17,8 @@ Keys (see ``configs/bounds/*.yaml`` for commented examples)::
     initial:     [{param: value, ...}]   candidates of the first generation (each names every variable; the rest
                  of the first generation is random; duplicates are flown once), e.g. the paper's defaults
     population, generations, seed, hypervolume_reference (default 2.0)
-    racing:      true (default) | false: stop flying a candidate once its flights so far make it fail
+    racing:      true (default) | false: stop flying a candidate once its flights so far make it fail, or once
+                 it is certainly dominated (``guamtune.tuning.flights``: rank-safe, it never changes the search)
 
 An objective or constraint may be of a set instead of a scenario: ``set: NAME`` and ``aggregate: max | min |
 mean | quantile(q) | cvar(alpha)`` (default max) of the metric over the set's train flights (those with a
@@ -87,6 +89,10 @@ METRIC_NAMES = frozenset({
     "n_nonfinite_samples", "time_outside_model_domain_s", "model_domain_exit_time_s",
 })
 SOLVER_PREFIX = "solver_"
+#: The metrics that are never negative (distances, RMS and maximum magnitudes, times, counts, fractions, 0/1,
+#: shaft power): dominance racing pads a candidate's unflown flights with 0 for a lower bound of an objective of
+#: one of them (``model_domain_exit_time_s`` is -1 for a run that never left the domain).
+NONNEGATIVE_METRICS = METRIC_NAMES - {"model_domain_exit_time_s"}
 
 
 @dataclass(frozen=True)
@@ -194,7 +200,7 @@ class TuningBounds:
     initial_files: tuple[Path, ...] = ()  # controller files some of them came from (``with_initial_controllers``)
     controller: str = "mpc"  # the kind tuned: a key of CONTROLLER_KINDS
     sets: tuple[ScenarioSet, ...] = ()
-    racing: bool = True  # stop flying a candidate once its flights make it fail (``guamtune.tuning.flights``)
+    racing: bool = True  # stop flying a failed or certainly dominated candidate (``guamtune.tuning.flights``)
 
     @property
     def scenario_names(self) -> tuple[str, ...]:
