@@ -1,6 +1,9 @@
 """NASA's polynomial aero-propulsive model of the Lift+Cruise, as numba kernels (MODEL.md, step by step).
 
-``P`` is ``PolynomialTables.as_tuple()``.  Inside ``static`` the units are the polynomial models' own:
+``P`` is ``PolynomialTables.as_tuple()``; the kernels read it through ``T = tables_of(P)`` and the accessors of the
+``<specialised tables>`` block: here ``T`` is ``P``, while ``codegen`` builds the tables in as constants and makes ``T``
+the run-time switches alone (two scalars), so that no call passes arrays of tables.  The kernels allocate a few
+scratch arrays per evaluation and pass small results as tuples.  Inside ``static`` the units are the polynomial models' own:
 velocities in knots, angles in degrees, rotor speeds in RPM, rotors in the polynomial (= paper) order.
 The propulsor geometry is indexed in GUAM's engine order while the speeds are in polynomial order, and
 the static propulsor corrections receive knots as if they were ft/s: GUAM does both, and so do we.
@@ -68,33 +71,86 @@ def eval_terms(center, scale, term_start, coef, term_index, m, g, pw, out):
         out[r] = acc
 
 
+# <specialised tables>
+@njit_inline
+def tables_of(P):
+    """``T``, what the kernels read the tables through: ``P`` itself (``codegen``: the run-time switches alone)."""
+    return P
+
+
+@njit_inline
+def slow_blending(T):
+    """The slow-rotor blending switch (0/1)."""
+    return T[9][2]
+
+
+@njit_inline
+def hold_kt(T):
+    """The rearward hold (kt), 0 when off."""
+    return T[24][0]
+
+
+@njit_inline
+def fixed_wing_models(T):
+    """The cruise and glider models' indices."""
+    return T[9][0], T[9][1]
+
+
+@njit_inline
+def schedule(T, which):
+    """The models and breakpoints of the hover (``which`` 0) or transition (1) schedule."""
+    if which == 0:
+        return T[5], T[6]
+    return T[7], T[8]
+
+
+@njit_inline
+def propulsor_tables(T):
+    """Pusher model, hub matrices, arms, diameters, spins and hub groups of the propulsors (engine order)."""
+    return T[17], T[18], T[19], T[20], T[21], T[25]
+
+
+@njit_inline
+def reference_geometry(T):
+    """``[S, cbar, b]``."""
+    return T[22]
+
+
+@njit_inline
+def airframe_damping(T):
+    """``[Cyp, Clp, Cnp, Cxq, Czq, Cmq, Cyr, Clr, Cnr]``."""
+    return T[23]
+# </specialised>
+
+
 # <specialised eval_aero>
 @njit_inline
-def eval_aero(P, m, g, out):
+def eval_aero(T, m, g, out):
     """Model ``m`` of the aero table at ``g``; ``codegen`` replaces this with straight-line code per model."""
     pw = np.empty(NSLOT * (MAX_POWER + 1))
-    eval_terms(P[0], P[1], P[2], P[3], P[4], m, g, pw, out)
+    eval_terms(T[0], T[1], T[2], T[3], T[4], m, g, pw, out)
 # </specialised>
 
 
 @njit
-def eval_schedule(P, models, breaks, g, out):
-    """A schedule of sub-models blended along u (knots) with the quintic weight."""
+def eval_schedule(T, which, g, out, tmp):
+    """Schedule ``which`` (``schedule``): sub-models blended along u (knots) with the quintic weight; ``tmp`` (6) is
+    scratch."""
+    models, breaks = schedule(T, which)
     k = models.shape[0]
     u = g[U]
     if k == 1 or u < breaks[0]:
-        eval_aero(P, models[0], g, out)
+        eval_aero(T, models[0], g, out)
         return
     if u >= breaks[k - 1]:
-        eval_aero(P, models[k - 1], g, out)
+        eval_aero(T, models[k - 1], g, out)
         return
     for i in range(k - 1):
         if breaks[i] <= u < breaks[i + 1]:
             x = (breaks[i + 1] - u) / (breaks[i + 1] - breaks[i])
             w1 = 6.0 * x**5 - 15.0 * x**4 + 10.0 * x**3
-            tmp = np.empty(6)
-            eval_aero(P, models[i], g, out)
-            eval_aero(P, models[i + 1], g, tmp)
+            eval_aero(T, models[i], g, out)
+            eval_aero(T, models[i + 1], g, tmp)
             for j in range(6):
                 out[j] = w1 * out[j] + (1.0 - w1) * tmp[j]
             return
@@ -102,21 +158,20 @@ def eval_schedule(P, models, breaks, g, out):
 
 # <specialised rotor_coefficients>
 @njit_inline
-def rotor_coefficients(P, jx, jz, mtip, g, pw, out):
-    """Isolated lift-rotor model: ``[C_Tx, C_Ty, C_Tz, C_Qx, C_Qy, C_Qz]`` in the flow frame.
-
-    ``g`` (5) and ``pw`` (5 * (MAX_POWER + 1)) are scratch arrays.
-    """
+def rotor_coefficients(T, jx, jz, mtip):
+    """Isolated lift-rotor model: ``(C_Tx, C_Ty, C_Tz, C_Qx, C_Qy, C_Qz)`` in the flow frame."""
+    g = np.empty(5)
+    pw = np.empty(5 * (MAX_POWER + 1))
+    c = np.empty(6)
     g[0] = jx
     g[1] = jz
     g[2] = mtip
-    derived = P[15]
+    derived = T[15]
     for j in range(2):
         g[3 + j] = max(g[int(derived[j, 0])] - derived[j, 1], 0.0)
-    eval_terms(P[10], P[11], P[12], P[13], P[14], 0, g, pw, out)
-    neg = P[16]
-    for j in range(6):
-        out[j] *= neg[j]
+    eval_terms(T[10], T[11], T[12], T[13], T[14], 0, g, pw, c)
+    neg = T[16]
+    return c[0] * neg[0], c[1] * neg[1], c[2] * neg[2], c[3] * neg[3], c[4] * neg[4], c[5] * neg[5]
 # </specialised>
 
 
@@ -126,133 +181,194 @@ def same_value(x, y):
     return x == y and math.copysign(1.0, x) == math.copysign(1.0, y)
 
 
-@njit_inline
-def earlier_same_flow(geo, k, vb0, vb1, vb2, vh0, vh1, vh2):
-    """An earlier row of ``geo`` with these body and hub velocities (its angles are then those of rotor ``k``), or -1."""
-    for j in range(k):
-        if (same_value(geo[j, 0], vb0) and same_value(geo[j, 1], vb1) and same_value(geo[j, 2], vb2)
-                and same_value(geo[j, 3], vh0) and same_value(geo[j, 4], vh1) and same_value(geo[j, 5], vh2)):
-            return j
-    return -1
+# A flow buffer (``flow_buffers``): rows 0-8 one per propulsor, row ``F_KEY`` the call's inputs it holds results for.
+# Per propulsor: its body velocity, speed, the cosines and sines of its inflow and flow angles (``F_DONE``: computed),
+# the rev/s its coefficients ``F_C`` were computed at, and the rev/s of its contribution ``F_OUT`` (forces, moments).
+F_KEY = 9
+F_VB, F_VMAG, F_CI, F_SI, F_CF, F_SF, F_DONE, F_C_N, F_C, F_OUT_N, F_OUT = 0, 3, 4, 5, 6, 7, 8, 9, 10, 16, 17
+N_FLOW = 23
 
 
 @njit
-def isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, out):
-    """Sum of the 9 isolated propulsors' forces and moments about the CG (body axes), ``nrev`` in rev/s.
+def flow_buffers(n):
+    """``n`` empty flow buffers for ``isolated_propulsors``."""
+    geo = np.empty((n, F_KEY + 1, N_FLOW))
+    for i in range(n):
+        geo[i, F_KEY, 0] = np.nan
+    return geo
 
-    Rotors mounted alike see the same flow when the body does not rotate (four of the lift rotors, and two pairs):
-    their flow angles are computed once (``geo``: per rotor its body and hub velocities, speed and the cosines and sines
-    of its inflow and flow angles; a NaN row is a rotor not turning).
+
+@njit
+def isolated_propulsors(T, u, v, w, p, q, r, rpm, rho, a, geo):
+    """Sum of the 9 isolated propulsors' forces and moments about the CG (body axes), a 6-tuple; ``rpm`` in RPM.
+
+    ``geo`` (``flow_buffers``) keeps what the calls at the same ``u..r, rho, a`` share: each propulsor's flow angles,
+    and its coefficients and contribution at the last speed it turned at.  Rotors mounted alike (``T``'s hub groups)
+    see the same flow when the body does not rotate, and share angles, and coefficients at equal speeds.  Each value
+    is computed by the same operations whoever computes it, so sharing changes no bit.  A propulsor at 0.01 rev/s or
+    less contributes nothing; a NaN speed is not "not turning".
     """
-    hub, arm, diam, spin, pusher = P[18], P[19], P[20], P[21], P[17]
-    for j in range(6):
-        out[j] = 0.0
-    idle = True  # no rotor turns (the static blends' pusher corrections at 0 RPM): skip the scratch arrays
+    pusher, hub, arm, diam, spin, group = propulsor_tables(T)
+    idle = True  # no rotor turns (the static blends' pusher corrections at 0 RPM): the buffer is not touched
     for k in range(9):
-        idle = idle and nrev[k] <= 0.01
+        idle = idle and rpm[k] / 60.0 <= 0.01
     if idle:
-        return
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if math.sqrt(u * u + v * v + w * w) < 1e-4:
         u = 1e-4
-    c = np.empty(6)
-    g = np.empty(5)
-    pw = np.empty(5 * (MAX_POWER + 1))
-    geo = np.empty((9, 11))
+    if not (same_value(geo[F_KEY, 0], u) and same_value(geo[F_KEY, 1], v) and same_value(geo[F_KEY, 2], w)
+            and same_value(geo[F_KEY, 3], p) and same_value(geo[F_KEY, 4], q) and same_value(geo[F_KEY, 5], r)
+            and same_value(geo[F_KEY, 6], rho) and same_value(geo[F_KEY, 7], a)):
+        geo[F_KEY, 0], geo[F_KEY, 1], geo[F_KEY, 2], geo[F_KEY, 3] = u, v, w, p
+        geo[F_KEY, 4], geo[F_KEY, 5], geo[F_KEY, 6], geo[F_KEY, 7] = q, r, rho, a
+        for k in range(9):
+            geo[k, F_DONE] = 0.0
+            geo[k, F_C_N] = np.nan
+            geo[k, F_OUT_N] = np.nan
+    still = p == 0.0 and q == 0.0 and r == 0.0
+    o0 = o1 = o2 = o3 = o4 = o5 = 0.0
     for k in range(9):
-        n = nrev[k]
+        n = rpm[k] / 60.0
         if n <= 0.01:
-            geo[k, 0] = np.nan
             continue
-        dx, dy, dz = arm[k, 0], arm[k, 1], arm[k, 2]
-        vb0 = u + q * dz - r * dy
-        vb1 = v + r * dx - p * dz
-        vb2 = w + p * dy - q * dx
-        M = hub[k]
-        vh0 = M[0, 0] * vb0 + M[0, 1] * vb1 + M[0, 2] * vb2
-        vh1 = M[1, 0] * vb0 + M[1, 1] * vb1 + M[1, 2] * vb2
-        vh2 = M[2, 0] * vb0 + M[2, 1] * vb1 + M[2, 2] * vb2
-        same = earlier_same_flow(geo, k, vb0, vb1, vb2, vh0, vh1, vh2)
-        if same >= 0:
-            for i in range(11):
-                geo[k, i] = geo[same, i]
-        else:
-            inflow = math.acos(clip(vh0 / math.sqrt(vh0 * vh0 + vh1 * vh1 + vh2 * vh2), -1.0, 1.0))
-            flow = math.atan2(vh1, vh2)
-            geo[k, 0], geo[k, 1], geo[k, 2], geo[k, 3], geo[k, 4], geo[k, 5] = vb0, vb1, vb2, vh0, vh1, vh2
-            geo[k, 6] = math.sqrt(vb0 * vb0 + vb1 * vb1 + vb2 * vb2)
-            geo[k, 7], geo[k, 8] = math.cos(inflow), math.sin(inflow)
-            geo[k, 9], geo[k, 10] = math.cos(flow), math.sin(flow)
-        vmag = geo[k, 6]
-        d = diam[k]
-        J = vmag / (n * d)
-        mtip = math.pi * n * d / a
-        jx = J * geo[k, 7]
-        jz = J * geo[k, 8]
-        if k < 8:
-            rotor_coefficients(P, clip(jx, -0.2, 0.2), clip(jz, 0.0, 1.9), mtip, g, pw, c)
-            if spin[k] == 1.0:
-                c[1] = -c[1]
-                c[3] = -c[3]
-                c[5] = -c[5]
-        else:
-            jx = clip(jx, pusher[4], pusher[5])
-            c[0] = pusher[0] * jx * jx + pusher[1]
-            c[3] = pusher[2] * jx * jx + pusher[3]
-            c[1] = c[2] = c[4] = c[5] = 0.0
-        kt = rho * n * n * d**4
-        kq = kt * d
-        cf, sf = geo[k, 9], geo[k, 10]
-        # flow frame -> hub (R_f) -> body (M^T), for thrust then torque
-        t0, t1, t2 = c[0] * kt, c[1] * kt, c[2] * kt
-        h0, h1, h2 = t0, cf * t1 + sf * t2, -sf * t1 + cf * t2
-        tb0 = M[0, 0] * h0 + M[1, 0] * h1 + M[2, 0] * h2
-        tb1 = M[0, 1] * h0 + M[1, 1] * h1 + M[2, 1] * h2
-        tb2 = M[0, 2] * h0 + M[1, 2] * h1 + M[2, 2] * h2
-        t0, t1, t2 = c[3] * kq, c[4] * kq, c[5] * kq
-        h0, h1, h2 = t0, cf * t1 + sf * t2, -sf * t1 + cf * t2
-        qb0 = M[0, 0] * h0 + M[1, 0] * h1 + M[2, 0] * h2
-        qb1 = M[0, 1] * h0 + M[1, 1] * h1 + M[2, 1] * h2
-        qb2 = M[0, 2] * h0 + M[1, 2] * h1 + M[2, 2] * h2
-        ex, ey, ez = -dx, -dy, -dz
-        out[0] += tb0
-        out[1] += tb1
-        out[2] += tb2
-        out[3] += qb0 + tb1 * ez - tb2 * ey
-        out[4] += qb1 + tb2 * ex - tb0 * ez
-        out[5] += qb2 + tb0 * ey - tb1 * ex
+        if geo[k, F_OUT_N] != n:
+            dx, dy, dz = arm[k, 0], arm[k, 1], arm[k, 2]
+            if geo[k, F_DONE] == 0.0:
+                flow_geometry(hub, group, k, u + q * dz - r * dy, v + r * dx - p * dz, w + p * dy - q * dx, still,
+                              geo)
+            d = diam[k]
+            if geo[k, F_C_N] != n:
+                coefficients(T, pusher, diam, group, k, n, a, still, geo)
+            c0, c1, c2, c3, c4, c5 = (geo[k, F_C], geo[k, F_C + 1], geo[k, F_C + 2], geo[k, F_C + 3],
+                                      geo[k, F_C + 4], geo[k, F_C + 5])
+            if k < 8 and spin[k] == 1.0:
+                c1 = -c1
+                c3 = -c3
+                c5 = -c5
+            kt = rho * n * n * d**4
+            kq = kt * d
+            cf, sf = geo[k, F_CF], geo[k, F_SF]
+            # flow frame -> hub (R_f) -> body (M^T), for thrust then torque
+            t0, t1, t2 = c0 * kt, c1 * kt, c2 * kt
+            h0, h1, h2 = t0, cf * t1 + sf * t2, -sf * t1 + cf * t2
+            tb0 = hub[k, 0, 0] * h0 + hub[k, 1, 0] * h1 + hub[k, 2, 0] * h2
+            tb1 = hub[k, 0, 1] * h0 + hub[k, 1, 1] * h1 + hub[k, 2, 1] * h2
+            tb2 = hub[k, 0, 2] * h0 + hub[k, 1, 2] * h1 + hub[k, 2, 2] * h2
+            t0, t1, t2 = c3 * kq, c4 * kq, c5 * kq
+            h0, h1, h2 = t0, cf * t1 + sf * t2, -sf * t1 + cf * t2
+            qb0 = hub[k, 0, 0] * h0 + hub[k, 1, 0] * h1 + hub[k, 2, 0] * h2
+            qb1 = hub[k, 0, 1] * h0 + hub[k, 1, 1] * h1 + hub[k, 2, 1] * h2
+            qb2 = hub[k, 0, 2] * h0 + hub[k, 1, 2] * h1 + hub[k, 2, 2] * h2
+            ex, ey, ez = -dx, -dy, -dz
+            geo[k, F_OUT_N] = n
+            geo[k, F_OUT] = tb0
+            geo[k, F_OUT + 1] = tb1
+            geo[k, F_OUT + 2] = tb2
+            geo[k, F_OUT + 3] = qb0 + tb1 * ez - tb2 * ey
+            geo[k, F_OUT + 4] = qb1 + tb2 * ex - tb0 * ez
+            geo[k, F_OUT + 5] = qb2 + tb0 * ey - tb1 * ex
+        o0 += geo[k, F_OUT]
+        o1 += geo[k, F_OUT + 1]
+        o2 += geo[k, F_OUT + 2]
+        o3 += geo[k, F_OUT + 3]
+        o4 += geo[k, F_OUT + 4]
+        o5 += geo[k, F_OUT + 5]
+    return o0, o1, o2, o3, o4, o5
+
+
+@njit_inline
+def flow_geometry(hub, group, k, vb0, vb1, vb2, still, geo):
+    """Propulsor ``k``'s row of ``geo`` at body velocity ``vb``: an earlier rotor's of its hub group at the same velocity
+    when the body does not rotate (the same hub velocity, so the same angles), else computed."""
+    if still:
+        for j in range(k):
+            if (group[j] == group[k] and geo[j, F_DONE] != 0.0 and same_value(geo[j, F_VB], vb0)
+                    and same_value(geo[j, F_VB + 1], vb1) and same_value(geo[j, F_VB + 2], vb2)):
+                for i in range(F_DONE + 1):
+                    geo[k, i] = geo[j, i]
+                return
+    vh0 = hub[k, 0, 0] * vb0 + hub[k, 0, 1] * vb1 + hub[k, 0, 2] * vb2
+    vh1 = hub[k, 1, 0] * vb0 + hub[k, 1, 1] * vb1 + hub[k, 1, 2] * vb2
+    vh2 = hub[k, 2, 0] * vb0 + hub[k, 2, 1] * vb1 + hub[k, 2, 2] * vb2
+    inflow = math.acos(clip(vh0 / math.sqrt(vh0 * vh0 + vh1 * vh1 + vh2 * vh2), -1.0, 1.0))
+    flow = math.atan2(vh1, vh2)
+    geo[k, F_VB], geo[k, F_VB + 1], geo[k, F_VB + 2] = vb0, vb1, vb2
+    geo[k, F_VMAG] = math.sqrt(vb0 * vb0 + vb1 * vb1 + vb2 * vb2)
+    geo[k, F_CI], geo[k, F_SI] = math.cos(inflow), math.sin(inflow)
+    geo[k, F_CF], geo[k, F_SF] = math.cos(flow), math.sin(flow)
+    geo[k, F_DONE] = 1.0
+
+
+@njit_inline
+def coefficients(T, pusher, diam, group, k, n, a, still, geo):
+    """Propulsor ``k``'s coefficients at ``n`` rev/s into ``geo`` (before the spin's signs): an earlier rotor's of its
+    hub group at the same speed, diameter and flow when the body does not rotate, else the rotor or pusher model."""
+    d = diam[k]
+    vmag, ci, si = geo[k, F_VMAG], geo[k, F_CI], geo[k, F_SI]
+    geo[k, F_C_N] = n
+    if still and k < 8:
+        for j in range(k):
+            if (group[j] == group[k] and geo[j, F_C_N] == n and diam[j] == d and same_value(geo[j, F_VMAG], vmag)
+                    and same_value(geo[j, F_CI], ci) and same_value(geo[j, F_SI], si)):
+                for i in range(6):
+                    geo[k, F_C + i] = geo[j, F_C + i]
+                return
+    J = vmag / (n * d)
+    mtip = math.pi * n * d / a
+    jx = J * ci
+    jz = J * si
+    if k < 8:
+        c = rotor_coefficients(T, clip(jx, -0.2, 0.2), clip(jz, 0.0, 1.9), mtip)
+        for i in range(6):
+            geo[k, F_C + i] = c[i]
+    else:
+        jx = clip(jx, pusher[4], pusher[5])
+        geo[k, F_C] = pusher[0] * jx * jx + pusher[1]
+        geo[k, F_C + 3] = pusher[2] * jx * jx + pusher[3]
+        geo[k, F_C + 1] = geo[k, F_C + 2] = geo[k, F_C + 4] = geo[k, F_C + 5] = 0.0
 
 
 @njit
-def props(P, g, n_rpm, nlim_rpm, model_lim, rho, a, out):
-    """Isolated-propulsor correction in the static sign convention; u, v, w are the knots of ``g`` as if ft/s."""
-    tmp = np.empty(6)
-    isolated_propulsors(P, g[U], g[V], g[W], 0.0, 0.0, 0.0, n_rpm / 60.0, rho, a, tmp)
-    out[0] = -tmp[0]
-    out[1] = tmp[1]
-    out[2] = -tmp[2]
-    out[3] = tmp[3]
-    out[4] = tmp[4]
-    out[5] = tmp[5]
+def props(T, g, n_rpm, nlim_rpm, model_lim, rho, a, geo):
+    """Isolated-propulsor correction in the static sign convention, a 6-tuple; u, v, w are the knots of ``g`` as if
+    ft/s; speeds in RPM (9-tuples or arrays); ``geo`` a flow buffer."""
+    t = isolated_propulsors(T, g[U], g[V], g[W], 0.0, 0.0, 0.0, n_rpm, rho, a, geo)
     if model_lim > 0.0:
-        isolated_propulsors(P, g[U], g[V], g[W], 0.0, 0.0, 0.0, nlim_rpm / 60.0, rho, a, tmp)
-        out[0] += tmp[0]
-        out[1] -= tmp[1]
-        out[2] += tmp[2]
-        out[3] -= tmp[3]
-        out[4] -= tmp[4]
-        out[5] -= tmp[5]
+        s = isolated_propulsors(T, g[U], g[V], g[W], 0.0, 0.0, 0.0, nlim_rpm, rho, a, geo)
+        return -t[0] + s[0], t[1] - s[1], -t[2] + s[2], t[3] - s[3], t[4] - s[4], t[5] - s[5]
+    return -t[0], t[1], -t[2], t[3], t[4], t[5]
 
 
-@njit
+@njit_inline
 def pusher_only(n9):
-    v = np.zeros(9)
-    v[8] = n9
-    return v
+    """Speeds (RPM) with the pusher alone turning."""
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, n9
+
+
+@njit_inline
+def lift_speeds(g, low, part):
+    """The lift rotors' speeds of ``g`` split at ``low`` (MODEL.md's ``split``), the pusher at 0: ``part`` 0 all of them,
+    1 ``N_rot`` (those below ``low``), 2 ``N_rot_lim`` (``low`` where below)."""
+    n = (g[ROT0], g[ROT0 + 1], g[ROT0 + 2], g[ROT0 + 3], g[ROT0 + 4], g[ROT0 + 5], g[ROT0 + 6], g[ROT0 + 7])
+    if part == 0:
+        return n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], 0.0
+    s = (split_part(n[0], low, part), split_part(n[1], low, part), split_part(n[2], low, part),
+         split_part(n[3], low, part), split_part(n[4], low, part), split_part(n[5], low, part),
+         split_part(n[6], low, part), split_part(n[7], low, part))
+    return s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], 0.0
+
+
+@njit_inline
+def split_part(n, low, part):
+    """``N_rot`` (``part`` 1) or ``N_rot_lim`` (2) of ``split(n, low)``."""
+    if n < low:
+        return n if part == 1 else low
+    return 0.0
 
 
 @njit
-def coef_to_fm(P, C, qbar, out):
-    ref = P[22]
+def coef_to_fm(T, C, qbar, out):
+    ref = reference_geometry(T)
     qs = qbar * ref[0]
     out[0] = qs * C[0]
     out[1] = qs * C[1]
@@ -303,9 +419,16 @@ def add(out, b):
 
 
 @njit
-def static_slow_rotors(P, vel_fps, rho, a, g0, out):
+def add_no_pitch(out, b):
+    """``add`` with the pitching moment of ``b`` set to zero."""
+    for j in range(6):
+        out[j] += b[j] if j != 4 else 0.0
+
+
+@njit
+def static_slow_rotors(T, vel_fps, rho, a, g0, out, tmp, m2, geo):
     """The static part where NASA's model has none because lift rotors turn below 550 RPM at ``u < 49 kt``: the
-    optional slow-rotor blending (``P[9][2]``, the option ``vehicle.slow_rotor_blending``); returns 0 valid, 1 not.
+    optional slow-rotor blending (``slow_blending``, the option ``vehicle.slow_rotor_blending``); returns 0 valid, 1 not.
 
     Evaluated as GUAM's transition-cruise blend (branch 6b) treats such rotors: the branch the point would take with
     those rotors at 550 RPM (hover, transition, hover-transition), plus the isolated-rotor difference
@@ -320,14 +443,14 @@ def static_slow_rotors(P, vel_fps, rho, a, g0, out):
     for j in range(8):
         g1[ROT0 + j] = max(g1[ROT0 + j], 550.0)
     g = np.empty(NSLOT)
-    if static(P, vel_fps, rho, a, g1, g, out) != 0:
+    if static(T, vel_fps, rho, a, g1, g, out, tmp, m2, geo) != 0:
         return 1
-    slow_rotor_difference(P, g0, g, rho, a, out)
+    slow_rotor_difference(T, g0, g, rho, a, out, geo)
     return 0
 
 
 @njit
-def slow_rotor_difference(P, g0, g, rho, a, out):
+def slow_rotor_difference(T, g0, g, rho, a, out, geo):
     """Add ``props(N_slow, 550, 550)`` of the lift rotors of ``g0`` below 550 RPM, each at its own geometry, at the
     clipped u, v, w of ``g``, with the pitching moment held (``static``)."""
     rot = np.zeros(9)
@@ -338,10 +461,7 @@ def slow_rotor_difference(P, g0, g, rho, a, out):
             e = ENGINE_INDEX_OF_PAPER[j]
             rot[e] = n
             rot_lim[e] = 550.0
-    tmp = np.empty(6)
-    props(P, g, rot, rot_lim, 550.0, rho, a, tmp)
-    tmp[4] = 0.0
-    add(out, tmp)
+    add_no_pitch(out, props(T, g, rot, rot_lim, 550.0, rho, a, geo))
 
 
 @njit_inline
@@ -357,11 +477,12 @@ def slow_lift_rotor(g0):
 
 
 @njit
-def static(P, vel_fps, rho, a, g0, g, out):
+def static(T, vel_fps, rho, a, g0, g, out, tmp, m2, geo):
     """Static aero-propulsive part ``[Faxial, Fside, Fnormal, Mroll, Mpitch, Myaw]``; returns 0 valid, 1 invalid.
 
     ``g0`` holds the unclipped inputs in the slots of ``tables.STATIC_SLOTS`` (knots, deg, RPM); ``g`` receives
-    them as the branch taken clipped them.
+    them as the branch taken clipped them.  ``tmp`` and ``m2`` (6) are scratch, ``geo`` a flow buffer: every
+    ``props`` of a branch reads the same clipped u, v, w.
     """
     u = g0[U]
     rmin = g0[ROT0]
@@ -378,48 +499,43 @@ def static(P, vel_fps, rho, a, g0, g, out):
     qbar = 0.5 * rho * vel_fps * vel_fps
     for j in range(NSLOT):
         g[j] = g0[j]
-    tmp = np.empty(6)
-    m2 = np.empty(6)
-    cr, gl = P[9][0], P[9][1]
+    cr, gl = fixed_wing_models(T)
     if HOVER_U_LO <= u <= HOVER_U_HI and rmin >= 550.0 and n9 == 0.0:
         clip_common(g, -5.0, 45.0, 550.0, 0.0, 0.0)
-        eval_schedule(P, P[5], P[6], g, out)
+        eval_schedule(T, 0, g, out, tmp)
         return 0
     if HOVER_U_LO <= u <= TRANS_U_HI and rmin >= 550.0 and n9 >= 750.0:
         clip_common(g, -5.0, 95.0, 550.0, 750.0, 1750.0)
-        eval_schedule(P, P[7], P[8], g, out)
+        eval_schedule(T, 1, g, out, tmp)
         return 0
     if SLOW_PUSHER_U_LO < u <= TRANS_U_HI and rmin >= 550.0 and 0.0 <= n9 < 750.0:
         clip_common(g, -5.0, 95.0, 550.0, 0.0, 750.0)
         n9c = g[N9]
         g[N9] = 750.0
-        eval_schedule(P, P[7], P[8], g, out)
-        props(P, g, pusher_only(n9c), pusher_only(750.0), 750.0, rho, a, tmp)
-        add(out, tmp)
+        eval_schedule(T, 1, g, out, tmp)
+        add(out, props(T, g, pusher_only(n9c), pusher_only(750.0), 750.0, rho, a, geo))
         return 0
     if CRUISE_U_LO <= u <= CRUISE_U_HI and rabs <= 1.0 and n9 >= 550.0:
         clip_fixed_wing(g, 550.0, 1750.0)
         g[N9OV] = (g[N9] / 60.0) / vel_fps
-        eval_aero(P, cr, g, tmp)
-        coef_to_fm(P, tmp, qbar, out)
+        eval_aero(T, cr, g, tmp)
+        coef_to_fm(T, tmp, qbar, out)
         return 0
     if CRUISE_U_LO <= u <= CRUISE_U_HI and rabs == 0.0 and n9 == 0.0:
         clip_fixed_wing(g, 0.0, 0.0)
-        eval_aero(P, gl, g, tmp)
-        coef_to_fm(P, tmp, qbar, out)
+        eval_aero(T, gl, g, tmp)
+        coef_to_fm(T, tmp, qbar, out)
         return 0
     # Blends of two regimes.
     if HOVER_U_LO <= u <= HOVER_U_HI and rmin >= 550.0 and 0.0 < n9 < 750.0:
         w1 = blend_weight(750.0, n9)
         clip_common(g, -5.0, 45.0, 550.0, 0.0, 750.0)
         n9c = g[N9]
-        eval_schedule(P, P[5], P[6], g, out)
-        props(P, g, pusher_only(n9c), np.zeros(9), 0.0, rho, a, tmp)
-        add(out, tmp)
+        eval_schedule(T, 0, g, out, tmp)
+        add(out, props(T, g, pusher_only(n9c), pusher_only(0.0), 0.0, rho, a, geo))
         g[N9] = 750.0
-        eval_schedule(P, P[7], P[8], g, m2)
-        props(P, g, pusher_only(n9c), pusher_only(750.0), 750.0, rho, a, tmp)
-        add(m2, tmp)
+        eval_schedule(T, 1, g, m2, tmp)
+        add(m2, props(T, g, pusher_only(n9c), pusher_only(750.0), 750.0, rho, a, geo))
         for j in range(6):
             out[j] = w1 * out[j] + (1.0 - w1) * m2[j]
         return 0
@@ -436,41 +552,31 @@ def static(P, vel_fps, rho, a, g0, g, out):
             g[ROT0 + j] = clip(g[ROT0 + j], 0.0, 1550.0)
         g[N9] = clip(g[N9], 0.0, 1750.0)
         n9c = g[N9]
-        rot = np.zeros(9)
-        rot_rot = np.zeros(9)
-        rot_lim = np.zeros(9)
-        for j in range(8):
-            rot[j] = g[ROT0 + j]
+        rot = lift_speeds(g, 550.0, 0)
+        rot_rot = lift_speeds(g, 550.0, 1)
+        rot_lim = lift_speeds(g, 550.0, 2)
         # model 1: cruise with the lift rotors' isolated contribution
         if n9c < 550.0:
             n9p, n9r, n9rl = 550.0, n9c, 550.0
         else:
             n9p, n9r, n9rl = n9c, 0.0, 0.0
         g[N9OV] = (n9p / 60.0) / vel_fps
-        eval_aero(P, cr, g, tmp)
-        coef_to_fm(P, tmp, qbar, out)
-        props(P, g, rot, np.zeros(9), 0.0, rho, a, tmp)
-        tmp[4] = 0.0
-        add(out, tmp)
-        props(P, g, pusher_only(n9r), pusher_only(n9rl), 550.0, rho, a, tmp)
-        add(out, tmp)
+        eval_aero(T, cr, g, tmp)
+        coef_to_fm(T, tmp, qbar, out)
+        add_no_pitch(out, props(T, g, rot, pusher_only(0.0), 0.0, rho, a, geo))
+        add(out, props(T, g, pusher_only(n9r), pusher_only(n9rl), 550.0, rho, a, geo))
         # model 2: transition at the rotor speeds it knows, isolated rotors for the rest
         for j in range(8):
-            if rot[j] < 550.0:
-                rot_rot[j] = rot[j]
-                rot_lim[j] = 550.0
+            if g[ROT0 + j] < 550.0:
                 g[ROT0 + j] = 550.0
         if n9c < 750.0:
             g[N9] = 750.0
             n9r, n9rl = n9c, 750.0
         else:
             n9r, n9rl = 0.0, 0.0
-        eval_schedule(P, P[7], P[8], g, m2)
-        props(P, g, rot_rot, rot_lim, 550.0, rho, a, tmp)
-        tmp[4] = 0.0
-        add(m2, tmp)
-        props(P, g, pusher_only(n9r), pusher_only(n9rl), 750.0, rho, a, tmp)
-        add(m2, tmp)
+        eval_schedule(T, 1, g, m2, tmp)
+        add_no_pitch(m2, props(T, g, rot_rot, rot_lim, 550.0, rho, a, geo))
+        add(m2, props(T, g, pusher_only(n9r), pusher_only(n9rl), 750.0, rho, a, geo))
         for j in range(6):
             out[j] = w1 * out[j] + (1.0 - w1) * m2[j]
         return 0
@@ -478,15 +584,13 @@ def static(P, vel_fps, rho, a, g0, g, out):
         w1 = blend_weight(550.0, n9)
         clip_fixed_wing(g, 0.0, 550.0)
         n9c = g[N9]
-        eval_aero(P, gl, g, tmp)
-        coef_to_fm(P, tmp, qbar, out)
-        props(P, g, pusher_only(n9c), np.zeros(9), 0.0, rho, a, tmp)
-        add(out, tmp)
+        eval_aero(T, gl, g, tmp)
+        coef_to_fm(T, tmp, qbar, out)
+        add(out, props(T, g, pusher_only(n9c), pusher_only(0.0), 0.0, rho, a, geo))
         g[N9OV] = (550.0 / 60.0) / vel_fps
-        eval_aero(P, cr, g, tmp)
-        coef_to_fm(P, tmp, qbar, m2)
-        props(P, g, pusher_only(n9c), pusher_only(550.0), 550.0, rho, a, tmp)
-        add(m2, tmp)
+        eval_aero(T, cr, g, tmp)
+        coef_to_fm(T, tmp, qbar, m2)
+        add(m2, props(T, g, pusher_only(n9c), pusher_only(550.0), 550.0, rho, a, geo))
         for j in range(6):
             out[j] = w1 * out[j] + (1.0 - w1) * m2[j]
         return 0
@@ -496,8 +600,8 @@ def static(P, vel_fps, rho, a, g0, g, out):
 
 
 @njit
-def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
-    """Full model (static + airframe damping + propulsor damping) in body axes; returns the invalid flag."""
+def full_model(x, rotors, surfaces, rho, a, T, out, static_out):
+    """``forces_moments_full`` reading the tables through ``T``."""
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     vel = math.sqrt(u * u + v * v + w * w)
     if u > 0.01:
@@ -514,19 +618,21 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
     g[ALPHA] = alpha
     for j in range(5):
         g[SURF0 + j] = surfaces[j] * 180.0 / math.pi
-    rpm = np.empty(9)
     for j in range(9):
-        rpm[j] = rotors[j] * 60.0 / (2.0 * math.pi)
-        g[ROT0 + j] = rpm[j]
+        g[ROT0 + j] = rotors[j] * 60.0 / (2.0 * math.pi)
     g[N9OV] = 0.0
-    invalid = static(P, vel, rho, a, g, np.empty(NSLOT), static_out)
-    if invalid != 0 and -P[24][0] <= g[U] < HOVER_U_LO:
-        # the optional rearward hold (``P[24][0]`` kt, 0 when off, the option ``vehicle.rearward_hold_kt``): below
+    clipped = np.empty(NSLOT)
+    tmp = np.empty(6)
+    m2 = np.empty(6)
+    geo = flow_buffers(3)  # the static part's props, the propulsor damping with and without the rates
+    invalid = static(T, vel, rho, a, g, clipped, static_out, tmp, m2, geo[0])
+    if invalid != 0 and -hold_kt(T) <= g[U] < HOVER_U_LO:
+        # the optional rearward hold (``hold_kt``, 0 when off, the option ``vehicle.rearward_hold_kt``): below
         # the hover/transition branches' -5.1 kt edge, down to the hold, those branches at their clip bound of u
         g[U] = HOVER_CLIP_U_LO
-        invalid = static(P, vel, rho, a, g, np.empty(NSLOT), static_out)
-    if invalid != 0 and P[9][2] != 0:
-        invalid = static_slow_rotors(P, vel, rho, a, g, static_out)
+        invalid = static(T, vel, rho, a, g, clipped, static_out, tmp, m2, geo[0])
+    if invalid != 0 and slow_blending(T) != 0:
+        invalid = static_slow_rotors(T, vel, rho, a, g, static_out, tmp, m2, geo[0])
     out[0] = -static_out[0]
     out[1] = static_out[1]
     out[2] = -static_out[2]
@@ -535,8 +641,9 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
     out[5] = static_out[5]
     qbar = 0.5 * rho * vel * vel
     if qbar > 0.01:
-        S, cbar, b = P[22][0], P[22][1], P[22][2]
-        dmp = P[23]
+        ref = reference_geometry(T)
+        S, cbar, b = ref[0], ref[1], ref[2]
+        dmp = airframe_damping(T)
         cyp, clp, cnp, cxq, czq, cmq, cyr, clr, cnr = dmp[0], dmp[1], dmp[2], dmp[3], dmp[4], dmp[5], dmp[6], dmp[7], dmp[8]
         ph = p * b / (2.0 * vel)
         qh = q * cbar / (2.0 * vel)
@@ -548,14 +655,21 @@ def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
         out[3] += qs * b * (clp * ph + clr * rh)
         out[4] += qs * cbar * cmq * qh
         out[5] += qs * b * (cnp * ph + cnr * rh)
-    nrev = rpm / 60.0
-    d1 = np.empty(6)
-    d0 = np.empty(6)
-    isolated_propulsors(P, u, v, w, p, q, r, nrev, rho, a, d1)
-    isolated_propulsors(P, u, v, w, 0.0, 0.0, 0.0, nrev, rho, a, d0)
+    rpm = (g[ROT0], g[ROT0 + 1], g[ROT0 + 2], g[ROT0 + 3], g[ROT0 + 4], g[ROT0 + 5], g[ROT0 + 6], g[ROT0 + 7], g[N9])
+    d0 = isolated_propulsors(T, u, v, w, 0.0, 0.0, 0.0, rpm, rho, a, geo[2])
+    if same_value(p, 0.0) and same_value(q, 0.0) and same_value(r, 0.0):
+        d1 = d0  # the same call
+    else:
+        d1 = isolated_propulsors(T, u, v, w, p, q, r, rpm, rho, a, geo[1])
     for j in range(6):
         out[j] += d1[j] - d0[j]
     return invalid
+
+
+@njit_inline
+def forces_moments_full(x, rotors, surfaces, rho, a, P, out, static_out):
+    """Full model (static + airframe damping + propulsor damping) in body axes; returns the invalid flag."""
+    return full_model(x, rotors, surfaces, rho, a, tables_of(P), out, static_out)
 
 
 @njit

@@ -125,7 +125,14 @@ class PolynomialTables:
             *self.rotor.as_tuple(), self.rotor_derived, self.rotor_negate, self.pusher,
             self.hub_matrix, self.arm_ft, self.diameter_ft, self.spin, self.ref, self.damping,
             np.array([self.rearward_hold_kt], dtype=float),  # P[24]: the rearward hold (kt), 0 when off
+            hub_groups(self.hub_matrix),  # P[25]
         )
+
+
+def hub_groups(hub_matrix: np.ndarray) -> np.ndarray:
+    """Per propulsor, the first one with its hub matrix bit for bit (rotors mounted alike share flow angles)."""
+    flat = [m.tobytes() for m in np.asarray(hub_matrix, dtype=float)]
+    return np.array([flat.index(m) for m in flat], dtype=np.int64)
 
 
 DAMPING_KEYS = ("Cyp", "Clp", "Cnp", "Cxq", "Czq", "Cmq", "Cyr", "Clr", "Cnr")
