@@ -15,6 +15,9 @@ import numpy as np
 from bench.common import guam_data_dir
 
 SCENARIO = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "all_regime.yaml"
+#: Issue 17's targets: forces and moments per call in every regime, and the plant alone on all_regime.
+AERO_TARGET_US = 3.0
+PLANT_TARGET_REALTIME = 600.0
 RHO, A = 0.0023769, 1116.45
 SURFACES = np.radians([1.0, -1.0, 0.5, 0.5, 0.2])
 LIFT = np.full(8, 100.0)  # rad/s, 955 RPM
@@ -156,7 +159,13 @@ def run() -> dict:
     from guamtune.vehicle import load_vehicle
 
     veh = load_vehicle("polynomial", guam_data=guam_data_dir())
-    return {"aero_per_regime": _aero_per_regime(veh), "plant_alone": _plant_alone()}
+    aero, plant = _aero_per_regime(veh), _plant_alone()
+    worst = max(aero, key=lambda name: aero[name]["compiled_us"])
+    targets = {"aero_us_per_call": {"target": AERO_TARGET_US, "worst": aero[worst]["compiled_us"], "worst_regime": worst,
+                                    "met": aero[worst]["compiled_us"] <= AERO_TARGET_US},
+               "plant_realtime_factor": {"target": PLANT_TARGET_REALTIME, "measured": plant["realtime_factor"],
+                                         "met": plant["realtime_factor"] >= PLANT_TARGET_REALTIME}}
+    return {"aero_per_regime": aero, "plant_alone": plant, "targets": targets}
 
 
 def table(result: dict) -> str:
@@ -171,4 +180,11 @@ def table(result: dict) -> str:
               f"  compiled : {p['cpu_s']:.3f} s CPU, {p['us_per_step']:.2f} us per step, {p['realtime_factor']:.0f}x real time",
               f"  reference: {p['reference_us_per_step']:.0f} us per step, {p['reference_realtime_factor']:.2f}x real time "
               f"(compiled {p['speedup']:.0f}x faster)"]
+    t = result["targets"]
+    a, r = t["aero_us_per_call"], t["plant_realtime_factor"]
+    lines += ["", "Targets (issue 17; CPU time of this run, so a loaded machine reads slower):",
+              f"  forces and moments <= {a['target']:g} us per call in every regime: {'met' if a['met'] else 'NOT met'} "
+              f"(worst {a['worst']:.2f} us, {a['worst_regime']})",
+              f"  plant alone >= {r['target']:g}x real time on all_regime: {'met' if r['met'] else 'NOT met'} "
+              f"({r['measured']:.0f}x)"]
     return "\n".join(lines)

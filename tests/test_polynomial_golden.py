@@ -104,25 +104,31 @@ def test_plant_kernel_equals_batch(polynomial_vehicle, blended_vehicle, golden, 
 
 
 def test_isolated_propulsors_share_flow_angles_exactly(polynomial_vehicle):
-    """Rotors mounted alike share their flow angles when the body does not rotate: the sum over all rotors equals,
-    bit for bit, the sum of each rotor computed alone (where nothing is shared), also at signed zero velocities."""
-    iso = polynomial_vehicle.kernels.isolated_propulsors
-    P = polynomial_vehicle.params
-    nrev = np.r_[np.linspace(14.0, 17.0, 8), 12.0]
+    """Rotors mounted alike share their flow angles (and, at equal speeds, their coefficients) when the body does not
+    rotate, and a flow buffer keeps results across calls at the same flow: the sum over all rotors equals, bit for bit,
+    the sum of each rotor computed alone in a fresh buffer (where nothing is shared), also at signed zero velocities,
+    and a buffer reused across speeds and flows gives what a fresh one gives."""
+    kern = polynomial_vehicle.kernels
+    T = kern.tables_of(polynomial_vehicle.params)
+    iso = kern.isolated_propulsors
+    groups = polynomial_vehicle.params[25]
+    assert sorted(np.bincount(groups[:8])[np.unique(groups[:8])]) == [2, 2, 4] and groups[8] == 8
+    distinct = np.r_[np.linspace(14.0, 17.0, 8), 12.0] * 60.0
+    equal = np.r_[np.full(8, 15.0), 12.0] * 60.0
+    kept = kern.flow_buffers(1)[0]
     for u, v, w, p, q, r in [(20.0, 0.0, 2.0, 0.0, 0.0, 0.0), (-3.0, -0.0, 0.0, 0.0, 0.0, 0.0),
                              (60.0, 1.5, -0.0, 0.0, 0.0, 0.0), (0.0, 0.0, -8.0, 0.0, 0.0, 0.0),
                              (30.0, 1.0, 2.0, 0.01, -0.02, 0.03)]:
-        together = np.empty(6)
-        iso(P, u, v, w, p, q, r, nrev, 0.0023769, 1116.45, together)
-        alone, one = np.zeros(6), np.empty(6)
-        for k in range(9):
-            only = np.zeros(9)
-            only[k] = nrev[k]
-            iso(P, u, v, w, p, q, r, only, 0.0023769, 1116.45, one)
-            alone += one
-        np.testing.assert_array_equal(together, alone)
-    idle = np.empty(6)
-    iso(P, 20.0, 0.0, 2.0, 0.0, 0.0, 0.0, np.zeros(9), 0.0023769, 1116.45, idle)
+        for rpm in (distinct, equal, distinct):
+            together = np.array(iso(T, u, v, w, p, q, r, rpm, 0.0023769, 1116.45, kern.flow_buffers(1)[0]))
+            alone = np.zeros(6)
+            for k in range(9):
+                only = np.zeros(9)
+                only[k] = rpm[k]
+                alone += iso(T, u, v, w, p, q, r, only, 0.0023769, 1116.45, kern.flow_buffers(1)[0])
+            np.testing.assert_array_equal(together, alone)
+            np.testing.assert_array_equal(iso(T, u, v, w, p, q, r, rpm, 0.0023769, 1116.45, kept), together)
+    idle = iso(T, 20.0, 0.0, 2.0, 0.0, 0.0, 0.0, np.zeros(9), 0.0023769, 1116.45, kept)
     assert np.array_equal(idle, np.zeros(6))
-    iso(P, 20.0, 0.0, 2.0, 0.0, 0.0, 0.0, np.r_[np.zeros(8), np.nan], 0.0023769, 1116.45, idle)
-    assert np.isnan(idle).all()  # a NaN speed is not "not turning"
+    nan = iso(T, 20.0, 0.0, 2.0, 0.0, 0.0, 0.0, np.r_[np.zeros(8), np.nan], 0.0023769, 1116.45, kept)
+    assert np.isnan(nan).all()  # a NaN speed is not "not turning"
