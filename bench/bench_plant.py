@@ -6,6 +6,7 @@ medians of repeats, one core."""
 from __future__ import annotations
 
 import inspect
+import math
 import statistics
 import time
 from pathlib import Path
@@ -46,11 +47,31 @@ def _median_cpu(fn, number: int, repeat: int) -> float:
     return statistics.median(runs)
 
 
+def _static_inputs(x: np.ndarray, rotors: np.ndarray) -> tuple[float, np.ndarray]:
+    """``(V, g0)``: the airspeed and the static part's unclipped inputs, as ``kernels.full_model`` builds them."""
+    from guamtune.units import KNOT_FT_S
+
+    u, v, w = x[:3]
+    vel = math.sqrt(u * u + v * v + w * w)
+    g0 = np.zeros(20)
+    g0[:3] = x[:3] / KNOT_FT_S
+    if u > 0.01:
+        g0[3], g0[4] = math.degrees(math.asin(v / vel)), math.degrees(math.atan(w / u))
+    g0[5:10] = SURFACES * 180.0 / math.pi
+    g0[10:19] = rotors * 60.0 / (2.0 * math.pi)
+    return vel, g0
+
+
 def _aero_per_regime(veh) -> dict:
+    """Per regime: the call, and its parts (the static part; the propulsor damping's two sums of the isolated
+    propulsors, with the body rates and without; the rest, the call minus these, is inputs, airframe damping and
+    scratch)."""
     from numba import njit
 
     kernel = veh.kernel
     fm = kernel.fm
+    k = veh.kernels
+    static, iso, buffers = k.static, k.isolated_propulsors, k.flow_buffers
 
     @njit
     def calls(x, rotors, surfaces, rho, a, params, out, n):
@@ -58,7 +79,23 @@ def _aero_per_regime(veh) -> dict:
             x[0] += 1e-13  # a new input each call
             fm(x, rotors, surfaces, rho, a, params, out)
 
+    @njit
+    def static_calls(T, vel, rho, a, g0, n):
+        g, out, tmp, m2 = np.empty(20), np.empty(6), np.empty(6), np.empty(6)
+        for _ in range(n):
+            g0[0] += 1e-13
+            static(T, vel, rho, a, g0, g, out, tmp, m2, buffers(1)[0])
+
+    @njit
+    def iso_calls(T, x, rates, rpm, rho, a, n):
+        s = 0.0
+        for _ in range(n):
+            x[0] += 1e-13
+            s += iso(T, x[0], x[1], x[2], rates * x[3], rates * x[4], rates * x[5], rpm, rho, a, buffers(1)[0])[0]
+        return s
+
     ref = veh.reference_kernels()
+    T = k.tables_of(veh.params)
     out, st = np.empty(6), np.empty(6)
     rows = {}
     for name, (x, rotors) in REGIMES.items():
@@ -67,7 +104,13 @@ def _aero_per_regime(veh) -> dict:
         fast = _median_cpu(lambda n: calls(xs, rotors, SURFACES, RHO, A, kernel.params, out, n), 20000, 9)
         slow = _median_cpu(lambda n: [ref.forces_moments_full(x, rotors, SURFACES, RHO, A, veh.params, out, st)
                                       for _ in range(n)], 10, 5)
-        rows[name] = {"compiled_us": fast * 1e6, "reference_us": slow * 1e6, "speedup": slow / fast}
+        vel, g0 = _static_inputs(x, rotors)
+        rpm = rotors * 60.0 / (2.0 * math.pi)
+        part = {"static_us": _median_cpu(lambda n: static_calls(T, vel, RHO, A, g0.copy(), n), 20000, 5),
+                "damping_rates_us": _median_cpu(lambda n: iso_calls(T, x.copy(), 1.0, rpm, RHO, A, n), 20000, 5),
+                "damping_still_us": _median_cpu(lambda n: iso_calls(T, x.copy(), 0.0, rpm, RHO, A, n), 20000, 5)}
+        rows[name] = {"compiled_us": fast * 1e6, "reference_us": slow * 1e6, "speedup": slow / fast,
+                      **{key: value * 1e6 for key, value in part.items()}}
     return rows
 
 
@@ -170,10 +213,13 @@ def run() -> dict:
 
 def table(result: dict) -> str:
     """The result as a table a user reads."""
-    lines = ["Polynomial forces and moments per call, as the plant calls them (CPU us, median)",
-             f"  {'regime':48s} {'compiled':>9s} {'reference':>10s} {'speedup':>8s}"]
+    lines = ["Polynomial forces and moments per call, as the plant calls them (CPU us, median), and its parts: the static",
+             "part, the propulsor damping's isolated propulsors with the body rates and without",
+             f"  {'regime':48s} {'compiled':>9s} {'reference':>10s} {'speedup':>8s} {'static':>7s} {'rates':>6s} "
+             f"{'still':>6s}"]
     for name, row in result["aero_per_regime"].items():
-        lines.append(f"  {name:48s} {row['compiled_us']:9.2f} {row['reference_us']:10.0f} {row['speedup']:7.0f}x")
+        lines.append(f"  {name:48s} {row['compiled_us']:9.2f} {row['reference_us']:10.0f} {row['speedup']:7.0f}x "
+                     f"{row['static_us']:7.2f} {row['damping_rates_us']:6.2f} {row['damping_still_us']:6.2f}")
     p = result["plant_alone"]
     lines += ["", f"Plant alone, {p['scenario']}: {p['simulated_s']:.0f} s simulated, {p['steps']} RK4 steps, "
               f"{p['integrate_calls']} calls",
