@@ -23,6 +23,7 @@ from typing import Any, Mapping
 from guamtune._jit import load_generated_module
 
 from guamtune.vehicle.polynomial import kernels
+from guamtune.vehicle.polynomial import tables as tables_module
 from guamtune.vehicle.polynomial.tables import ROTOR_RESPONSES, ROTOR_SLOTS, PolynomialTables
 
 GENERATOR_VERSION = "2"
@@ -132,11 +133,12 @@ def specialised_source(tables: PolynomialTables) -> str:
 
 
 def database_key(polynomial: Mapping[str, Any], vehicle: Mapping[str, Any]) -> str:
-    """A hash of the database contents, the kernel source and the generator."""
+    """A hash of the database contents, the kernel source, the tables' derivation and the generator."""
     h = hashlib.sha256()
     h.update(json.dumps(polynomial, sort_keys=True).encode())
     h.update(json.dumps(vehicle, sort_keys=True).encode())
     h.update(inspect.getsource(kernels).encode())
+    h.update(inspect.getsource(tables_module).encode())  # what the tables hold (e.g. hub_groups) shapes the code
     h.update(inspect.getsource(sys.modules[__name__]).encode())
     h.update(GENERATOR_VERSION.encode())
     return h.hexdigest()[:16]
