@@ -1,4 +1,4 @@
-"""``python -m bench [vehicle] [lpv] [closed_loop] [plant] [--out FILE]``: run benchmarks, print them (as a table where
+"""``python -m bench [vehicle] [lpv] [closed_loop] [plant] [parallel] [search] [--out FILE]``: run benchmarks, print them (as a table where
 the suite has one, else JSON) and write their JSON."""
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from pathlib import Path
 import bench.common  # noqa: F401  (one core: sets the thread counts before numpy is imported)
 
 SUITES = {"vehicle": "bench.bench_vehicle", "lpv": "bench.bench_lpv", "closed_loop": "bench.bench_closed_loop",
-          "plant": "bench.bench_plant"}
+          "plant": "bench.bench_plant", "parallel": "bench.bench_parallel",
+          "search": "bench.bench_search"}
 
 
 def main() -> None:

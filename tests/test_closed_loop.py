@@ -132,3 +132,32 @@ def test_flight_setup_loads_each_vehicle_and_lpv_model_once(guam_data_dir, polyn
     assert flown == direct and flown["completed"]
     with pytest.raises(ValueError, match="scenario names must differ"):
         FlightSetup.load([short, short], load_lpv=lambda vehicle: lpv)
+
+
+def test_flight_setup_trims_each_scenario_once_and_flies_as_fly_does(polynomial_vehicle, lpv, short, monkeypatch):
+    """The kept trim (``FlightSetup.trims``) is the one ``fly`` computes: a second controller flying from it gives
+    exactly ``fly``'s metrics, the trim ran once, and flights leave the kept trim as it was."""
+    import dataclasses
+
+    from guamtune.flight import FlightSetup, closed_loop
+
+    windy = dataclasses.replace(short, wind=dataclasses.replace(short.wind, steady_ned_ft_s=(3.0, -4.0, 0.0)))
+    assert windy.wind.field.ned_at(0.0)[0][1] == -4.0  # the trim is through the air: the wind at t = 0 matters
+    setup = FlightSetup.load([windy], load_lpv=lambda vehicle: lpv)
+    calls = []
+    original = closed_loop.trim
+    monkeypatch.setattr(closed_loop, "trim", lambda *a, **k: calls.append(a[1:4]) or original(*a, **k))
+    def timing(k):  # wall and solver times
+        return k in ("wall_time_s", "flight_wall_time_s", "realtime_factor") or (k.startswith("solver_")
+                                                                                   and k.endswith("_ms"))
+
+    first = setup.fly(load_controller("rslqr"), windy.name).metrics
+    kept = setup.trims[windy.name]
+    effectors = kept.effectors.copy()
+    second = {k: v for k, v in setup.fly(load_controller("mpc"), windy.name).metrics.items() if not timing(k)}
+    assert len(calls) == 1 and first["completed"]
+    assert np.array_equal(kept.effectors, effectors)
+    direct = {k: v for k, v in fly(windy, load_controller("mpc"), setup.vehicles[windy.name], lpv).metrics.items()
+              if not timing(k)}
+    assert len(calls) == 2  # fly without a trim given trims
+    assert second == direct and second["completed"]

@@ -24,7 +24,7 @@ from guamtune.scenario.scenario import Scenario
 from guamtune.scenario.trajectory import Trajectory
 from guamtune.simulation.plant import Plant
 from guamtune.simulation.simulate import SimulationResult, simulate
-from guamtune.trim import trim
+from guamtune.trim import TrimResult, trim
 from guamtune.trim.lpv import LPVModel
 from guamtune.vehicle.base import Vehicle
 
@@ -100,21 +100,31 @@ class FlightResult:
     simulation: SimulationResult = field(repr=False)
 
 
+def initial_trim(scenario: Scenario, vehicle: Vehicle, plant: Plant | None = None) -> TrimResult:
+    """The trim a flight of ``scenario`` starts from: at its initial condition, through the air at t = 0 (the
+    same for every controller: ``FlightSetup`` keeps it per scenario)."""
+    plant = plant if plant is not None else Plant(vehicle, scenario.plant_options())
+    ic = scenario.initial
+    u_air, v_air, w_air = ic.air_velocity_heading_ft_s(scenario.wind.field.ned_at(0.0)[0])
+    return trim(vehicle, u_air, w_air, ic.turn_rate_rps, altitude_ft=ic.altitude_ft, plant=plant, v_fps=v_air)
+
+
 def fly(
     scenario: Scenario,
     spec: ControllerSpec,
     vehicle: Vehicle,
     lpv: LPVModel,
     progress: Callable[[float, float], None] | None = None,
+    start: TrimResult | None = None,
 ) -> FlightResult:
-    """Trim at the scenario's initial condition (through the air at t = 0), fly it with the controller of ``spec``
-    in the scenario's wind, gusts and turbulence, score it."""
+    """Trim at the scenario's initial condition (``initial_trim``, unless ``start`` gives it; it is not
+    modified), fly it with the controller of ``spec`` in the scenario's wind, gusts and turbulence, score it."""
     t0 = time.perf_counter()
     plant = Plant(vehicle, scenario.plant_options())
     ic = scenario.initial
     wind0 = scenario.wind.field.ned_at(0.0)[0]  # trimmed through the air, placed on the ground track
-    u_air, v_air, w_air = ic.air_velocity_heading_ft_s(wind0)
-    start = trim(vehicle, u_air, w_air, ic.turn_rate_rps, altitude_ft=ic.altitude_ft, plant=plant, v_fps=v_air)
+    if start is None:
+        start = initial_trim(scenario, vehicle, plant)
     x_rb = ic.rigid_body_state(start, wind0)
     from guamtune.simulation.kinematics import euler_from_quaternion
 

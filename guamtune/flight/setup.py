@@ -8,12 +8,13 @@ command line's ``evaluate``, the search's evaluator (once per worker process) an
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
 from guamtune.control.specs import ControllerSpec
-from guamtune.flight.closed_loop import FlightResult, fly
+from guamtune.flight.closed_loop import FlightResult, fly, initial_trim
 from guamtune.scenario.scenario import Scenario
+from guamtune.trim import TrimResult
 from guamtune.trim.lpv import LPVModel, load_or_build_lpv
 from guamtune.vehicle import load_vehicle
 from guamtune.vehicle.base import Vehicle
@@ -35,11 +36,15 @@ def _cached_lpv(vehicle: Vehicle) -> LPVModel:
 
 @dataclass(frozen=True, eq=False)
 class FlightSetup:
-    """Scenarios by name, with the vehicle and the LPV model each flies: ``fly(spec, scenario_name)``."""
+    """Scenarios by name, with the vehicle and the LPV model each flies: ``fly(spec, scenario_name)``.
+
+    Each scenario's initial trim is computed at its first flight and kept (``trims``): it depends on the scenario
+    and the vehicle only, and is a flight's largest fixed cost."""
 
     scenarios: Mapping[str, Scenario]
     vehicles: Mapping[str, Vehicle]
     lpv_models: Mapping[str, LPVModel]
+    trims: dict[str, TrimResult] = field(default_factory=dict, repr=False)
 
     @classmethod
     def load(
@@ -79,5 +84,8 @@ class FlightSetup:
     def fly(self, spec: ControllerSpec, scenario_name: str,
             progress: Callable[[float, float], None] | None = None) -> FlightResult:
         """Fly scenario ``scenario_name`` with the controller of ``spec`` (``progress(t_s, duration_s)``)."""
-        return fly(self.scenarios[scenario_name], spec, self.vehicles[scenario_name], self.lpv_models[scenario_name],
-                   progress=progress)
+        scenario, vehicle = self.scenarios[scenario_name], self.vehicles[scenario_name]
+        start = self.trims.get(scenario_name)
+        if start is None:
+            start = self.trims[scenario_name] = initial_trim(scenario, vehicle)
+        return fly(scenario, spec, vehicle, self.lpv_models[scenario_name], progress=progress, start=start)
