@@ -22,7 +22,8 @@
     fsync'd append), so at most ``1 / s`` tasks a second.  The generation's time ``T(P)`` is this list schedule's
     makespan, simulated; efficiency ``E(P) = T(1) / (P T(P))``.  Graham's bound ``T(P) <= W / P + (1 - 1 / P)
     d_max`` (``W`` the total work) is printed beside it: with a few tasks per worker the barrier's tail (the
-    longest flight) dominates.  Projected: the robust search (32 candidates x 16 train flights) and the
+    longest flight) dominates; the same tasks ordered longest first (LPT) beside it, for what ordering could
+    recover.  Projected: the robust search (32 candidates x 16 train flights) and the
     all-regime pair (40 x 2 flights).  Racing (flights skipped) and per-process set-up (once per worker per
     search) are left out.
 
@@ -44,7 +45,7 @@ from typing import Any, Mapping, Sequence
 ROOT = Path(__file__).resolve().parents[1]
 ROBUST = ROOT / "configs" / "bounds" / "mpc_robust.yaml"
 #: Train flights of the robust set flown in each throughput run (the set's first; its two all-regime files first).
-N_FLIGHTS = 6
+N_FLIGHTS = 12
 #: Flights of the per-flight cost breakdown (the shortest of those ``N_FLIGHTS``), each flown ``COST_REPEATS`` times.
 COST_FLIGHTS = 2
 COST_REPEATS = 2
@@ -252,10 +253,13 @@ def project(flight_s: Sequence[float], candidates: int, flights: int, overhead_s
     durations = [per_flight[f] for f in range(flights) for _ in range(candidates)]  # the engine's flight-major order
     work = sum(d + overhead_s for d in durations)
     t1 = makespan(durations, 1, overhead_s, dispatch_s)
+    longest_first = sorted(durations, reverse=True)
     rows = []
     for p in workers:
         t = makespan(durations, p, overhead_s, dispatch_s)
+        t_lpt = makespan(longest_first, p, overhead_s, dispatch_s)
         rows.append({"workers": p, "generation_s": t, "efficiency": t1 / (p * t),
+                     "efficiency_longest_first": t1 / (p * t_lpt),
                      "graham_bound_s": work / p + (1 - 1 / p) * max(durations), "tasks_per_worker": len(durations) / p})
     return {"candidates": candidates, "flights": flights, "tasks": len(durations), "work_s": work,
             "longest_flight_s": max(durations), "rows": rows}
@@ -380,6 +384,8 @@ def table(result: dict) -> str:
         p = s[key]
         row = "  ".join(f"P={r['workers']}: {r['generation_s']:.0f} s {100 * r['efficiency']:.0f}%"
                         for r in p["rows"])
+        lpt = "  ".join(f"P={r['workers']}: {100 * r['efficiency_longest_first']:.0f}%" for r in p["rows"])
         lines.append(f"    {what} ({p['candidates']} x {p['flights']} = {p['tasks']} tasks, longest "
                      f"{p['longest_flight_s']:.1f} s): {row}")
+        lines.append(f"      the same tasks longest first: {lpt}")
     return "\n".join(lines)

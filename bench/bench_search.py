@@ -71,6 +71,7 @@ def run() -> dict:
         "generation_evaluation_s": [s.evaluation_time_s for s in stats],
         "generation_failed": [s.failed for s in stats],
         "generation_efficiency": [s.evaluation_time_s / (JOBS * s.wall_time_s) for s in stats],
+        "worker_processes": len({f.worker for f in flown}),  # JOBS when the pool's processes live across generations
         "flights_flown": len(flown), "flights_skipped": len(flights) - len(flown), "simulated_s": simulated,
         "simulated_per_generation_s": simulated / len(stats), "simulated_per_wall_s": simulated / wall,
         "mean_flight_wall_s": flight_wall / max(len(flown), 1),
@@ -93,7 +94,7 @@ def table(result: dict) -> str:
         f"{la['after'][0]:.2f} after)",
         f"  per generation (wall, efficiency, failed evaluations): {gens}",
         f"  {r['flights_flown']} flights flown ({r['flights_skipped']} skipped), mean {r['mean_flight_wall_s']:.2f} s "
-        f"wall; {r['simulated_per_wall_s']:.0f} simulated s per wall s",
+        f"wall, on {r['worker_processes']} worker processes; {r['simulated_per_wall_s']:.0f} simulated s per wall s",
         f"  estimate of the {r['population']} x {r['generations_full']} search: {r['generations_full']} x median "
         f"generation = {r['estimate_full_search_s'] / 60:.1f} min (target {r['target_s'] / 60:.0f} min; needs "
         f"{r['needed_realtime_factor_per_core']:.0f}x real time per core if every flight ran to its end)",

@@ -445,6 +445,35 @@ def test_path_distance_is_exact_against_brute_force():
     np.testing.assert_allclose(path.distance(q), brute, rtol=0, atol=1e-9)
 
 
+def test_path_distance_kernel_against_its_python_execution_and_the_vectorised_form():
+    """The compiled kernel, the same code run by Python (``python_reference``), and the numpy form it replaced
+    (einsum over (N, k, 3) arrays) agree to rounding (bit for bit where einsum sums as the kernel does)."""
+    from guamtune._jit import python_reference
+    from guamtune.metrics import path as path_module
+
+    rng = np.random.default_rng(5)
+    traj = circle()
+    path = PathDistance(traj.sample_path(1.0))
+    q = traj.position_ned_ft(rng.uniform(0, 60, 300)) + rng.normal(0, 20, (300, 3))
+    idx = path.tree.query(q, k=4)[1]
+    compiled = path_module.near_distance(path.points, q, idx)
+    pure = python_reference(path_module).near_distance(path.points, q, idx)
+    np.testing.assert_array_equal(compiled, pure)
+
+    def segment_distance2(qq, a, b):
+        d, qa = b - a, qq - a
+        dd = np.einsum("nki,nki->nk", d, d)
+        tau = np.clip(np.einsum("nki,nki->nk", qa, d) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+        gap = qa - tau[..., None] * d
+        return np.einsum("nki,nki->nk", gap, gap)
+
+    p, last = path.points, len(path.points) - 1
+    lo, hi = np.clip(idx - 1, 0, last), np.clip(idx + 1, 0, last)
+    vectorised = np.sqrt(np.minimum(segment_distance2(q[:, None, :], p[lo], p[idx]),
+                                    segment_distance2(q[:, None, :], p[idx], p[hi])).min(axis=1))
+    np.testing.assert_allclose(compiled, vectorised, rtol=1e-15, atol=1e-12)
+
+
 def test_path_distance_finds_a_long_segment_beyond_the_nearest_vertices():
     # eight vertices 6 ft from the origin, then far away, then a long segment passing 5 ft from it
     angle = np.radians(np.linspace(200.0, 340.0, 8))

@@ -12,17 +12,37 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from guamtune._jit import njit, njit_inline
+
 K_NEAREST = 4
 
 
-def _segment_distance2(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Squared distance from ``q`` (N, 1, 3) to the segments ``a``-``b`` (N, k, 3)."""
-    d = b - a
-    qa = q - a
-    dd = np.einsum("nki,nki->nk", d, d)
-    tau = np.clip(np.einsum("nki,nki->nk", qa, d) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
-    gap = qa - tau[..., None] * d
-    return np.einsum("nki,nki->nk", gap, gap)
+@njit_inline
+def _segment_distance2(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Squared distance from the point ``q`` (3,) to the segment ``a``-``b``.  Each dot product is summed as
+    ``(x0 y0 + x2 y2) + x1 y1``, numpy's ``einsum`` order (the vectorised form this replaces)."""
+    d0, d1, d2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    e0, e1, e2 = q[0] - a[0], q[1] - a[1], q[2] - a[2]
+    dd = (d0 * d0 + d2 * d2) + d1 * d1
+    tau = min(max(((e0 * d0 + e2 * d2) + e1 * d1) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
+    g0, g1, g2 = e0 - tau * d0, e1 - tau * d1, e2 - tau * d2
+    return (g0 * g0 + g2 * g2) + g1 * g1
+
+
+@njit
+def near_distance(points: np.ndarray, q: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Least distance from each ``q[i]`` (N, 3) to the segments on either side of the vertices ``idx[i]`` (N, k)
+    of the polyline ``points`` (M, 3)."""
+    last = points.shape[0] - 1
+    out = np.empty(idx.shape[0])
+    for i in range(idx.shape[0]):
+        best = np.inf
+        for j in range(idx.shape[1]):
+            v = idx[i, j]
+            best = min(best, _segment_distance2(q[i], points[max(v - 1, 0)], points[v]),
+                       _segment_distance2(q[i], points[v], points[min(v + 1, last)]))
+        out[i] = np.sqrt(best)
+    return out
 
 
 class PathDistance:
@@ -38,12 +58,7 @@ class PathDistance:
 
     def _near(self, q: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Least distance from ``q`` (N, 3) to the segments on either side of vertices ``idx`` (N, k)."""
-        last = len(self.points) - 1
-        lo = np.clip(idx - 1, 0, last)
-        hi = np.clip(idx + 1, 0, last)
-        p, qq = self.points, q[:, None, :]
-        d2 = np.minimum(_segment_distance2(qq, p[lo], p[idx]), _segment_distance2(qq, p[idx], p[hi]))
-        return np.sqrt(d2.min(axis=1))
+        return near_distance(self.points, q, np.ascontiguousarray(idx, dtype=np.int64))
 
     def distance(self, query: np.ndarray) -> np.ndarray:
         """(N,) distances from the points ``query`` (N, 3) to the path."""
