@@ -1,5 +1,5 @@
-"""``python -m bench [vehicle] [lpv] [closed_loop] [plant] [parallel] [search] [--out FILE]``: run benchmarks, print them (as a table where
-the suite has one, else JSON) and write their JSON."""
+"""``python -m bench [vehicle] [lpv] [closed_loop] [plant] [parallel] [search] [--out FILE]``: run benchmarks, print
+them (as a table where the suite has one, else JSON) and write their JSON."""
 
 from __future__ import annotations
 
