@@ -57,6 +57,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from guamtune.control import rslqr_kernels as kernels
 from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor, rotor_monitor
 from guamtune.control.outer_loop import OUTER_GAIN_NAMES, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, \
     add_top_gain, air_relative, heading_rotation, outer_loop, outer_loop_values
@@ -65,10 +66,10 @@ from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outpu
 from guamtune.io.strict_yaml import Section
 from guamtune.simulation.kinematics import dcm_body_to_ned
 from guamtune.trim.linearize import discretize
-from guamtune.trim.lpv import LPVModel
-from guamtune.units import G_FT_S2
-from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
-from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
+from guamtune.trim.lpv import LPVModel, ScheduleWeights
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_MAX_RAD_S, effector_bounds
+from guamtune.vehicle.regime import REGIME, SPIN_UP_S, RotorRegime, RotorRegimeTracker
 
 #: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
@@ -214,7 +215,7 @@ class RSLQRController:
     """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
 
     def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, regime: RotorRegime = REGIME,
-                 faults: Sequence[Any] = ()):
+                 faults: Sequence[Any] = (), compiled: bool = True):
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
         self.regime = RotorRegimeTracker(regime)
@@ -231,6 +232,44 @@ class RSLQRController:
         self._trims = np.concatenate((lpv.x_trim, lpv.u_trim, lpv.B[..., 0, 8, None]), axis=-1)
         self._theta_trim = np.ascontiguousarray(lpv.x_trim[..., 3])
         self._wing_borne = 1.0 if gains.design.wing_borne_turns == "coordinated" else 0.0
+        self.compiled = compiled
+        if compiled:
+            self._set_up_kernel()
+
+    def _set_up_kernel(self) -> None:
+        """The compiled step's arrays (``rslqr_kernels``): the gains and trims on the grid as one table, the
+        constants, the reference's samples, the state (``xi`` and ``position_integral`` become views of it)."""
+        lpv, design = self.lpv, self.gains.design
+        K = self.gains.K
+        grid = lpv.grid.shape
+        self._table = np.ascontiguousarray(np.concatenate(
+            (K[..., 4:].reshape(grid + (104,)), K[..., :4].reshape(grid + (52,)), self._trims), axis=-1))
+        axes = (lpv.grid.u_fps, lpv.grid.w_fps, lpv.grid.turn_rate_rps, lpv.grid.altitude_ft)
+        self._axes = np.full((4, max(len(a) for a in axes)), np.inf)
+        for i, a in enumerate(axes):
+            self._axes[i, :len(a)] = a
+        lo, hi = effector_bounds((0.0, 0.0))
+        self._p = kernels.parameters(
+            self.sample_time_s, G_FT_S2, design.outer_loop, self._wing_borne, self.regime.regime, ROTOR_MAX_RAD_S,
+            RPM_TO_RAD_S, self.regime.turning_limit_fps, SPIN_UP_S, RotorMonitor, self.knowledge,
+            [len(a) for a in axes], self._xi_limit, lo, hi)
+        self._faults = np.array([[f.index, f.scale, float(f.stuck), f.start_time_s, f.stop_time_s]
+                                 for f in self.faults], dtype=float).reshape(-1, 5)
+        self._mem = np.zeros(kernels.MEM_SIZE)
+        self._mem[kernels.MEM_RESTART_S] = -math.inf
+        self.xi = self._mem[kernels.MEM_XI:kernels.MEM_XI + 4]
+        self.position_integral = self._mem[kernels.MEM_POSITION_INTEGRAL:kernels.MEM_POSITION_INTEGRAL + 3]
+        self._work = np.zeros(kernels.WORK_SIZE)
+        self._cells = np.zeros((kernels.MAX_CELLS, 4), dtype=np.int64)
+        self._cell_w = np.zeros(kernels.MAX_CELLS)
+        rows = getattr(self.reference, "rows", None)
+        if rows is not None:  # sampled on a grid (SampledReference): the kernel reads its rows
+            r = self.reference
+            self._ref_rows = rows
+            self._ref = np.ascontiguousarray(np.column_stack((r.pos, r.vel, r.psi, r.psi_dot)), dtype=float)
+        else:  # any other Reference: its point and next sample copied in every step
+            self._ref_rows = None
+            self._ref = np.zeros((2, kernels.REF_COLUMNS))
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
@@ -238,6 +277,8 @@ class RSLQRController:
         limit = self.regime.turning_limit_fps
         self.regime = RotorRegimeTracker(self.regime.regime)
         self.regime.turning_limit_fps = limit
+        if self.compiled:
+            self._mem[kernels.MEM_STOPPED], self._mem[kernels.MEM_RESTART_S] = 0.0, -math.inf
 
     def stats(self) -> dict[str, float]:
         """No solver, no statistics."""
@@ -272,6 +313,49 @@ class RSLQRController:
         return banks, crabs, (theta_next - theta_trim_rad) / self.sample_time_s
 
     def update(self, t_s: float, measurement) -> np.ndarray:
+        """The 13 commands at this sample: compiled (``rslqr_kernels``) or, with ``compiled=False``, by the numpy
+        reference (``update_reference``)."""
+        if not self.compiled:
+            return self.update_reference(t_s, measurement)
+        if self._ref_rows is not None:
+            k, k_next = self._ref_rows(t_s)
+        else:
+            k, k_next = 0, 1
+            self._copy_reference(t_s)
+        status = kernels.step(t_s, k, k_next, measurement.state, measurement.euler_rad, measurement.effectors,
+                              measurement.wind_ned_ft_s, self._ref, self._axes, self._table, self._faults, self._p,
+                              self._mem, self.effectiveness, self._work, self._cells, self._cell_w)
+        if status != kernels.DONE:
+            self._finish_in_numpy(status, t_s, measurement)
+        u = self._work[kernels.WORK_U:kernels.WORK_U + 13].copy()
+        self.last_command = u
+        return u
+
+    def _copy_reference(self, t_s: float) -> None:
+        """The reference's point now and its next sample as the kernel's two rows."""
+        ref = self.reference.sample(t_s)
+        vel, _, psi_dot = self.reference.preview(t_s, 1)
+        self._ref[0, :3], self._ref[0, 3:6] = ref.position_ned_ft, ref.velocity_ned_ft_s
+        self._ref[0, 6], self._ref[0, 7] = ref.psi_rad, ref.psi_dot_rad_s
+        self._ref[1, 3:6], self._ref[1, 7] = vel[0], psi_dot[0]
+
+    def _finish_in_numpy(self, status: int, t_s: float, measurement) -> None:
+        """What the kernel leaves to numpy: the estimator's sample, the redistribution of a shortfall."""
+        if status == kernels.NEEDS_ESTIMATE:
+            self.regime.stopped = bool(self._mem[kernels.MEM_STOPPED])
+            self.regime.restart_time_s = float(self._mem[kernels.MEM_RESTART_S])
+            self.monitor.observe(t_s, measurement, self.last_command, self.regime)
+            status = kernels.after_knowledge(self._p, self._mem, self.effectiveness, self._work)
+        if status == kernels.NEEDS_REDISTRIBUTION:
+            n = int(self._mem[kernels.MEM_N_CELLS])  # the gains' scheduling point, as the reference's at_z
+            B = ScheduleWeights(tuple(tuple(int(i) for i in c) for c in self._cells[:n]),
+                                tuple(float(w) for w in self._cell_w[:n])).interpolate(self.lpv.B)
+            u, lo, hi = (self._work[i:i + 13] for i in (kernels.WORK_U, kernels.WORK_LO, kernels.WORK_HI))
+            u[:] = redistribute_rotor_shortfall(u.copy(), lo.copy(), hi.copy(), self.effectiveness, B)
+            kernels.finish(self._p, self._mem, self.effectiveness, self._work)
+
+    def update_reference(self, t_s: float, measurement) -> np.ndarray:
+        """``update`` in numpy: the reference the compiled step is tested against."""
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
         psi = float(measurement.euler_rad[2])

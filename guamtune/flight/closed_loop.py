@@ -39,8 +39,14 @@ class SampledReference:
         self.pos, self.vel = ref.position_ned_ft, ref.velocity_ned_ft_s
         self.psi, self.psi_dot = ref.heading_rad, ref.heading_rate_rad_s
 
+    def rows(self, t_s: float) -> tuple[int, int]:
+        """The rows of ``pos``, ``vel``, ``psi`` and ``psi_dot`` that ``sample(t_s)`` and ``preview(t_s, 1)`` give
+        (for a controller that reads the arrays itself: the RSLQR's compiled step)."""
+        k, last = int(round(t_s / self.ts)), len(self.psi) - 1
+        return min(k, last), min(k + 1, last)
+
     def sample(self, t_s: float) -> ReferencePoint:
-        k = min(int(round(t_s / self.ts)), len(self.psi) - 1)
+        k = self.rows(t_s)[0]
         return ReferencePoint(self.pos[k], self.vel[k], float(self.psi[k]), float(self.psi_dot[k]))
 
     def preview(self, t_s: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
