@@ -1,9 +1,14 @@
 """Issues 4, 5 and 17: closed-loop all-regime flights on one core, as multiples of real time (medians of repeated
-flights), the controllers' time per 20 Hz step, and where the MPC's time goes.
+flights), the controllers' time per 20 Hz step, and where the MPC's time goes; the RSLQR's step compiled against its
+numpy reference (``RSLQRController(compiled=False)``), in flight and replayed.
 
 Times are the thread's CPU time (``time.thread_time``: on a loaded machine the wall clock counts other processes'
 work too); ``realtime_factor`` is simulated seconds per CPU second of the simulation loop, ``realtime_factor_wall``
-the flight's own wall-clock figure (its metrics')."""
+the flight's own wall-clock figure (its metrics'), ``controller_share`` the controller's part of the loop's time and
+``realtime_factor_without_controller`` what the loop would fly at without it (the plant and the loop's own work).
+``rslqr_step`` replays the measurements of one all-regime flight through a new controller, one timer around all the
+steps (no per-call timer: the compiled step is a few microseconds), compiled and reference, and compares their
+commands."""
 
 from __future__ import annotations
 
@@ -33,8 +38,9 @@ def _timed(fn, total: dict, key: str, per_call: list | None = None):
     return timed
 
 
-def _timed_flight(setup, spec, scenario_name: str) -> dict:
+def _timed_flight(setup, spec, scenario_name: str, compiled: bool = True) -> dict:
     from guamtune.control.mpc import MPCController
+    from guamtune.control.rslqr import RSLQRController
     from guamtune.flight import closed_loop
     from guamtune.simulation.plant import Plant
 
@@ -46,6 +52,8 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
 
     def build_controller(*args, **kwargs):
         ctrl = original_build(*args, **kwargs)
+        if isinstance(ctrl, RSLQRController):
+            ctrl.compiled = compiled
         ctrl.update = _timed(ctrl.update, timers, "controller_s", steps)
         if isinstance(ctrl, MPCController):
             ctrl._update_model = _timed(ctrl._update_model, timers, "refresh_s")
@@ -70,6 +78,9 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
            "controller_steps": len(steps), "controller_us_per_step": 1e6 * timers["controller_s"] / n,
            "controller_us_median_step": 1e6 * statistics.median(steps) if steps else 0.0,
            "max_path_deviation_ft": m["max_path_deviation_ft"], "completed": m["completed"]}
+    out["controller_share"] = timers["controller_s"] / timers["simulate_s"]
+    out["plant_share"] = timers["plant_s"] / timers["simulate_s"]
+    out["realtime_factor_without_controller"] = m["simulated_time_s"] / (timers["simulate_s"] - timers["controller_s"])
     ctrl = built[0]
     if isinstance(ctrl, MPCController):
         st = ctrl.statistics
@@ -85,6 +96,58 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
     return out
 
 
+def _rslqr_step(setup, spec, scenario_name: str, repeats: int = 5) -> dict:
+    """The RSLQR's update over one all-regime flight's measurements, replayed: us per step, compiled and numpy
+    reference (medians of ``repeats``), and the largest difference of their commands (relative, over all steps)."""
+    import numpy as np
+
+    from guamtune.flight import closed_loop
+    from guamtune.flight.closed_loop import SampledReference
+
+    samples = []
+    original = closed_loop.build_controller
+
+    def build_controller(*args, **kwargs):
+        ctrl = original(*args, **kwargs)
+        update = ctrl.update
+
+        def recording(t_s, measurement):
+            samples.append((t_s, measurement))
+            return update(t_s, measurement)
+
+        ctrl.update = recording
+        return ctrl
+
+    closed_loop.build_controller = build_controller
+    try:
+        setup.fly(spec, scenario_name)
+    finally:
+        closed_loop.build_controller = original
+    scenario, lpv = setup.scenarios[scenario_name], setup.lpv_models[scenario_name]
+
+    def flown(compiled: bool):
+        ctrl = original(spec, lpv, SampledReference(scenario.trajectory, spec.config.sample_time_s,
+                                                    scenario.duration_s), scenario)
+        ctrl.compiled = compiled
+        ctrl.reset(samples[0][1])
+        t0 = time.thread_time()
+        commands = [ctrl.update(t_s, m) for t_s, m in samples]
+        return 1e6 * (time.thread_time() - t0) / len(samples), np.array(commands)
+
+    out: dict = {"steps": len(samples)}
+    commands = {}
+    for name, compiled in (("compiled", True), ("reference", False)):
+        flown(compiled)  # warm-up
+        runs = [flown(compiled) for _ in range(repeats)]
+        out[f"{name}_us_runs"] = [r[0] for r in runs]
+        out[f"{name}_us_median"] = statistics.median(out[f"{name}_us_runs"])
+        commands[name] = runs[0][1]
+    out["speedup"] = out["reference_us_median"] / out["compiled_us_median"]
+    diff = np.abs(commands["compiled"] - commands["reference"]) / np.maximum(np.abs(commands["reference"]), 1.0)
+    out["max_relative_difference"] = float(diff.max())
+    return out
+
+
 def run(repeats: int = 3) -> dict:
     from dataclasses import replace
 
@@ -95,15 +158,17 @@ def run(repeats: int = 3) -> dict:
     scenario = load_scenario(SCENARIOS / "all_regime.yaml")
     setup = FlightSetup.load([scenario], [("polynomial", guam_data_dir())])
     mpc = load_controller("mpc")
-    cases = {"rslqr": load_controller("rslqr"),
-             "mpc_tuned": load_controller("mpc_tuned"), "mpc_daqp": mpc,
-             "mpc_osqp": replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp"))}
-    out = {"scenario": scenario.name}
-    for name, spec in cases.items():
+    rslqr = load_controller("rslqr")
+    cases = {"rslqr": (rslqr, True), "rslqr_reference": (rslqr, False),
+             "mpc_tuned": (load_controller("mpc_tuned"), True), "mpc_daqp": (mpc, True),
+             "mpc_osqp": (replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp")), True)}
+    out = {"scenario": scenario.name, "rslqr_step": _rslqr_step(setup, rslqr, scenario.name)}
+    for name, (spec, compiled) in cases.items():
         setup.fly(spec, scenario.name)  # warm-up (first-use compilation, caches)
-        runs = [_timed_flight(setup, spec, scenario.name) for _ in range(repeats)]
+        runs = [_timed_flight(setup, spec, scenario.name, compiled) for _ in range(repeats)]
         best = sorted(runs, key=lambda r: r["realtime_factor"])[len(runs) // 2]
-        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us"):
+        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us", "controller_share",
+                    "realtime_factor_without_controller"):
             if key in best:
                 best[f"{key}_runs"] = [r[key] for r in runs]
                 best[f"{key}_median"] = statistics.median(best[f"{key}_runs"])
@@ -115,17 +180,24 @@ def run(repeats: int = 3) -> dict:
 def table(result: dict) -> str:
     """The result as a table a user reads."""
     lines = [f"Closed-loop flights, {result['scenario']} (one core, thread CPU time, medians of repeated flights)",
-             f"  {'controller':10s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'step work':>10s} "
-             f"{'QP us/step':>11s} {'refresh ms':>11s} {'plant s':>8s}"]
-    for name in ("rslqr", "mpc_tuned", "mpc_daqp", "mpc_osqp"):
+             f"  {'controller':15s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'ctrl share':>11s} "
+             f"{'w/o ctrl':>9s} {'step work':>10s} {'QP us/step':>11s} {'refresh ms':>11s} {'plant s':>8s}"]
+    for name in ("rslqr", "rslqr_reference", "mpc_tuned", "mpc_daqp", "mpc_osqp"):
         r = result[name]
         mpc = "mpc_step_work_us" in r
         work = f"{r['mpc_step_work_us_median']:10.1f}" if mpc else f"{'-':>10s}"
         qp = f"{r['mpc_solve_us_per_step']:11.1f}" if mpc else f"{'-':>11s}"
         refresh = f"{r['mpc_refresh_ms']:11.2f}" if mpc else f"{'-':>11s}"
-        lines.append(f"  {name:10s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
-                     f"{r['controller_us_per_step_median']:13.1f} {work} {qp} {refresh} {r['plant_s']:8.2f}")
-    lines += ["  (ctrl us/step: the controller's update per 20 Hz step, mean over the flight; step work: the MPC's "
-              "without its model refreshes and QP solves)",
+        lines.append(f"  {name:15s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
+                     f"{r['controller_us_per_step_median']:13.1f} {100 * r['controller_share_median']:10.1f}% "
+                     f"{r['realtime_factor_without_controller_median']:8.0f}x {work} {qp} {refresh} "
+                     f"{r['plant_s']:8.2f}")
+    step = result["rslqr_step"]
+    lines += ["  (ctrl us/step: the controller's update per 20 Hz step, mean over the flight, with its timer; ctrl "
+              "share: of the loop's time; w/o ctrl: the loop's real time without the controller; step work: the "
+              "MPC's without its model refreshes and QP solves; rslqr_reference: the RSLQR's numpy step)",
+              f"  RSLQR step, {step['steps']} all-regime samples replayed: compiled {step['compiled_us_median']:.1f} us, "
+              f"numpy reference {step['reference_us_median']:.1f} us ({step['speedup']:.0f}x); largest command "
+              f"difference {step['max_relative_difference']:.1e} (relative)",
               f"  DAQP over OSQP (paper MPC): {result['mpc_speedup_daqp_over_osqp']:.2f}x"]
     return "\n".join(lines)

@@ -11,13 +11,14 @@ import pytest
 
 from guamtune.control import rslqr as rslqr_module
 from guamtune.control import rslqr_kernels
-from guamtune.control.rslqr import RSLQRController
+from guamtune.control.rslqr import LIFT_ROWS, RSLQRController, redistribute_rotor_shortfall
 from guamtune.control.specs import load_controller, with_fault_knowledge
 from guamtune.flight import closed_loop
 from guamtune.flight.closed_loop import SampledReference, build_controller
 from guamtune.scenario.profile import Profile, Ramps, profile_trajectory
 from guamtune.scenario.scenario import load_scenario
 from guamtune.simulation.effectors import Fault
+from guamtune.vehicle.envelope import effector_bounds
 
 from tests.test_closed_loop import REPO
 
@@ -140,11 +141,32 @@ def test_each_fault_knowledge_agrees_with_numpy_with_a_rotor_at_half_speed(mode,
     n_reference = len(calls)
     stepped, ctrl = _step_compiled(hover_n7_half, spec, lpv, samples)
     _assert_steps_agree(samples, stepped)
+    assert not calls[n_reference:]  # the compiled controller redistributes in its kernel
     if mode == "none":
         assert n_reference == 0 and (ctrl.effectiveness == 1.0).all()
-    else:  # the shortfall's numpy path ran, as often in the compiled controller as in the reference
-        assert n_reference > 20 and len(calls) - n_reference == n_reference
-        assert ctrl.effectiveness[N7] < 0.8
+    else:  # the shortfall redistributed, by both
+        assert n_reference > 20 and ctrl.effectiveness[N7] < 0.8
+
+def test_the_kernels_redistribution_is_numpys():
+    """``rslqr_kernels.redistribute`` against ``redistribute_rotor_shortfall`` on random demands, bounds and faults:
+    one to three rotors short, some rotors on a bound (not free), stopped rotors, none short."""
+    rng = np.random.default_rng(7)
+    lo, hi = effector_bounds((57.6, 167.6))
+    shorts = 0
+    for case in range(400):
+        B = rng.normal(size=(8, 13)) * np.r_[1.0, 5.0, 0.3, 1.0, 1.0, 0.3, 0.1, 1.0][:, None]
+        u = rng.uniform(40.0, 180.0, size=13)
+        eff = np.ones(9)
+        eff[rng.choice(8, size=case % 4, replace=False)] = rng.uniform(0.2, 0.99, size=case % 4)
+        lo_c, hi_c = (np.zeros(13), np.zeros(13)) if case % 37 == 0 else (lo.copy(), hi.copy())
+        if case % 37 == 0:  # stopped
+            lo_c[8:], hi_c[8:] = lo[8:], hi[8:]
+        want = redistribute_rotor_shortfall(u, lo_c, hi_c, eff, B)
+        got = rslqr_kernels.redistribute(u, lo_c, hi_c, eff, np.ascontiguousarray(B[LIFT_ROWS, :8]))
+        assert (got is u) == (want is u)
+        shorts += want is not u
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    assert 150 < shorts < 300
 
 
 def test_a_whole_flight_flies_the_same_compiled_or_not(windy_reference, polynomial_vehicle, lpv, monkeypatch):

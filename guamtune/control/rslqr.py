@@ -66,7 +66,7 @@ from guamtune.control.tracking import lpv_state, tracked_jacobian, tracked_outpu
 from guamtune.io.strict_yaml import Section
 from guamtune.simulation.kinematics import dcm_body_to_ned
 from guamtune.trim.linearize import discretize
-from guamtune.trim.lpv import LPVModel, ScheduleWeights
+from guamtune.trim.lpv import LPVModel
 from guamtune.units import G_FT_S2, RPM_TO_RAD_S
 from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_MAX_RAD_S, effector_bounds
 from guamtune.vehicle.regime import REGIME, SPIN_UP_S, RotorRegime, RotorRegimeTracker
@@ -242,8 +242,9 @@ class RSLQRController:
         lpv, design = self.lpv, self.gains.design
         K = self.gains.K
         grid = lpv.grid.shape
+        b_lift = lpv.B[..., LIFT_ROWS, :8].reshape(grid + (32,))
         self._table = np.ascontiguousarray(np.concatenate(
-            (K[..., 4:].reshape(grid + (104,)), K[..., :4].reshape(grid + (52,)), self._trims), axis=-1))
+            (K[..., 4:].reshape(grid + (104,)), K[..., :4].reshape(grid + (52,)), self._trims, b_lift), axis=-1))
         axes = (lpv.grid.u_fps, lpv.grid.w_fps, lpv.grid.turn_rate_rps, lpv.grid.altitude_ft)
         self._axes = np.full((4, max(len(a) for a in axes)), np.inf)
         for i, a in enumerate(axes):
@@ -325,8 +326,8 @@ class RSLQRController:
         status = kernels.step(t_s, k, k_next, measurement.state, measurement.euler_rad, measurement.effectors,
                               measurement.wind_ned_ft_s, self._ref, self._axes, self._table, self._faults, self._p,
                               self._mem, self.effectiveness, self._work, self._cells, self._cell_w)
-        if status != kernels.DONE:
-            self._finish_in_numpy(status, t_s, measurement)
+        if status == kernels.NEEDS_ESTIMATE:
+            self._sample_estimator(t_s, measurement)
         u = self._work[kernels.WORK_U:kernels.WORK_U + 13].copy()
         self.last_command = u
         return u
@@ -339,20 +340,14 @@ class RSLQRController:
         self._ref[0, 6], self._ref[0, 7] = ref.psi_rad, ref.psi_dot_rad_s
         self._ref[1, 3:6], self._ref[1, 7] = vel[0], psi_dot[0]
 
-    def _finish_in_numpy(self, status: int, t_s: float, measurement) -> None:
-        """What the kernel leaves to numpy: the estimator's sample, the redistribution of a shortfall."""
-        if status == kernels.NEEDS_ESTIMATE:
-            self.regime.stopped = bool(self._mem[kernels.MEM_STOPPED])
-            self.regime.restart_time_s = float(self._mem[kernels.MEM_RESTART_S])
-            self.monitor.observe(t_s, measurement, self.last_command, self.regime)
-            status = kernels.after_knowledge(self._p, self._mem, self.effectiveness, self._work)
-        if status == kernels.NEEDS_REDISTRIBUTION:
-            n = int(self._mem[kernels.MEM_N_CELLS])  # the gains' scheduling point, as the reference's at_z
-            B = ScheduleWeights(tuple(tuple(int(i) for i in c) for c in self._cells[:n]),
-                                tuple(float(w) for w in self._cell_w[:n])).interpolate(self.lpv.B)
-            u, lo, hi = (self._work[i:i + 13] for i in (kernels.WORK_U, kernels.WORK_LO, kernels.WORK_HI))
-            u[:] = redistribute_rotor_shortfall(u.copy(), lo.copy(), hi.copy(), self.effectiveness, B)
-            kernels.finish(self._p, self._mem, self.effectiveness, self._work)
+    def _sample_estimator(self, t_s: float, measurement) -> None:
+        """What the kernel leaves to numpy: the estimator's sample (with the regime the kernel keeps), then the rest
+        of the step."""
+        self.regime.stopped = bool(self._mem[kernels.MEM_STOPPED])
+        self.regime.restart_time_s = float(self._mem[kernels.MEM_RESTART_S])
+        self.monitor.observe(t_s, measurement, self.last_command, self.regime)
+        kernels.after_knowledge(self._p, self._mem, self.effectiveness, self._work, self._table, self._cells,
+                                self._cell_w)
 
     def update_reference(self, t_s: float, measurement) -> np.ndarray:
         """``update`` in numpy: the reference the compiled step is tested against."""

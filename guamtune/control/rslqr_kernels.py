@@ -9,10 +9,9 @@ that the commands agree to rounding: scalar arithmetic as Python evaluates it, m
 correction is the C library's here and Python's own there (they differ by an ulp at times), which matters only where
 that correction is limited (``max_horizontal_correction_ft_s``).
 
-Two parts stay numpy, rare or optional: the redistribution of a faulted lift rotor's shortfall (a pseudo-inverse,
-``redistribute_rotor_shortfall``: only once a rotor cannot deliver what the law asks) and the ``estimated``
-knowledge's estimator.  ``step`` then stops and says so (``NEEDS_REDISTRIBUTION``, ``NEEDS_ESTIMATE``); the caller
-does that part and continues with ``after_knowledge`` or ``finish``.
+The ``estimated`` knowledge's estimator stays numpy: ``step`` then stops and says so (``NEEDS_ESTIMATE``); the
+caller samples the estimator and continues with ``after_knowledge``.  The redistribution of a faulted lift rotor's
+shortfall (``redistribute``) computes numpy's pseudo-inverse as ``np.linalg.pinv`` does (the SVD from LAPACK).
 
 Arrays (``*_SIZE``, the indices below): ``mem`` the controller's state between steps, ``work`` this step's
 command and bounds, ``cells`` and ``cell_w`` the scheduling point of the gains (for the redistribution's B), ``p``
@@ -46,12 +45,13 @@ P_SIZE = 58
 # ref columns: position NED (3), velocity NED (3), heading, heading rate
 REF_POSITION, REF_VELOCITY, REF_PSI, REF_PSI_DOT = 0, 3, 6, 7
 REF_COLUMNS = 8
-# table columns: K[:, 4:] (13 x 8, row-major), K[:, :4] (13 x 4), x_trim (8), u_trim (13), B[0, 8]
-TABLE_KX, TABLE_KI, TABLE_X_TRIM, TABLE_U_TRIM, TABLE_PUSHER_B = 0, 104, 156, 164, 177
-TABLE_COLUMNS = 178
+# table columns: K[:, 4:] (13 x 8, row-major), K[:, :4] (13 x 4), x_trim (8), u_trim (13), B[0, 8], the lift
+# rotors' columns of B in the rows their shortfall is made up in (4 x 8, row-major: rslqr.LIFT_ROWS)
+TABLE_KX, TABLE_KI, TABLE_X_TRIM, TABLE_U_TRIM, TABLE_PUSHER_B, TABLE_B_LIFT = 0, 104, 156, 164, 177, 178
+TABLE_COLUMNS = 210
 # fault_knowledge modes, and what ``step`` asks of its caller
 KNOWLEDGE_CODES = {"none": 0, "measured": 1, "estimated": 2, "declared": 3}
-DONE, NEEDS_REDISTRIBUTION, NEEDS_ESTIMATE = 0, 1, 2
+DONE, NEEDS_ESTIMATE = 0, 2
 # declared faults' columns
 FAULT_INDEX, FAULT_SCALE, FAULT_STUCK, FAULT_START, FAULT_STOP = 0, 1, 2, 3, 4
 
@@ -195,7 +195,7 @@ def step(t_s, k, k_next, state, euler, effectors, wind, ref, axes, table, faults
          cell_w):
     """One sample of ``RSLQRController.update``: the command in ``work[WORK_U:]`` (its bounds beside it), the state
     in ``mem`` (and ``eff``, the rotors' effectiveness as known); ``ref`` rows ``k`` (now) and ``k_next`` (the next
-    sample).  Returns ``DONE`` or what the caller must do before ``after_knowledge`` / ``finish``."""
+    sample).  Returns ``DONE``, or ``NEEDS_ESTIMATE``: the caller samples its estimator, then ``after_knowledge``."""
     ts, g = p[P_TS], p[P_G]
     # the measurement: the air-relative body velocity, the airspeed, the LPV state
     q0, q1, q2, q3 = state[9], state[10], state[11], state[12]
@@ -375,25 +375,80 @@ def step(t_s, k, k_next, state, euler, effectors, wind, ref, axes, table, faults
             if faults[f, FAULT_START] <= t_s + 1e-9 < faults[f, FAULT_STOP] and faults[f, FAULT_STUCK] == 0.0 \
                     and faults[f, FAULT_SCALE] > 0.0:
                 eff[int(faults[f, FAULT_INDEX])] = faults[f, FAULT_SCALE]
-    return after_knowledge(p, mem, eff, work)
+    return after_knowledge(p, mem, eff, work, table, cells, cell_w)
 
 
 @njit
-def after_knowledge(p, mem, eff, work):
-    """The rest of the step once the effectiveness is known: ``finish``, or ``NEEDS_REDISTRIBUTION`` when a lift
-    rotor cannot deliver what the law asks (``redistribute_rotor_shortfall``'s test)."""
+def after_knowledge(p, mem, eff, work, table, cells, cell_w):
+    """The rest of the step once the effectiveness is known: a faulted rotor's shortfall redistributed (with B at
+    the gains' scheduling point), the command limited (``finish``)."""
     low = False
     for i in range(8):
         if eff[i] < 1.0:
             low = True
     if low:
-        for i in range(8):
-            lo, hi = work[WORK_LO + i], work[WORK_HI + i]
-            want = _clip(work[WORK_U + i], lo, hi)
-            if abs(want - _clip(want, lo * eff[i], hi * eff[i])) > 1e-9:
-                return NEEDS_REDISTRIBUTION
+        b = np.empty(32)
+        interpolate(table, cells, cell_w, int(mem[MEM_N_CELLS]), TABLE_B_LIFT, b)
+        u = work[WORK_U:WORK_U + 13].copy()
+        work[WORK_U:WORK_U + 13] = redistribute(u, work[WORK_LO:WORK_LO + 13], work[WORK_HI:WORK_HI + 13], eff,
+                                                b.reshape((4, 8)))
     finish(p, mem, eff, work)
     return DONE
+
+
+@njit
+def redistribute(u, lo, hi, eff, b):
+    """``redistribute_rotor_shortfall`` with ``b = B[LIFT_ROWS, :8]``: ``u`` when no rotor falls short, else a new
+    command; numpy's pseudo-inverse (``np.linalg.pinv``: SVD, singular values above ``1e-15`` of the largest)."""
+    want = np.empty(8)
+    can = np.empty(8)
+    short = np.empty(8)
+    faulted = np.zeros(8, np.bool_)
+    for i in range(8):
+        want[i] = _clip(u[i], lo[i], hi[i])
+        can[i] = _clip(want[i], lo[i] * eff[i], hi[i] * eff[i])
+        short[i] = want[i] - can[i]
+        faulted[i] = abs(short[i]) > 1e-9
+    n_faulted = 0
+    for i in range(8):
+        n_faulted += faulted[i]
+    if n_faulted == 0:
+        return u
+    out = u.copy()
+    n_free = 0
+    for i in range(8):
+        if faulted[i]:
+            out[i] = can[i]
+        elif want[i] > lo[i] and want[i] < hi[i]:
+            n_free += 1
+    if n_free > 0:
+        b_free = np.empty((4, n_free))
+        b_faulted = np.empty((4, n_faulted))
+        s_faulted = np.empty(n_faulted)
+        jf, jt = 0, 0
+        for i in range(8):
+            if faulted[i]:
+                b_faulted[:, jt] = b[:, i]
+                s_faulted[jt] = short[i]
+                jt += 1
+            elif want[i] > lo[i] and want[i] < hi[i]:
+                b_free[:, jf] = b[:, i]
+                jf += 1
+        uu, sv, vt = np.linalg.svd(b_free, full_matrices=False)
+        cutoff = 1e-15 * np.max(sv)
+        for i in range(sv.shape[0]):
+            sv[i] = 1.0 / sv[i] if sv[i] > cutoff else 0.0
+        su = np.empty((sv.shape[0], 4))
+        for i in range(sv.shape[0]):
+            for j in range(4):
+                su[i, j] = sv[i] * uu[j, i]
+        move = np.dot(np.dot(vt.T, su), np.dot(b_faulted, s_faulted))
+        jf = 0
+        for i in range(8):
+            if not faulted[i] and want[i] > lo[i] and want[i] < hi[i]:
+                out[i] = want[i] + move[jf]
+                jf += 1
+    return out
 
 
 @njit
