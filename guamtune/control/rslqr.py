@@ -46,6 +46,10 @@ than the law asks (N7 at 25% reaches 400 RPM of the ~900 of a hover): that short
 and the roll, pitch and yaw moments the law asks for (the LPV model's B at the scheduling point); without it the
 lost moments are made up only by the state errors they cause (a nose-down pitch offset that tilts the lift forward
 and idles the pusher, then a pitch-down divergence in the transition: N7 at 0% and 25% on all_regime).
+
+A step runs compiled (``guamtune.control.rslqr_kernels``: one numba call on arrays set up with the controller; the
+``estimated`` knowledge's estimator stays numpy); ``compiled=False`` runs ``update_reference``, the numpy execution
+it is tested against (the same commands, to rounding; bit for bit on this project's machines).
 """
 
 from __future__ import annotations
