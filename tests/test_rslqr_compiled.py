@@ -11,6 +11,7 @@ import pytest
 
 from guamtune.control import rslqr as rslqr_module
 from guamtune.control import rslqr_kernels
+from guamtune.control.outer_loop import OuterLoopGains
 from guamtune.control.rslqr import LIFT_ROWS, RSLQRController, redistribute_rotor_shortfall
 from guamtune.control.specs import load_controller, with_fault_knowledge
 from guamtune.flight import closed_loop
@@ -121,6 +122,31 @@ def test_a_reference_without_rows_is_copied_in_each_step_to_the_same_commands(wi
     stepped, ctrl = _step_compiled(scenario, spec, lpv, samples[:200], reference=Plain())
     assert ctrl._ref.shape == (2, rslqr_kernels.REF_COLUMNS)
     _assert_steps_agree(samples[:200], stepped)
+
+
+def test_the_outer_loops_integral_and_limits_and_sideslip_turns_agree_too(windy_reference, lpv):
+    """Branches the shipped controllers leave out: the position-error integral (``ki``, clamped), the horizontal
+    and vertical corrections limited, heading held by sideslip wing-borne; both fed the flight's measurements."""
+    scenario, _, samples = windy_reference
+    base = load_controller("rslqr")
+    outer = OuterLoopGains(kx=0.1, kp=0.1, ki=0.05, max_integral_ft=2.0, max_horizontal_correction_ft_s=0.02,
+                           max_vertical_correction_ft_s=0.01)
+    spec = dataclasses.replace(base, config=dataclasses.replace(base.config, outer_loop=outer,
+                                                                wing_borne_turns="sideslip"))
+    sampled = SampledReference(scenario.trajectory, spec.config.sample_time_s, scenario.duration_s)
+    err = np.array([sampled.sample(t).position_ned_ft - m.position_ned_ft for t, m, _, _ in samples])
+    assert np.hypot(err[:, 0], err[:, 1]).max() * outer.kx > 5 * outer.max_horizontal_correction_ft_s
+    reference = build_controller(spec, lpv, sampled, scenario)
+    reference.compiled = False
+    reference.reset(samples[0][1])
+    expected = []
+    for t_s, m, _, _ in samples:
+        expected.append((t_s, m, reference.update(t_s, m).copy(), np.array(reference.xi)))
+        assert np.abs(reference.position_integral).max() <= outer.max_integral_ft
+    assert np.abs(reference.position_integral).max() == outer.max_integral_ft  # clamped
+    stepped, _ = _step_compiled(scenario, spec, lpv, samples)
+    _assert_steps_agree(expected, stepped)
+    assert not np.allclose([u for _, _, u, _ in expected], [u for _, _, u, _ in samples], atol=1e-3)
 
 
 @pytest.mark.parametrize("mode", ["none", "measured", "estimated", "declared"])
