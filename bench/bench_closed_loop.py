@@ -8,7 +8,7 @@ the flight's own wall-clock figure (its metrics'), ``controller_share`` the cont
 ``realtime_factor_without_controller`` what the loop would fly at without it (the plant and the loop's own work).
 ``rslqr_step`` replays the measurements of one all-regime flight through a new controller, one timer around all the
 steps (no per-call timer: the compiled step is a few microseconds), compiled and reference, and compares their
-commands."""
+commands; ``rslqr_step_n7_50`` the same with N7 at 50% (its shortfall redistributed at every other step)."""
 
 from __future__ import annotations
 
@@ -156,13 +156,15 @@ def run(repeats: int = 3) -> dict:
     from guamtune.scenario.scenario import load_scenario
 
     scenario = load_scenario(SCENARIOS / "all_regime.yaml")
-    setup = FlightSetup.load([scenario], [("polynomial", guam_data_dir())])
+    faulted = load_scenario(SCENARIOS / "all_regime_n7_50.yaml")
+    setup = FlightSetup.load([scenario, faulted], [("polynomial", guam_data_dir())] * 2)
     mpc = load_controller("mpc")
     rslqr = load_controller("rslqr")
     cases = {"rslqr": (rslqr, True), "rslqr_reference": (rslqr, False),
              "mpc_tuned": (load_controller("mpc_tuned"), True), "mpc_daqp": (mpc, True),
              "mpc_osqp": (replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp")), True)}
-    out = {"scenario": scenario.name, "rslqr_step": _rslqr_step(setup, rslqr, scenario.name)}
+    out = {"scenario": scenario.name, "rslqr_step": _rslqr_step(setup, rslqr, scenario.name),
+           "rslqr_step_n7_50": _rslqr_step(setup, rslqr, faulted.name)}
     for name, (spec, compiled) in cases.items():
         setup.fly(spec, scenario.name)  # warm-up (first-use compilation, caches)
         runs = [_timed_flight(setup, spec, scenario.name, compiled) for _ in range(repeats)]
@@ -192,12 +194,15 @@ def table(result: dict) -> str:
                      f"{r['controller_us_per_step_median']:13.1f} {100 * r['controller_share_median']:10.1f}% "
                      f"{r['realtime_factor_without_controller_median']:8.0f}x {work} {qp} {refresh} "
                      f"{r['plant_s']:8.2f}")
-    step = result["rslqr_step"]
     lines += ["  (ctrl us/step: the controller's update per 20 Hz step, mean over the flight, with its timer; ctrl "
               "share: of the loop's time; w/o ctrl: the loop's real time without the controller; step work: the "
               "MPC's without its model refreshes and QP solves; rslqr_reference: the RSLQR's numpy step)",
-              f"  RSLQR step, {step['steps']} all-regime samples replayed: compiled {step['compiled_us_median']:.1f} us, "
-              f"numpy reference {step['reference_us_median']:.1f} us ({step['speedup']:.0f}x); largest command "
-              f"difference {step['max_relative_difference']:.1e} (relative)",
+              *(f"  RSLQR step, {step['steps']} {name} samples replayed: compiled {step['compiled_us_median']:.1f} us, "
+                f"numpy reference {step['reference_us_median']:.1f} us ({step['speedup']:.0f}x); largest command "
+                f"difference {step['max_relative_difference']:.1e} (relative)"
+                for name, step in (("all_regime", result["rslqr_step"]),
+                                   ("all_regime_n7_50", result["rslqr_step_n7_50"]))),
+              f"  RSLQR in flight, median step with its timer: compiled {result['rslqr']['controller_us_median_step']:.1f}"
+              f" us, numpy reference {result['rslqr_reference']['controller_us_median_step']:.1f} us",
               f"  DAQP over OSQP (paper MPC): {result['mpc_speedup_daqp_over_osqp']:.2f}x"]
     return "\n".join(lines)
