@@ -331,7 +331,10 @@ class RSLQRController:
                               measurement.wind_ned_ft_s, self._ref, self._axes, self._table, self._faults, self._p,
                               self._mem, self.effectiveness, self._work, self._cells, self._cell_w)
         if status == kernels.NEEDS_ESTIMATE:
-            self._sample_estimator(t_s, measurement)
+            status = self._sample_estimator(t_s, measurement)
+        if status == kernels.NEEDS_REDISTRIBUTION:
+            kernels.redistribute_and_finish(self._p, self._mem, self.effectiveness, self._work, self._table,
+                                            self._cells, self._cell_w)
         u = self._work[kernels.WORK_U:kernels.WORK_U + 13].copy()
         self.last_command = u
         return u
@@ -344,14 +347,13 @@ class RSLQRController:
         self._ref[0, 6], self._ref[0, 7] = ref.psi_rad, ref.psi_dot_rad_s
         self._ref[1, 3:6], self._ref[1, 7] = vel[0], psi_dot[0]
 
-    def _sample_estimator(self, t_s: float, measurement) -> None:
-        """What the kernel leaves to numpy: the estimator's sample (with the regime the kernel keeps), then the rest
-        of the step."""
+    def _sample_estimator(self, t_s: float, measurement) -> int:
+        """What the kernel leaves to numpy: the estimator's sample (with the regime the kernel keeps); then the rest
+        of the step, as far as the kernel's ``after_knowledge`` takes it."""
         self.regime.stopped = bool(self._mem[kernels.MEM_STOPPED])
         self.regime.restart_time_s = float(self._mem[kernels.MEM_RESTART_S])
         self.monitor.observe(t_s, measurement, self.last_command, self.regime)
-        kernels.after_knowledge(self._p, self._mem, self.effectiveness, self._work, self._table, self._cells,
-                                self._cell_w)
+        return kernels.after_knowledge(self._p, self._mem, self.effectiveness, self._work)
 
     def update_reference(self, t_s: float, measurement) -> np.ndarray:
         """``update`` in numpy: the reference the compiled step is tested against."""

@@ -11,7 +11,8 @@ that correction is limited (``max_horizontal_correction_ft_s``).
 
 The ``estimated`` knowledge's estimator stays numpy: ``step`` then stops and says so (``NEEDS_ESTIMATE``); the
 caller samples the estimator and continues with ``after_knowledge``.  The redistribution of a faulted lift rotor's
-shortfall (``redistribute``) computes numpy's pseudo-inverse as ``np.linalg.pinv`` does (the SVD from LAPACK).
+shortfall (``redistribute``) computes numpy's pseudo-inverse as ``np.linalg.pinv`` does (the SVD from LAPACK), in a
+kernel of its own (``NEEDS_REDISTRIBUTION``: ``redistribute_and_finish``).
 
 Arrays (``*_SIZE``, the indices below): ``mem`` the controller's state between steps, ``work`` this step's
 command and bounds, ``cells`` and ``cell_w`` the scheduling point of the gains (for the redistribution's B), ``p``
@@ -51,7 +52,7 @@ TABLE_KX, TABLE_KI, TABLE_X_TRIM, TABLE_U_TRIM, TABLE_PUSHER_B, TABLE_B_LIFT = 0
 TABLE_COLUMNS = 210
 # fault_knowledge modes, and what ``step`` asks of its caller
 KNOWLEDGE_CODES = {"none": 0, "measured": 1, "estimated": 2, "declared": 3}
-DONE, NEEDS_ESTIMATE = 0, 2
+DONE, NEEDS_REDISTRIBUTION, NEEDS_ESTIMATE = 0, 1, 2
 # declared faults' columns
 FAULT_INDEX, FAULT_SCALE, FAULT_STUCK, FAULT_START, FAULT_STOP = 0, 1, 2, 3, 4
 
@@ -112,13 +113,15 @@ def lift_fraction(p, airspeed_fps):
 
 
 @njit
-def _axis(axes, p, a, value):
-    """``_axis_weights`` on axis ``a``: ``(count, i0, w0, i1, w1)``."""
+def _axis(axes, p, a, value, idx, wts):
+    """``_axis_weights`` on axis ``a`` into ``idx[a]``, ``wts[a]``; returns the count (1 or 2)."""
     n = int(p[P_AXIS_LENGTHS + a])
     if n == 1 or value <= axes[a, 0]:
-        return 1, 0, 1.0, 0, 0.0
+        idx[a, 0], wts[a, 0] = 0, 1.0
+        return 1
     if value >= axes[a, n - 1]:
-        return 1, n - 1, 1.0, 0, 0.0
+        idx[a, 0], wts[a, 0] = n - 1, 1.0
+        return 1
     lo, hi = 0, n  # bisect_right
     while lo < hi:
         mid = (lo + hi) // 2
@@ -128,29 +131,28 @@ def _axis(axes, p, a, value):
             lo = mid + 1
     i = lo - 1
     t = (value - axes[a, i]) / (axes[a, i + 1] - axes[a, i])
-    return 2, i, 1.0 - t, i + 1, t
+    idx[a, 0], wts[a, 0], idx[a, 1], wts[a, 1] = i, 1.0 - t, i + 1, t
+    return 2
 
 
 @njit
 def schedule(axes, p, u_fps, w_fps, turn_rate_rps, altitude_ft, cells, cell_w):
     """``ScheduleWeights.on``: the grid cells around the point and their weights (``cells[:n]``, ``cell_w[:n]``,
     zero weights left out, in the reference's order); returns ``n``."""
-    nu, iu0, wu0, iu1, wu1 = _axis(axes, p, 0, u_fps)
-    nw, iw0, ww0, iw1, ww1 = _axis(axes, p, 1, w_fps)
-    nt, it0, wt0, it1, wt1 = _axis(axes, p, 2, turn_rate_rps)
-    na, ia0, wa0, ia1, wa1 = _axis(axes, p, 3, altitude_ft)
+    idx = np.zeros((4, 2), np.int64)
+    wts = np.zeros((4, 2))
+    nu = _axis(axes, p, 0, u_fps, idx, wts)
+    nw = _axis(axes, p, 1, w_fps, idx, wts)
+    nt = _axis(axes, p, 2, turn_rate_rps, idx, wts)
+    na = _axis(axes, p, 3, altitude_ft, idx, wts)
     n = 0
-    for a in range(nu):
-        iu, wu = (iu0, wu0) if a == 0 else (iu1, wu1)
+    for a in range(nu):  # u outermost, altitude innermost: the reference's order
         for b in range(nw):
-            iw, ww = (iw0, ww0) if b == 0 else (iw1, ww1)
             for c in range(nt):
-                it, wt = (it0, wt0) if c == 0 else (it1, wt1)
                 for d in range(na):
-                    ia, wa = (ia0, wa0) if d == 0 else (ia1, wa1)
-                    weight = wu * ww * wt * wa
+                    weight = wts[0, a] * wts[1, b] * wts[2, c] * wts[3, d]
                     if weight > 0.0:
-                        cells[n, 0], cells[n, 1], cells[n, 2], cells[n, 3] = iu, iw, it, ia
+                        cells[n, 0], cells[n, 1], cells[n, 2], cells[n, 3] = idx[0, a], idx[1, b], idx[2, c], idx[3, d]
                         cell_w[n] = weight
                         n += 1
     return n
@@ -195,7 +197,8 @@ def step(t_s, k, k_next, state, euler, effectors, wind, ref, axes, table, faults
          cell_w):
     """One sample of ``RSLQRController.update``: the command in ``work[WORK_U:]`` (its bounds beside it), the state
     in ``mem`` (and ``eff``, the rotors' effectiveness as known); ``ref`` rows ``k`` (now) and ``k_next`` (the next
-    sample).  Returns ``DONE``, or ``NEEDS_ESTIMATE``: the caller samples its estimator, then ``after_knowledge``."""
+    sample).  Returns ``DONE``, ``NEEDS_ESTIMATE`` (the caller samples its estimator, then ``after_knowledge``) or
+    ``NEEDS_REDISTRIBUTION`` (the caller's next call is ``redistribute_and_finish``)."""
     ts, g = p[P_TS], p[P_G]
     # the measurement: the air-relative body velocity, the airspeed, the LPV state
     q0, q1, q2, q3 = state[9], state[10], state[11], state[12]
@@ -375,25 +378,37 @@ def step(t_s, k, k_next, state, euler, effectors, wind, ref, axes, table, faults
             if faults[f, FAULT_START] <= t_s + 1e-9 < faults[f, FAULT_STOP] and faults[f, FAULT_STUCK] == 0.0 \
                     and faults[f, FAULT_SCALE] > 0.0:
                 eff[int(faults[f, FAULT_INDEX])] = faults[f, FAULT_SCALE]
-    return after_knowledge(p, mem, eff, work, table, cells, cell_w)
+    return after_knowledge(p, mem, eff, work)
 
 
 @njit
-def after_knowledge(p, mem, eff, work, table, cells, cell_w):
-    """The rest of the step once the effectiveness is known: a faulted rotor's shortfall redistributed (with B at
-    the gains' scheduling point), the command limited (``finish``)."""
+def after_knowledge(p, mem, eff, work):
+    """The rest of the step once the effectiveness is known: ``finish``, or ``NEEDS_REDISTRIBUTION`` when a lift
+    rotor cannot deliver what the law asks (``redistribute_rotor_shortfall``'s test)."""
     low = False
     for i in range(8):
         if eff[i] < 1.0:
             low = True
     if low:
-        b = np.empty(32)
-        interpolate(table, cells, cell_w, int(mem[MEM_N_CELLS]), TABLE_B_LIFT, b)
-        u = work[WORK_U:WORK_U + 13].copy()
-        work[WORK_U:WORK_U + 13] = redistribute(u, work[WORK_LO:WORK_LO + 13], work[WORK_HI:WORK_HI + 13], eff,
-                                                b.reshape((4, 8)))
+        for i in range(8):
+            lo, hi = work[WORK_LO + i], work[WORK_HI + i]
+            want = _clip(work[WORK_U + i], lo, hi)
+            if abs(want - _clip(want, lo * eff[i], hi * eff[i])) > 1e-9:
+                return NEEDS_REDISTRIBUTION
     finish(p, mem, eff, work)
     return DONE
+
+
+@njit
+def redistribute_and_finish(p, mem, eff, work, table, cells, cell_w):
+    """``redistribute`` with B at the gains' scheduling point, then ``finish`` (a kernel of its own: its SVD takes
+    numba half a minute to compile, which a flight without a rotor fault then never asks for)."""
+    b = np.empty(32)
+    interpolate(table, cells, cell_w, int(mem[MEM_N_CELLS]), TABLE_B_LIFT, b)
+    u = work[WORK_U:WORK_U + 13].copy()
+    work[WORK_U:WORK_U + 13] = redistribute(u, work[WORK_LO:WORK_LO + 13], work[WORK_HI:WORK_HI + 13], eff,
+                                            b.reshape((4, 8)))
+    finish(p, mem, eff, work)
 
 
 @njit
