@@ -216,7 +216,11 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign(), regime: Rot
 
 
 class RSLQRController:
-    """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
+    """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``; one sampled on the controller's
+    grid, with ``rows(t_s)`` and the arrays ``pos``, ``vel``, ``psi``, ``psi_dot`` as ``SampledReference``, is read by the
+    compiled step directly).  ``compiled`` (chosen before the first step): the step in ``rslqr_kernels``, which keeps
+    the integrators and the rotor regime in its own memory (``xi`` and ``position_integral`` are views of it), else
+    ``update_reference``."""
 
     def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, regime: RotorRegime = REGIME,
                  faults: Sequence[Any] = (), compiled: bool = True):
