@@ -46,6 +46,10 @@ than the law asks (N7 at 25% reaches 400 RPM of the ~900 of a hover): that short
 and the roll, pitch and yaw moments the law asks for (the LPV model's B at the scheduling point); without it the
 lost moments are made up only by the state errors they cause (a nose-down pitch offset that tilts the lift forward
 and idles the pusher, then a pitch-down divergence in the transition: N7 at 0% and 25% on all_regime).
+
+A step runs compiled (``guamtune.control.rslqr_kernels``: one numba call on arrays set up with the controller; the
+``estimated`` knowledge's estimator stays numpy); ``compiled=False`` runs ``update_reference``, the numpy execution
+it is tested against (the same commands, to rounding; bit for bit on this project's machines).
 """
 
 from __future__ import annotations
@@ -57,6 +61,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from guamtune.control import rslqr_kernels as kernels
 from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor, rotor_monitor
 from guamtune.control.outer_loop import OUTER_GAIN_NAMES, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, \
     add_top_gain, air_relative, heading_rotation, outer_loop, outer_loop_values
@@ -66,9 +71,9 @@ from guamtune.io.strict_yaml import Section
 from guamtune.simulation.kinematics import dcm_body_to_ned
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
-from guamtune.units import G_FT_S2
-from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
-from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_MAX_RAD_S, effector_bounds
+from guamtune.vehicle.regime import REGIME, SPIN_UP_S, RotorRegime, RotorRegimeTracker
 
 #: Normalisation of the integrated tracking errors: ft (velocity integrals) and rad (heading).
 INTEGRAL_SCALE = np.array([10.0, 5.0, 10.0, math.radians(10.0)])
@@ -211,10 +216,14 @@ def design_rslqr(lpv: LPVModel, design: RSLQRDesign = RSLQRDesign(), regime: Rot
 
 
 class RSLQRController:
-    """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``)."""
+    """The scheduled RSLQR with the outer loop, following ``reference`` (a ``Reference``; one sampled on the controller's
+    grid, with ``rows(t_s)`` and the arrays ``pos``, ``vel``, ``psi``, ``psi_dot`` as ``SampledReference``, is read by the
+    compiled step directly).  ``compiled`` (chosen before the first step): the step in ``rslqr_kernels``, which keeps
+    the integrators and the rotor regime in its own memory (``xi`` and ``position_integral`` are views of it), else
+    ``update_reference``."""
 
     def __init__(self, lpv: LPVModel, gains: RSLQRGains, reference: Reference, regime: RotorRegime = REGIME,
-                 faults: Sequence[Any] = ()):
+                 faults: Sequence[Any] = (), compiled: bool = True):
         self.lpv, self.gains, self.reference = lpv, gains, reference
         self.sample_time_s = gains.design.sample_time_s
         self.regime = RotorRegimeTracker(regime)
@@ -231,6 +240,45 @@ class RSLQRController:
         self._trims = np.concatenate((lpv.x_trim, lpv.u_trim, lpv.B[..., 0, 8, None]), axis=-1)
         self._theta_trim = np.ascontiguousarray(lpv.x_trim[..., 3])
         self._wing_borne = 1.0 if gains.design.wing_borne_turns == "coordinated" else 0.0
+        self.compiled = compiled
+        if compiled:
+            self._set_up_kernel()
+
+    def _set_up_kernel(self) -> None:
+        """The compiled step's arrays (``rslqr_kernels``): the gains and trims on the grid as one table, the
+        constants, the reference's samples, the state (``xi`` and ``position_integral`` become views of it)."""
+        lpv, design = self.lpv, self.gains.design
+        K = self.gains.K
+        grid = lpv.grid.shape
+        b_lift = lpv.B[..., LIFT_ROWS, :8].reshape(grid + (32,))
+        self._table = np.ascontiguousarray(np.concatenate(
+            (K[..., 4:].reshape(grid + (104,)), K[..., :4].reshape(grid + (52,)), self._trims, b_lift), axis=-1))
+        axes = (lpv.grid.u_fps, lpv.grid.w_fps, lpv.grid.turn_rate_rps, lpv.grid.altitude_ft)
+        self._axes = np.full((4, max(len(a) for a in axes)), np.inf)
+        for i, a in enumerate(axes):
+            self._axes[i, :len(a)] = a
+        lo, hi = effector_bounds((0.0, 0.0))
+        self._p = kernels.parameters(
+            self.sample_time_s, G_FT_S2, design.outer_loop, self._wing_borne, self.regime.regime, ROTOR_MAX_RAD_S,
+            RPM_TO_RAD_S, self.regime.turning_limit_fps, SPIN_UP_S, RotorMonitor, self.knowledge,
+            [len(a) for a in axes], self._xi_limit, lo, hi)
+        self._faults = np.array([[f.index, f.scale, float(f.stuck), f.start_time_s, f.stop_time_s]
+                                 for f in self.faults], dtype=float).reshape(-1, 5)
+        self._mem = np.zeros(kernels.MEM_SIZE)
+        self._mem[kernels.MEM_RESTART_S] = -math.inf
+        self.xi = self._mem[kernels.MEM_XI:kernels.MEM_XI + 4]
+        self.position_integral = self._mem[kernels.MEM_POSITION_INTEGRAL:kernels.MEM_POSITION_INTEGRAL + 3]
+        self._work = np.zeros(kernels.WORK_SIZE)
+        self._cells = np.zeros((kernels.MAX_CELLS, 4), dtype=np.int64)
+        self._cell_w = np.zeros(kernels.MAX_CELLS)
+        rows = getattr(self.reference, "rows", None)
+        if rows is not None:  # sampled on a grid (SampledReference): the kernel reads its rows
+            r = self.reference
+            self._ref_rows = rows
+            self._ref = np.ascontiguousarray(np.column_stack((r.pos, r.vel, r.psi, r.psi_dot)), dtype=float)
+        else:  # any other Reference: its point and next sample copied in every step
+            self._ref_rows = None
+            self._ref = np.zeros((2, kernels.REF_COLUMNS))
 
     def reset(self, measurement) -> None:
         self.xi[:] = 0.0
@@ -238,6 +286,8 @@ class RSLQRController:
         limit = self.regime.turning_limit_fps
         self.regime = RotorRegimeTracker(self.regime.regime)
         self.regime.turning_limit_fps = limit
+        if self.compiled:
+            self._mem[kernels.MEM_STOPPED], self._mem[kernels.MEM_RESTART_S] = 0.0, -math.inf
 
     def stats(self) -> dict[str, float]:
         """No solver, no statistics."""
@@ -272,6 +322,45 @@ class RSLQRController:
         return banks, crabs, (theta_next - theta_trim_rad) / self.sample_time_s
 
     def update(self, t_s: float, measurement) -> np.ndarray:
+        """The 13 commands at this sample: compiled (``rslqr_kernels``) or, with ``compiled=False``, by the numpy
+        reference (``update_reference``)."""
+        if not self.compiled:
+            return self.update_reference(t_s, measurement)
+        if self._ref_rows is not None:
+            k, k_next = self._ref_rows(t_s)
+        else:
+            k, k_next = 0, 1
+            self._copy_reference(t_s)
+        status = kernels.step(t_s, k, k_next, measurement.state, measurement.euler_rad, measurement.effectors,
+                              measurement.wind_ned_ft_s, self._ref, self._axes, self._table, self._faults, self._p,
+                              self._mem, self.effectiveness, self._work, self._cells, self._cell_w)
+        if status == kernels.NEEDS_ESTIMATE:
+            status = self._sample_estimator(t_s, measurement)
+        if status == kernels.NEEDS_REDISTRIBUTION:
+            kernels.redistribute_and_finish(self._p, self._mem, self.effectiveness, self._work, self._table,
+                                            self._cells, self._cell_w)
+        u = self._work[kernels.WORK_U:kernels.WORK_U + 13].copy()
+        self.last_command = u
+        return u
+
+    def _copy_reference(self, t_s: float) -> None:
+        """The reference's point now and its next sample as the kernel's two rows."""
+        ref = self.reference.sample(t_s)
+        vel, _, psi_dot = self.reference.preview(t_s, 1)
+        self._ref[0, :3], self._ref[0, 3:6] = ref.position_ned_ft, ref.velocity_ned_ft_s
+        self._ref[0, 6], self._ref[0, 7] = ref.psi_rad, ref.psi_dot_rad_s
+        self._ref[1, 3:6], self._ref[1, 7] = vel[0], psi_dot[0]
+
+    def _sample_estimator(self, t_s: float, measurement) -> int:
+        """What the kernel leaves to numpy: the estimator's sample (with the regime the kernel keeps); then the rest
+        of the step, as far as the kernel's ``after_knowledge`` takes it."""
+        self.regime.stopped = bool(self._mem[kernels.MEM_STOPPED])
+        self.regime.restart_time_s = float(self._mem[kernels.MEM_RESTART_S])
+        self.monitor.observe(t_s, measurement, self.last_command, self.regime)
+        return kernels.after_knowledge(self._p, self._mem, self.effectiveness, self._work)
+
+    def update_reference(self, t_s: float, measurement) -> np.ndarray:
+        """``update`` in numpy: the reference the compiled step is tested against."""
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
         psi = float(measurement.euler_rad[2])
