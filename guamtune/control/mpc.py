@@ -57,8 +57,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from guamtune.control import mpc_kernels as kernels
 from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
-from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, rotor_monitor
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor, rotor_monitor
 from guamtune.control.outer_loop import OUTER_GAIN_NAMES, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, \
     add_top_gain, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
@@ -285,9 +286,14 @@ class MPCStatistics:
 class MPCController:
     """The adaptive LPV MPC with the outer loop, following ``reference``."""
 
+    #: Whether controllers run their per-step work and condensing compiled (``guamtune.control.mpc_kernels``) unless
+    #: told otherwise; the numpy execution (False) is the reference the compiled one is tested against.
+    COMPILED = True
+
     def __init__(self, lpv: LPVModel, config: MPCConfig, reference: Reference,
-                 faults: Sequence[EffectorFaultModel] = (), regime: RotorRegime = REGIME):
+                 faults: Sequence[EffectorFaultModel] = (), regime: RotorRegime = REGIME, compiled: bool | None = None):
         self.lpv, self.cfg, self.reference = lpv, config, reference
+        self.compiled = self.COMPILED if compiled is None else compiled
         self.sample_time_s = config.sample_time_s
         self.faults = tuple(faults) if config.fault_knowledge == "declared" else ()
         self.monitor = rotor_monitor(config.fault_knowledge, lpv, config.sample_time_s)
@@ -313,6 +319,8 @@ class MPCController:
         self.x_prev: np.ndarray | None = None
         self.d = np.zeros(N_X)
         self.position_integral = np.zeros(3)
+        if self.compiled:
+            self._compiled_setup()
 
     def reset(self, measurement) -> None:
         self.u_prev = np.asarray(measurement_commands_guess(measurement), dtype=float)
@@ -337,7 +345,10 @@ class MPCController:
         if self.monitor is None:
             return [f for f in self.faults if f.start_time_s <= t_s + 1e-9 < f.stop_time_s]
         self.monitor.observe(t_s, measurement, self.u_prev, self.regime)
-        seen = self.monitor.faulted()
+        return self._faults_seen(self.monitor.faulted(), refresh)
+
+    def _faults_seen(self, seen: dict[int, float], refresh: bool) -> list[EffectorFaultModel]:
+        """The faults the model is to have given the monitor's view ``seen`` (``_known_faults``)."""
         modelled = {f.index: f.scale for f in self._model_faults}
         if not refresh and seen.keys() == modelled.keys() and all(
                 abs(seen[i] - modelled[i]) <= self.monitor.TOLERANCE for i in seen):
@@ -354,13 +365,16 @@ class MPCController:
         if self.regime.stopped:
             B[:, :8] = 0.0
         self._z_w = float(A[1, 1])  # the heave damping Z_w (1/s): the angle of attack a load factor asks for
-        Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
+        Ad, Bd = (np.ascontiguousarray(e) for e in discretize(A, B, self.cfg.sample_time_s))
         shares = regime_shares(self.regime.regime, math.hypot(u, w))
-        self.qp.set_regime(self.cfg.output_weight_factors(shares), shares)
-        self._m = self.qp.model(Ad, Bd)
+        if self.compiled:
+            self._condense_compiled(Ad, Bd, shares)
+        else:
+            self.qp.set_regime(self.cfg.output_weight_factors(shares), shares)
+            self._m = self.qp.model(Ad, Bd)
+            A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
+            self.solver.update_matrices(self._m["H"], A_con)
         self._Ad, self._Bd = Ad, Bd
-        A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
-        self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w, altitude_ft)
         self._model_faults = faults
         self._model_stopped = self.regime.stopped
@@ -378,6 +392,129 @@ class MPCController:
             lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
             u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
         return lo, hi, u_trim
+
+    # -- the compiled execution (guamtune.control.mpc_kernels): the same arithmetic ------------------------------
+    def _compiled_setup(self) -> None:
+        cfg, hp, hc = self.cfg, self.cfg.hp, self.cfg.hc
+        g = cfg.outer_loop
+        self._gains = np.array([g.kx, g.kp, g.ki, g.max_integral_ft, g.max_horizontal_correction_ft_s,
+                                g.max_vertical_correction_ft_s, g.max_heading_rate_rad_s])
+        grid = self.lpv.grid
+        self._axes = tuple(np.asarray(a, dtype=float) for a in (grid.u_fps, grid.w_fps, grid.turn_rate_rps,
+                                                                  grid.altitude_ft))
+        self._input_weights((0.0, 0.0))
+        self._sampled = all(hasattr(self.reference, a) for a in ("ts", "pos", "vel", "psi", "psi_dot"))
+        self._x8, self._cmd, self._trim = np.empty(N_X), np.empty(5), np.empty(N_X + N_U)
+        self._q, self._l, self._u = np.empty(self.n), np.empty(self.n + 2 * hp), np.empty(self.n + 2 * hp)
+        self._warm, self._lo, self._u_trim, self._dx0 = np.empty(self.n), np.empty(N_U), np.empty(N_U), np.empty(N_X)
+        self._x_prev = np.zeros(N_X)
+        self._a_con = np.zeros((self.n + 2 * hp, self.n))
+        self._a_con[: self.n] = self.qp.lower_tri
+        self._fault_arrays: tuple = (None, None)
+        self._lim = math.radians(cfg.attitude_limit_deg)
+        r = self.regime.regime
+        self._regime_consts = (r.fade_start_fps, r.fade_end_fps)
+
+    def _input_weights(self, shares: tuple[float, float]) -> None:
+        """The input terms at these regime shares as ``CondensedQP._input_terms`` builds them (diagonals)."""
+        cfg, hp, hc = self.cfg, self.cfg.hp, self.cfg.hc
+        su = np.asarray(cfg.input_scale)
+        self._qu, self._qdu = cfg.input_weights(shares) / su**2, cfg.rate_weights(shares) / su**2
+        self._tq = np.zeros((hc * N_U, N_U))
+        rows = np.arange(hc * N_U)
+        self._tq[rows, rows % N_U] = np.repeat(np.array([hp - j for j in range(hc)], dtype=float), N_U) * \
+            np.tile(self._qu, hc)
+
+    def _condense_compiled(self, Ad: np.ndarray, Bd: np.ndarray, shares: tuple[float, float]) -> None:
+        cfg, hp, hc, n = self.cfg, self.cfg.hp, self.cfg.hc, self.n
+        qy0 = self.qp.qy0 * cfg.output_weight_factors(shares)
+        if cfg.regime_dependent_inputs:
+            self._input_weights(shares)
+        m = {"Phi": np.empty((hp * N_X, N_X)), "Psi": np.empty((hp * N_X, N_U)), "Lam": np.empty((hp * N_X, N_X)),
+             "M": np.empty((hp * N_X, n)), "H": np.empty((n, n))}
+        a_con = self._a_con.copy()
+        kernels.condense(Ad, Bd, qy0, self._qu, self._qdu, self.qp.counts, hp, hc, m["Phi"], m["Psi"], m["Lam"],
+                         m["M"], m["H"], a_con[n:])
+        self._qy = np.tile(qy0, hp)
+        self._m = m
+        self.solver.update_matrices(m["H"], a_con)
+
+    def _reference_arrays(self, t_s: float):
+        """The reference's sample index and arrays (the whole flight's when sampled, else this step's)."""
+        ref = self.reference
+        if self._sampled:
+            return int(round(t_s / ref.ts)), ref.pos, ref.vel, ref.psi, ref.psi_dot
+        point = ref.sample(t_s)
+        vel, psi, psi_dot = ref.preview(t_s, self.cfg.hp)
+        return (0, np.asarray(point.position_ned_ft, dtype=float)[None, :],
+                np.vstack((np.asarray(point.velocity_ned_ft_s, dtype=float)[None, :], vel)),
+                np.r_[point.psi_rad, psi], np.r_[point.psi_dot_rad_s, psi_dot])
+
+    def _fault_vectors(self, faults: list[EffectorFaultModel]):
+        """The faults as arrays (index, scale, stuck), rebuilt when the list changes."""
+        if self._fault_arrays[0] is not faults:
+            self._fault_arrays = (faults, (np.array([f.index for f in faults], dtype=np.int64),
+                                           np.array([f.scale for f in faults], dtype=float),
+                                           np.array([f.stuck for f in faults], dtype=np.bool_)))
+        return self._fault_arrays[1]
+
+    def _monitor_faults(self, t_s: float, measurement, refresh: bool) -> list[EffectorFaultModel]:
+        """``_known_faults``, the sensors' monitor compiled."""
+        mon = self.monitor
+        if type(mon) is not RotorMonitor:
+            return self._known_faults(t_s, measurement, refresh)
+        low = False
+        if self.u_prev is not None:
+            low = kernels.monitor_step(mon.effectiveness, self.u_prev, measurement.effectors,
+                                       self.regime.resting(t_s), mon.MIN_COMMAND_RAD_S, mon.FLOOR, mon.GAIN,
+                                       mon.TOLERANCE)
+        return self._faults_seen(mon.faulted() if low else {}, refresh)
+
+    def _update_compiled(self, t_s: float, measurement) -> np.ndarray:
+        cfg = self.cfg
+        k, pos, vel, psi_ref, psi_dot_ref = self._reference_arrays(t_s)
+        x8, cmd = self._x8, self._cmd
+        kernels.outer_step(k, self.sample_time_s, measurement.state, measurement.euler_rad, measurement.wind_ned_ft_s,
+                           pos, vel, psi_ref, psi_dot_ref, self._gains, self.position_integral, x8, cmd)
+        vx, vz, airspeed = float(cmd[0]), float(cmd[2]), float(cmd[4])
+        if self.u_prev is None:
+            self.reset(measurement)
+        rotor_range = self.regime.update(t_s, airspeed)
+        alt = measurement.altitude_ft
+        moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1],
+                                                              (alt - self._model_p[2]) / MODEL_UPDATE_FT_PER_FPS)
+        refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
+                                                   and moved > 0.1 * cfg.model_update_fps)
+        faults = self._known_faults(t_s, measurement, refresh) if self.monitor is None else \
+            self._monitor_faults(t_s, measurement, refresh)
+        if refresh or faults != self._model_faults or self.regime.stopped != self._model_stopped:
+            self._update_model(vx, vz, faults, alt)
+        self._model_age += 1
+        kernels.interpolate(*self._axes, self._trims, self.regime.scheduling_speed(vx), vz, 0.0, alt, self._trim)
+        lo_in, hi = effector_bounds(rotor_range)
+        f_index, f_scale, f_stuck = self._fault_vectors(faults)
+        m = self._m
+        fade_start, fade_end = self._regime_consts
+        gains = cfg.outer_loop
+        kernels.step_vectors(k, x8, cmd, float(measurement.euler_rad[2]), self._trim, lo_in, hi, f_index, f_scale,
+                             f_stuck, self.u_prev, self._x_prev, self.x_prev is not None, self.d,
+                             cfg.disturbance_filter, vel, psi_ref, psi_dot_ref, gains.max_heading_rate_rad_s,
+                             gains.max_bank_rad, G_FT_S2, fade_start, fade_end, self._z_w, m["Phi"], m["Psi"], m["Lam"],
+                             m["M"], self._qy, self._tq, cfg.hp, cfg.hc, self._lim, self.plan, self._q, self._l,
+                             self._u, self._warm, self._lo, self._u_trim, self._dx0)
+        t0 = time.perf_counter()
+        res = self.solver.solve(self._q, self._l, self._u, self._warm)
+        self.statistics.solve_time_s.append(time.perf_counter() - t0)
+        self.statistics.iterations.append(res.iterations)
+        sol = res.x
+        if not res.solved or sol is None or not np.isfinite(sol).all():
+            self.statistics.fallbacks += 1
+            sol = self._warm.copy()
+        self.plan = np.asarray(sol, dtype=float)
+        u = kernels.finish_step(self.plan, self.u_prev, self._lo, hi, self._trim[:N_X], self._u_trim, self._dx0,
+                                self._Ad, self._Bd, self._x_prev)
+        self.x_prev = self._x_prev
+        return u
 
     def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
@@ -411,6 +548,8 @@ class MPCController:
         return turn_reference_states(x_trim, vh, psi_dot, phi, turn_pitch_rad(float(x_trim[3]), vh, phi, extra_w))
 
     def update(self, t_s: float, measurement) -> np.ndarray:
+        if self.compiled:
+            return self._update_compiled(t_s, measurement)
         cfg = self.cfg
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
