@@ -70,10 +70,10 @@ from guamtune.control.tracking import lpv_state, turn_pitch_rad, turn_reference_
 from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
-from guamtune.units import G_FT_S2
-from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_MAX_RAD_S, effector_bounds
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
-from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
+from guamtune.vehicle.regime import REGIME, SPIN_UP_S, RotorRegime, RotorRegimeTracker
 
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
 WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  # the order of output_weights
@@ -332,6 +332,8 @@ class MPCController:
         self.regime.turning_limit_fps = limit
         if self.monitor is not None:
             self.monitor.reset()
+        if self.compiled:
+            self._reset_compiled()
 
     def stats(self) -> dict[str, float]:
         """The solver statistics of the flight (``MPCStatistics.summary``)."""
@@ -396,24 +398,37 @@ class MPCController:
     # -- the compiled execution (guamtune.control.mpc_kernels): the same arithmetic ------------------------------
     def _compiled_setup(self) -> None:
         cfg, hp, hc = self.cfg, self.cfg.hp, self.cfg.hc
-        g = cfg.outer_loop
-        self._gains = np.array([g.kx, g.kp, g.ki, g.max_integral_ft, g.max_horizontal_correction_ft_s,
-                                g.max_vertical_correction_ft_s, g.max_heading_rate_rad_s])
+        g, r, mon = cfg.outer_loop, self.regime.regime, RotorMonitor
+        c = np.empty(kernels.N_CONSTS)
+        for index, value in ((kernels.C_TS, self.sample_time_s), (kernels.C_KX, g.kx), (kernels.C_KP, g.kp),
+                             (kernels.C_KI, g.ki), (kernels.C_MAX_INTEGRAL, g.max_integral_ft),
+                             (kernels.C_MAX_HORIZONTAL, g.max_horizontal_correction_ft_s),
+                             (kernels.C_MAX_VERTICAL, g.max_vertical_correction_ft_s),
+                             (kernels.C_MAX_RATE, g.max_heading_rate_rad_s), (kernels.C_MAX_BANK, g.max_bank_rad),
+                             (kernels.C_G, G_FT_S2), (kernels.C_FADE_START, r.fade_start_fps),
+                             (kernels.C_FADE_END, r.fade_end_fps), (kernels.C_RESTART, r.restart_fps),
+                             (kernels.C_FLOOR_RPM, r.floor_rpm), (kernels.C_MAX_RPM, r.max_rpm),
+                             (kernels.C_RPM_TO_RAD_S, RPM_TO_RAD_S), (kernels.C_ROTOR_MAX, ROTOR_MAX_RAD_S),
+                             (kernels.C_TURNING_LIMIT, self.regime.turning_limit_fps), (kernels.C_SPIN_UP, SPIN_UP_S),
+                             (kernels.C_MIN_COMMAND, mon.MIN_COMMAND_RAD_S), (kernels.C_MONITOR_FLOOR, mon.FLOOR),
+                             (kernels.C_MONITOR_GAIN, mon.GAIN), (kernels.C_MONITOR_TOLERANCE, mon.TOLERANCE),
+                             (kernels.C_FILTER, cfg.disturbance_filter),
+                             (kernels.C_LIMIT, math.radians(cfg.attitude_limit_deg))):
+            c[index] = value
+        self._consts = c
+        self._bounds_base = effector_bounds((0.0, 0.0))
         grid = self.lpv.grid
         self._axes = tuple(np.asarray(a, dtype=float) for a in (grid.u_fps, grid.w_fps, grid.turn_rate_rps,
                                                                   grid.altitude_ft))
         self._input_weights((0.0, 0.0))
         self._sampled = all(hasattr(self.reference, a) for a in ("ts", "pos", "vel", "psi", "psi_dot"))
-        self._x8, self._cmd, self._trim = np.empty(N_X), np.empty(5), np.empty(N_X + N_U)
-        self._q, self._l, self._u = np.empty(self.n), np.empty(self.n + 2 * hp), np.empty(self.n + 2 * hp)
-        self._warm, self._lo, self._u_trim, self._dx0 = np.empty(self.n), np.empty(N_U), np.empty(N_U), np.empty(N_X)
-        self._x_prev = np.zeros(N_X)
+        self._offsets = kernels.work_offsets(hp, hc)
+        self._w = np.zeros(self._offsets[-1])
+        self._regime_state = np.array([-1.0, -math.inf])
         self._a_con = np.zeros((self.n + 2 * hp, self.n))
         self._a_con[: self.n] = self.qp.lower_tri
         self._fault_arrays: tuple = (None, None)
-        self._lim = math.radians(cfg.attitude_limit_deg)
-        r = self.regime.regime
-        self._regime_consts = (r.fade_start_fps, r.fade_end_fps)
+        self._measured = type(self.monitor) is RotorMonitor  # the sensors' monitor runs compiled
 
     def _input_weights(self, shares: tuple[float, float]) -> None:
         """The input terms at these regime shares as ``CondensedQP._input_terms`` builds them (diagonals)."""
@@ -458,63 +473,57 @@ class MPCController:
                                            np.array([f.stuck for f in faults], dtype=np.bool_)))
         return self._fault_arrays[1]
 
-    def _monitor_faults(self, t_s: float, measurement, refresh: bool) -> list[EffectorFaultModel]:
-        """``_known_faults``, the sensors' monitor compiled."""
-        mon = self.monitor
-        if type(mon) is not RotorMonitor:
-            return self._known_faults(t_s, measurement, refresh)
-        low = False
-        if self.u_prev is not None:
-            low = kernels.monitor_step(mon.effectiveness, self.u_prev, measurement.effectors,
-                                       self.regime.resting(t_s), mon.MIN_COMMAND_RAD_S, mon.FLOOR, mon.GAIN,
-                                       mon.TOLERANCE)
-        return self._faults_seen(mon.faulted() if low else {}, refresh)
+    def _reset_compiled(self) -> None:
+        """After ``reset``: the previous command, plan and estimate live in the work array."""
+        w = self._w
+        w[:] = 0.0
+        w[kernels.W_UPREV:kernels.W_UPREV + N_U] = self.u_prev
+        self.u_prev = w[kernels.W_UPREV:kernels.W_UPREV + N_U]
+        self.d = w[kernels.W_D:kernels.W_D + N_X]
+        self.plan = w[self._offsets[0]:self._offsets[1]]
+        self._regime_state[:] = (-1.0, -math.inf)
+        self._x_prev_view = w[kernels.W_XPREV:kernels.W_XPREV + N_X]
 
     def _update_compiled(self, t_s: float, measurement) -> np.ndarray:
-        cfg = self.cfg
-        k, pos, vel, psi_ref, psi_dot_ref = self._reference_arrays(t_s)
-        x8, cmd = self._x8, self._cmd
-        kernels.outer_step(k, self.sample_time_s, measurement.state, measurement.euler_rad, measurement.wind_ned_ft_s,
-                           pos, vel, psi_ref, psi_dot_ref, self._gains, self.position_integral, x8, cmd)
-        vx, vz, airspeed = float(cmd[0]), float(cmd[2]), float(cmd[4])
+        cfg, w, reg = self.cfg, self._w, self._regime_state
         if self.u_prev is None:
             self.reset(measurement)
-        rotor_range = self.regime.update(t_s, airspeed)
+        k, pos, vel, psi_ref, psi_dot_ref = self._reference_arrays(t_s)
+        low = kernels.begin_step(k, t_s, measurement.state, measurement.euler_rad, measurement.wind_ned_ft_s,
+                                 measurement.effectors, pos, vel, psi_ref, psi_dot_ref, self._consts,
+                                 self.position_integral, reg, self.monitor.effectiveness if self._measured else w,
+                                 self._measured, *self._bounds_base, w)
+        tracker = self.regime
+        tracker.stopped, tracker.restart_time_s = bool(reg[0]), float(reg[1])
+        vx, vz = float(w[kernels.W_CMD]), float(w[kernels.W_CMD + 2])
         alt = measurement.altitude_ft
         moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1],
                                                               (alt - self._model_p[2]) / MODEL_UPDATE_FT_PER_FPS)
         refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
                                                    and moved > 0.1 * cfg.model_update_fps)
-        faults = self._known_faults(t_s, measurement, refresh) if self.monitor is None else \
-            self._monitor_faults(t_s, measurement, refresh)
-        if refresh or faults != self._model_faults or self.regime.stopped != self._model_stopped:
+        if self._measured:
+            faults = self._faults_seen(self.monitor.faulted(), refresh) if low or self._model_faults else \
+                self._model_faults
+        else:
+            faults = self._known_faults(t_s, measurement, refresh)
+        if refresh or faults != self._model_faults or tracker.stopped != self._model_stopped:
             self._update_model(vx, vz, faults, alt)
         self._model_age += 1
-        kernels.interpolate(*self._axes, self._trims, self.regime.scheduling_speed(vx), vz, 0.0, alt, self._trim)
-        lo_in, hi = effector_bounds(rotor_range)
-        f_index, f_scale, f_stuck = self._fault_vectors(faults)
         m = self._m
-        fade_start, fade_end = self._regime_consts
-        gains = cfg.outer_loop
-        kernels.step_vectors(k, x8, cmd, float(measurement.euler_rad[2]), self._trim, lo_in, hi, f_index, f_scale,
-                             f_stuck, self.u_prev, self._x_prev, self.x_prev is not None, self.d,
-                             cfg.disturbance_filter, vel, psi_ref, psi_dot_ref, gains.max_heading_rate_rad_s,
-                             gains.max_bank_rad, G_FT_S2, fade_start, fade_end, self._z_w, m["Phi"], m["Psi"], m["Lam"],
-                             m["M"], self._qy, self._tq, cfg.hp, cfg.hc, self._lim, self.plan, self._q, self._l,
-                             self._u, self._warm, self._lo, self._u_trim, self._dx0)
+        kernels.step_vectors(k, float(measurement.euler_rad[2]), alt, self._consts, reg, *self._axes, self._trims,
+                             *self._fault_vectors(faults), self.x_prev is not None, vel, psi_ref, psi_dot_ref,
+                             self._z_w, m["Phi"], m["Psi"], m["Lam"], self._qy, self._tq, cfg.hp, cfg.hc, w)
+        o_plan, o_q, o_l, o_u, o_warm, end = self._offsets
         t0 = time.perf_counter()
-        res = self.solver.solve(self._q, self._l, self._u, self._warm)
+        res = self.solver.solve(w[o_q:o_l], w[o_l:o_u], w[o_u:o_warm], w[o_warm:end])
         self.statistics.solve_time_s.append(time.perf_counter() - t0)
         self.statistics.iterations.append(res.iterations)
         sol = res.x
-        if not res.solved or sol is None or not np.isfinite(sol).all():
+        if kernels.finish_step(w if sol is None else sol, res.solved and sol is not None, self._Ad, self._Bd, cfg.hp,
+                               cfg.hc, w):
             self.statistics.fallbacks += 1
-            sol = self._warm.copy()
-        self.plan = np.asarray(sol, dtype=float)
-        u = kernels.finish_step(self.plan, self.u_prev, self._lo, hi, self._trim[:N_X], self._u_trim, self._dx0,
-                                self._Ad, self._Bd, self._x_prev)
-        self.x_prev = self._x_prev
-        return u
+        self.x_prev = self._x_prev_view
+        return w[kernels.W_UPREV:kernels.W_UPREV + N_U].copy()
 
     def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.

@@ -22,21 +22,27 @@ THETA, PHI = 3, 7
 
 
 @njit
-def hypot2(a, b):
-    """``math.hypot(a, b)`` as CPython 3.11 computes it (its ``vector_norm``: numba's is the C library's, which
-    differs in the last bit now and then)."""
-    a, b = abs(a), abs(b)
-    mx = max(a, b)
-    if mx == 0.0 or math.isinf(mx) or math.isnan(a) or math.isnan(b):
-        return math.hypot(a, b)
+def vector_norm(xs):
+    """``math.hypot(*xs)`` as CPython 3.11 computes it (its ``vector_norm``, a tuple of floats): numba's two-argument
+    ``math.hypot`` is the C library's, which differs in the last bit now and then."""
+    mx = 0.0
+    for x in xs:
+        if math.isnan(x):
+            return math.nan
+        mx = max(mx, abs(x))
+    if mx == 0.0 or math.isinf(mx):
+        return mx
     _, max_e = math.frexp(mx)
-    if max_e < -1023:
-        return math.hypot(a, b)
+    if max_e < -1023:  # subnormal: the C library's answer
+        acc = 0.0
+        for x in xs:
+            acc = math.hypot(acc, x)
+        return acc
     scale = math.ldexp(1.0, -max_e)
     t27 = 134217729.0  # 2^27 + 1: Veltkamp splitting
     csum, frac1, frac2, frac3 = 1.0, 0.0, 0.0, 0.0
-    for x in (a, b):
-        x *= scale
+    for x in xs:
+        x = abs(x) * scale
         t = x * t27
         hi = t - (t - x)
         lo = x - hi
@@ -81,12 +87,40 @@ def clip(x, lo, hi):
     return min(max(x, lo), hi)
 
 
+#: The controller's constants (``consts``), by index: the sample time, the outer loop's gains and limits, gravity,
+#: the rotor regime's speeds, the rotor monitor's constants, the disturbance filter and the attitude limit.
+(C_TS, C_KX, C_KP, C_KI, C_MAX_INTEGRAL, C_MAX_HORIZONTAL, C_MAX_VERTICAL, C_MAX_RATE, C_MAX_BANK, C_G,
+ C_FADE_START, C_FADE_END, C_RESTART, C_FLOOR_RPM, C_MAX_RPM, C_RPM_TO_RAD_S, C_ROTOR_MAX, C_TURNING_LIMIT,
+ C_SPIN_UP, C_MIN_COMMAND, C_MONITOR_FLOOR, C_MONITOR_GAIN, C_MONITOR_TOLERANCE, C_FILTER, C_LIMIT) = range(25)
+N_CONSTS = 25
+#: The per-step vectors in one work array ``w``, by offset: the LPV state, the command through the air
+#: ``[Vx, Vy, Vz, psi_dot, airspeed]``, the trim at the command (x*, u*), the bounds (the lower one with the faults
+#: mapped, ``W_LO``), the trim's u* with the faults mapped, the deviation from the trim, the previous prediction, the
+#: disturbance estimate, the previous command; then (``work_offsets``) the plan, q, the constraints' bounds, the warm
+#: start.
+W_X8, W_CMD, W_TRIM, W_LO_IN, W_HI, W_LO, W_UTRIM, W_DX0, W_XPREV, W_D, W_UPREV = \
+    0, 8, 13, 34, 47, 60, 73, 86, 94, 102, 110
+W_END = 123
+
+
 @njit
-def outer_step(k, ts, state, euler, wind, ref_pos, ref_vel, ref_psi, ref_psi_dot, gains, integral, x8, out):
-    """The LPV state (air-relative) into ``x8`` and the outer loop's command through the air into ``out``:
-    ``[Vx, Vy, Vz, psi_dot, airspeed]``, the reference at its sample ``k`` (its last one beyond its end).
-    ``gains``: kx, kp, ki, max_integral, max_horizontal, max_vertical, max_heading_rate; ``integral`` is updated
-    in place by ``ts`` (``ki > 0``)."""
+def work_offsets(hp, hc):
+    """The offsets of the plan, q, the lower and upper constraint bounds, the warm start, and the work array's size."""
+    n = hc * N_U
+    plan = W_END
+    return plan, plan + n, plan + 2 * n, plan + 3 * n + 2 * hp, plan + 4 * n + 4 * hp, plan + 5 * n + 4 * hp
+
+
+@njit
+def begin_step(k, t_s, state, euler, wind, effectors, ref_pos, ref_vel, ref_psi, ref_psi_dot, c, integral, regime,
+               effectiveness, monitor, lo_base, hi_base, w):
+    """The first part of a step: the LPV state (air-relative) and the outer loop's command through the air into
+    ``w`` (the reference at its sample ``k``, its last one beyond its end; ``integral`` updated in place when
+    ``ki > 0``); the rotor regime (``RotorRegimeTracker.update``: ``regime`` = [stopped (-1: not yet known, 0, 1),
+    restart time]) and the command bounds (``effector_bounds``, from the other effectors' ``lo_base``,
+    ``hi_base``); with ``monitor``, ``RotorMonitor.observe`` of the
+    previous command on ``effectiveness``.  Returns whether a rotor's effectiveness is below 1 by
+    more than the monitor's tolerance."""
     k = min(k, ref_psi.shape[0] - 1)
     q0, q1, q2, q3 = state[9], state[10], state[11], state[12]  # kinematics.dcm_body_to_ned
     r00, r01, r02 = 1.0 - 2.0 * (q2 * q2 + q3 * q3), 2.0 * (q1 * q2 - q0 * q3), 2.0 * (q1 * q3 + q0 * q2)
@@ -95,50 +129,66 @@ def outer_step(k, ts, state, euler, wind, ref_pos, ref_vel, ref_psi, ref_psi_dot
     ua = state[3] - (r00 * wind[0] + r10 * wind[1] + r20 * wind[2])
     va = state[4] - (r01 * wind[0] + r11 * wind[1] + r21 * wind[2])
     wa = state[5] - (r02 * wind[0] + r12 * wind[1] + r22 * wind[2])
+    x8 = w[W_X8:W_X8 + N_X]
     x8[0], x8[1], x8[2], x8[3] = ua, wa, state[7], euler[1]
     x8[4], x8[5], x8[6], x8[7] = va, state[6], state[8], euler[0]
     airspeed = math.sqrt(ua * ua + va * va + wa * wa)
+    # the outer loop (outer_loop.outer_loop, then air_relative)
     psi = euler[2]
-    kx, kp, ki = gains[0], gains[1], gains[2]
+    kx, kp, ki = c[C_KX], c[C_KP], c[C_KI]
     corr = np.empty(3)
     for i in range(3):
         err = ref_pos[k, i] - state[i]
         corr[i] = kx * err
         if ki > 0.0:
-            integral[i] += err * ts
-            integral[i] = clip(integral[i], -gains[3], gains[3])
+            integral[i] += err * c[C_TS]
+            integral[i] = clip(integral[i], -c[C_MAX_INTEGRAL], c[C_MAX_INTEGRAL])
             corr[i] = corr[i] + ki * integral[i]
-    h = hypot2(corr[0], corr[1])
-    if h > gains[4]:
-        f = gains[4] / h
+    h = vector_norm((corr[0], corr[1]))
+    if h > c[C_MAX_HORIZONTAL]:
+        f = c[C_MAX_HORIZONTAL] / h
         corr[0] *= f
         corr[1] *= f
-    corr[2] = clip(corr[2], -gains[5], gains[5])
+    corr[2] = clip(corr[2], -c[C_MAX_VERTICAL], c[C_MAX_VERTICAL])
     vn0, vn1, vn2 = ref_vel[k, 0] + corr[0], ref_vel[k, 1] + corr[1], ref_vel[k, 2] + corr[2]
-    c, s = math.cos(psi), math.sin(psi)
-    psi_dot = clip(ref_psi_dot[k] + kp * wrap_pi(ref_psi[k] - psi), -gains[6], gains[6])
-    out[0] = (c * vn0 + s * vn1) - (c * wind[0] + s * wind[1])
-    out[1] = (-s * vn0 + c * vn1) - (-s * wind[0] + c * wind[1])
-    out[2] = vn2 - wind[2]
-    out[3] = psi_dot
-    out[4] = airspeed
-
-
-@njit
-def monitor_step(effectiveness, last_command, measured, unseen, min_command, floor, gain, tolerance):
-    """``RotorMonitor.update`` (lift rotors ``unseen``: nominal); whether a rotor is now below 1 by more than
-    ``tolerance`` (``RotorMonitor.faulted`` not empty)."""
-    n = effectiveness.shape[0]
+    cp, sp = math.cos(psi), math.sin(psi)
+    w[W_CMD] = (cp * vn0 + sp * vn1) - (cp * wind[0] + sp * wind[1])
+    w[W_CMD + 1] = (-sp * vn0 + cp * vn1) - (-sp * wind[0] + cp * wind[1])
+    w[W_CMD + 2] = vn2 - wind[2]
+    w[W_CMD + 3] = clip(ref_psi_dot[k] + kp * wrap_pi(ref_psi[k] - psi), -c[C_MAX_RATE], c[C_MAX_RATE])
+    w[W_CMD + 4] = airspeed
+    # the rotor regime and the bounds
+    was = regime[0]
+    stopped = airspeed >= (c[C_RESTART] if was == 1.0 else c[C_FADE_END])
+    if was == 1.0 and not stopped:
+        regime[1] = t_s
+    regime[0] = 1.0 if stopped else 0.0
+    w[W_LO_IN:W_LO_IN + N_U] = lo_base
+    w[W_HI:W_HI + N_U] = hi_base
+    if stopped:
+        r_lo, r_hi = 0.0, 0.0
+    else:
+        r_lo = c[C_FLOOR_RPM] * c[C_RPM_TO_RAD_S]
+        r_hi = max(c[C_MAX_RPM] * lift_fraction(airspeed, c[C_FADE_START], c[C_FADE_END]), c[C_FLOOR_RPM]) \
+            * c[C_RPM_TO_RAD_S]
+    for i in range(8):
+        w[W_LO_IN + i] = r_lo
+        w[W_HI + i] = min(r_hi, c[C_ROTOR_MAX])
+    if not monitor:
+        return False
+    # the rotor monitor (RotorMonitor.observe)
+    unseen = stopped or t_s - regime[1] < c[C_SPIN_UP]
     low = False
-    for i in range(n):
-        seen = last_command[i] > min_command
+    for i in range(effectiveness.shape[0]):
+        command = w[W_UPREV + i]
+        seen = command > c[C_MIN_COMMAND]
         if unseen and i < 8:
             effectiveness[i] = 1.0
             seen = False
         if seen:
-            ratio = clip(measured[i] / last_command[i], floor, 1.0)
-            effectiveness[i] = (1.0 - gain) * effectiveness[i] + gain * ratio
-        low = low or effectiveness[i] < 1.0 - tolerance
+            ratio = clip(effectors[i] / command, c[C_MONITOR_FLOOR], 1.0)
+            effectiveness[i] = (1.0 - c[C_MONITOR_GAIN]) * effectiveness[i] + c[C_MONITOR_GAIN] * ratio
+        low = low or effectiveness[i] < 1.0 - c[C_MONITOR_TOLERANCE]
     return low
 
 
@@ -198,10 +248,11 @@ def lift_fraction(v, fade_start, fade_end):
 
 
 @njit
-def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, rate_max, bank_max, g, fade_start, fade_end,
-               z_w, r):
-    """``MPCController._references`` into ``r`` (hp, 8): the outer loop's commands along the reference's preview,
-    as coordinated-turn states (``tracking.turn_pitch_rad``, ``turn_reference_states``)."""
+def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, c, z_w, r):
+    """``MPCController._references`` into ``r`` (hp, 8): the outer loop's command ``cmd`` (Vx, Vy, Vz, psi_dot)
+    along the reference's preview from its sample ``k``, at the measured heading ``psi``, as coordinated-turn
+    states (``tracking.turn_pitch_rad``, ``turn_reference_states``)."""
+    rate_max, bank_max, g, fade_start, fade_end = c[C_MAX_RATE], c[C_MAX_BANK], c[C_G], c[C_FADE_START], c[C_FADE_END]
     n = ref_psi.shape[0]
     k0 = min(k, n - 1)
     c0, s0 = math.cos(psi), math.sin(psi)
@@ -221,7 +272,7 @@ def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, rate_max,
         vh[i, 2] = vn2
         psi_dot[i] = min(max(ref_psi_dot[j] + dpsi_dot, -rate_max), rate_max)
         phi[i] = min(max(np.arctan(vh[i, 0] * psi_dot[i] / g), -bank_max), bank_max)
-    wing = 1.0 - lift_fraction(hypot2(vh[0, 0], vh[0, 2]), fade_start, fade_end)
+    wing = 1.0 - lift_fraction(vector_norm((vh[0, 0], vh[0, 2])), fade_start, fade_end)
     th0 = x_trim[THETA]
     if wing > 0.0:  # wing-borne, the turn's load factor is carried by angle of attack (turn_pitch_rad)
         sth0, cth0 = math.sin(th0), math.cos(th0)
@@ -250,65 +301,103 @@ def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, rate_max,
 
 
 @njit
-def step_vectors(k, x8, cmd, psi, trim, lo_in, hi_in, f_index, f_scale, f_stuck, u_prev, x_prev, has_prev, d, a,
-                 ref_vel, ref_psi, ref_psi_dot, rate_max, bank_max, g, fade_start, fade_end, z_w,
-                 phi_m, psi_m, lam_m, m_mat, qy, tq, hp, hc, lim, plan, q, l_all, u_all, warm, lo, u_trim, dx0):
+def step_vectors(k, psi, alt, c, regime, axes_u, axes_w, axes_t, axes_a, trims, f_index, f_scale, f_stuck, has_prev,
+                 ref_vel, ref_psi, ref_psi_dot, z_w, phi_m, psi_m, lam_m, qy, tq, hp, hc, w):
     """The QP's vectors of one step (``MPCController.update`` between the model refresh and the solve), the reference
-    previewed from its sample ``k``: given the trim at the command ``trim`` (21), the bounds (faults mapped: ``lo``, ``u_trim``), the disturbance estimate
-    ``d`` (in place), the references, the linear term ``q``, the constraint bounds ``l_all``, ``u_all`` and the
-    shifted plan ``warm``; ``dx0`` the state's deviation from the trim."""
+    previewed from its sample ``k``: the trim at the command (``trims`` on the LPV grid, at the regime's scheduling
+    speed and the altitude ``alt``), the bounds with the faults mapped, the disturbance estimate (after a first
+    step, ``has_prev``), the horizon's references, the linear term q, the constraints' bounds and the shifted plan
+    (into ``w``).  q's prediction term ``M' e`` is taken block by block from ``Psi`` (block (i, j) of ``M`` is
+    ``Psi_{i+1-j}``): a tenth of the memory of ``M``."""
+    n_in = hc * N_U
+    o_plan, o_q, o_l, o_u, o_warm, _ = work_offsets(hp, hc)
+    vx = w[W_CMD]
+    if regime[0] == 1.0:  # RotorRegimeTracker.scheduling_speed
+        speed = max(vx, c[C_FADE_END])
+    else:
+        speed = min(vx, c[C_TURNING_LIMIT])
+    trim = w[W_TRIM:W_TRIM + N_X + N_U]
+    interpolate(axes_u, axes_w, axes_t, axes_a, trims, speed, w[W_CMD + 2], 0.0, alt, trim)
     x_trim = trim[:N_X]
+    u_trim = w[W_UTRIM:W_UTRIM + N_U]
+    lo = w[W_LO:W_LO + N_U]
+    hi = w[W_HI:W_HI + N_U]
     u_trim[:] = trim[N_X:]
-    lo[:] = lo_in
+    lo[:] = w[W_LO_IN:W_LO_IN + N_U]
     for f in range(f_index.shape[0]):  # the controller commands; the effector delivers scale * command
         i = f_index[f]
         if not f_stuck[f] and f_scale[f] > 0.0:
-            lo[i] = min(lo[i] / f_scale[f], hi_in[i])
-            u_trim[i] = min(u_trim[i] / f_scale[f], hi_in[i])
+            lo[i] = min(lo[i] / f_scale[f], hi[i])
+            u_trim[i] = min(u_trim[i] / f_scale[f], hi[i])
+    x8, dx0, d = w[W_X8:W_X8 + N_X], w[W_DX0:W_DX0 + N_X], w[W_D:W_D + N_X]
+    u_prev = w[W_UPREV:W_UPREV + N_U]
     for i in range(N_X):
         dx0[i] = x8[i] - x_trim[i]
     if has_prev:
+        a = c[C_FILTER]
         for i in range(N_X):
-            d[i] = a * d[i] + (1.0 - a) * (x8[i] - x_prev[i])
+            d[i] = a * d[i] + (1.0 - a) * (x8[i] - w[W_XPREV + i])
     r = np.empty((hp, N_X))
-    references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, rate_max, bank_max, g, fade_start,
-               fade_end, z_w, r)
+    references(k, psi, w[W_CMD:W_CMD + 4], ref_vel, ref_psi, ref_psi_dot, x_trim, hp, c, z_w, r)
     du_prev = u_prev - u_trim
-    free = np.dot(phi_m, dx0) + np.dot(psi_m, du_prev) + np.dot(lam_m, d)
+    free = np.dot(phi_m, dx0.copy()) + np.dot(psi_m, du_prev) + np.dot(lam_m, d.copy())
     e = np.empty(hp * N_X)
     for i in range(hp):
         for j in range(N_X):
             e[i * N_X + j] = qy[i * N_X + j] * (free[i * N_X + j] + (x_trim[j] - r[i, j]))
-    q[:] = np.dot(m_mat.T, e) + np.dot(tq, du_prev)
-    n_in = hc * N_U
+    q = w[o_q:o_q + n_in]
+    tqd = np.dot(tq, du_prev)
+    for j in range(hc):  # block j of M' e = sum_i Psi_{i+1-j}' e_i = Psi_{1..hp-j}' e_{j..hp-1}
+        q[j * N_U:(j + 1) * N_U] = np.dot(psi_m[:(hp - j) * N_X].T, e[j * N_X:]) + tqd[j * N_U:(j + 1) * N_U]
+    l_all, u_all = w[o_l:o_l + n_in + 2 * hp], w[o_u:o_u + n_in + 2 * hp]
     for j in range(hc):
         for i in range(N_U):
             l_all[j * N_U + i] = lo[i] - u_prev[i]
-            u_all[j * N_U + i] = hi_in[i] - u_prev[i]
+            u_all[j * N_U + i] = hi[i] - u_prev[i]
     for f in range(f_index.shape[0]):
         if f_stuck[f]:
             for j in range(hc):
                 l_all[j * N_U + f_index[f]] = 0.0
                 u_all[j * N_U + f_index[f]] = 0.0
+    lim = c[C_LIMIT]
     for i in range(hp):
         bt = x_trim[THETA] + free[i * N_X + THETA]
         bp = x_trim[PHI] + free[i * N_X + PHI]
         l_all[n_in + i], u_all[n_in + i] = -lim - bt, lim - bt
         l_all[n_in + hp + i], u_all[n_in + hp + i] = -lim - bp, lim - bp
-    warm[: n_in - N_U] = plan[N_U:]
-    warm[n_in - N_U:] = 0.0
+    w[o_warm:o_warm + n_in - N_U] = w[o_plan + N_U:o_plan + n_in]
+    w[o_warm + n_in - N_U:o_warm + n_in] = 0.0
 
 
 @njit
-def finish_step(plan, u_prev, lo, hi, x_trim, u_trim, dx0, ad, bd, x_prev):
-    """The command ``u_prev + plan[:13]`` within its bounds (returned, and into ``u_prev``) and this step's
-    prediction of the next state into ``x_prev``."""
-    u = np.empty(N_U)
+def finish_step(solution, solved, ad, bd, hp, hc, w):
+    """The plan (the solution, or the shifted plan when the solve failed or is not finite: returns whether it did),
+    the command ``u_prev + plan[:13]`` within its bounds (into ``w``'s previous command) and this step's prediction
+    of the next state."""
+    n_in = hc * N_U
+    o_plan, _, _, _, o_warm, _ = work_offsets(hp, hc)
+    fallback = not solved
+    if solved:
+        for i in range(n_in):
+            if not math.isfinite(solution[i]):
+                fallback = True
+                break
+    src = o_warm if fallback else -1
+    for i in range(n_in):
+        w[o_plan + i] = w[src + i] if fallback else solution[i]
+    du = np.empty(N_U)
     for i in range(N_U):
-        u[i] = min(max(u_prev[i] + plan[i], lo[i]), hi[i])
-    x_prev[:] = x_trim + np.dot(ad, dx0) + np.dot(bd, u - u_trim)
-    u_prev[:] = u
-    return u
+        u = min(max(w[W_UPREV + i] + w[o_plan + i], w[W_LO + i]), w[W_HI + i])
+        w[W_UPREV + i] = u
+        du[i] = u - w[W_UTRIM + i]
+    for i in range(N_X):
+        ax, bu = 0.0, 0.0
+        for j in range(N_X):
+            ax += ad[i, j] * w[W_DX0 + j]
+        for j in range(N_U):
+            bu += bd[i, j] * du[j]
+        w[W_XPREV + i] = w[W_TRIM + i] + ax + bu
+    return fallback
 
 
 @njit
