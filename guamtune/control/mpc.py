@@ -512,7 +512,7 @@ class MPCController:
         m = self._m
         kernels.step_vectors(k, float(measurement.euler_rad[2]), alt, self._consts, reg, *self._axes, self._trims,
                              *self._fault_vectors(faults), self.x_prev is not None, vel, psi_ref, psi_dot_ref,
-                             self._z_w, m["Phi"], m["Psi"], m["Lam"], self._qy, self._tq, cfg.hp, cfg.hc, w)
+                             self._z_w, m["Phi"], m["Psi"], m["Lam"], m["M"], self._qy, self._tq, cfg.hp, cfg.hc, w)
         o_plan, o_q, o_l, o_u, o_warm, end = self._offsets
         t0 = time.perf_counter()
         res = self.solver.solve(w[o_q:o_l], w[o_l:o_u], w[o_u:o_warm], w[o_warm:end])

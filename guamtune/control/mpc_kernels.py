@@ -274,9 +274,8 @@ def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, c, z_w, r
         phi[i] = min(max(np.arctan(vh[i, 0] * psi_dot[i] / g), -bank_max), bank_max)
     wing = 1.0 - lift_fraction(vector_norm((vh[0, 0], vh[0, 2])), fade_start, fade_end)
     th0 = x_trim[THETA]
-    if wing > 0.0:  # wing-borne, the turn's load factor is carried by angle of attack (turn_pitch_rad)
-        sth0, cth0 = math.sin(th0), math.cos(th0)
-        zw = max(-z_w, 1e-3)
+    sth0, cth0 = math.sin(th0), math.cos(th0)
+    zw = max(-z_w, 1e-3)
     for i in range(hp):
         vx, vy, vz = vh[i, 0], vh[i, 1], vh[i, 2]
         if wing > 0.0:
@@ -285,9 +284,9 @@ def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, c, z_w, r
             speed = max(np.hypot(vx, vz), 1e-6)
             z = (w_trim + extra_w) / np.cos(phi[i])
             th = np.arcsin(min(max(z / speed, -1.0), 1.0)) - np.arctan2(vz, vx)
+            cth, sth = np.cos(th), np.sin(th)
         else:
-            th = th0
-        cth, sth = np.cos(th), np.sin(th)
+            th, cth, sth = th0, cth0, sth0
         cph, sph = np.cos(phi[i]), np.sin(phi[i])
         z_rolled = sth * vx + cth * vz
         r[i, 0] = cth * vx - sth * vz
@@ -302,13 +301,12 @@ def references(k, psi, cmd, ref_vel, ref_psi, ref_psi_dot, x_trim, hp, c, z_w, r
 
 @njit
 def step_vectors(k, psi, alt, c, regime, axes_u, axes_w, axes_t, axes_a, trims, f_index, f_scale, f_stuck, has_prev,
-                 ref_vel, ref_psi, ref_psi_dot, z_w, phi_m, psi_m, lam_m, qy, tq, hp, hc, w):
+                 ref_vel, ref_psi, ref_psi_dot, z_w, phi_m, psi_m, lam_m, m_mat, qy, tq, hp, hc, w):
     """The QP's vectors of one step (``MPCController.update`` between the model refresh and the solve), the reference
     previewed from its sample ``k``: the trim at the command (``trims`` on the LPV grid, at the regime's scheduling
     speed and the altitude ``alt``), the bounds with the faults mapped, the disturbance estimate (after a first
     step, ``has_prev``), the horizon's references, the linear term q, the constraints' bounds and the shifted plan
-    (into ``w``).  q's prediction term ``M' e`` is taken block by block from ``Psi`` (block (i, j) of ``M`` is
-    ``Psi_{i+1-j}``): a tenth of the memory of ``M``."""
+    (into ``w``)."""
     n_in = hc * N_U
     o_plan, o_q, o_l, o_u, o_warm, _ = work_offsets(hp, hc)
     vx = w[W_CMD]
@@ -345,10 +343,7 @@ def step_vectors(k, psi, alt, c, regime, axes_u, axes_w, axes_t, axes_a, trims, 
     for i in range(hp):
         for j in range(N_X):
             e[i * N_X + j] = qy[i * N_X + j] * (free[i * N_X + j] + (x_trim[j] - r[i, j]))
-    q = w[o_q:o_q + n_in]
-    tqd = np.dot(tq, du_prev)
-    for j in range(hc):  # block j of M' e = sum_i Psi_{i+1-j}' e_i = Psi_{1..hp-j}' e_{j..hp-1}
-        q[j * N_U:(j + 1) * N_U] = np.dot(psi_m[:(hp - j) * N_X].T, e[j * N_X:]) + tqd[j * N_U:(j + 1) * N_U]
+    w[o_q:o_q + n_in] = np.dot(m_mat.T, e) + np.dot(tq, du_prev)
     l_all, u_all = w[o_l:o_l + n_in + 2 * hp], w[o_u:o_u + n_in + 2 * hp]
     for j in range(hc):
         for i in range(N_U):
