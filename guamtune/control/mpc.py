@@ -308,7 +308,8 @@ class MPCController:
         pattern = np.zeros((self.n + 2 * hp, self.n), dtype=bool)
         pattern[: self.n] = self.qp.lower_tri != 0
         pattern[self.n:] = True  # attitude rows: dense (their zeros stay structural)
-        self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps)
+        self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps,
+                                             cumulative_block=N_U)
         self.statistics = MPCStatistics()
         self._model_p = None
         self._model_faults: list[EffectorFaultModel] = []

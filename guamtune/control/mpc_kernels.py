@@ -396,6 +396,18 @@ def finish_step(solution, solved, ad, bd, hp, hc, w):
 
 
 @njit
+def matmul_into(a, b, out):
+    """``out = a @ b`` of small matrices (rows of ``b`` scaled and summed in order)."""
+    for i in range(a.shape[0]):
+        for j in range(b.shape[1]):
+            out[i, j] = 0.0
+        for k in range(a.shape[1]):
+            x = a[i, k]
+            for j in range(b.shape[1]):
+                out[i, j] += x * b[k, j]
+
+
+@njit
 def condense(ad, bd, qy0, qu, qdu, counts, hp, hc, phi_m, psi_m, lam_m, m_mat, h, a_att):
     """``CondensedQP.model`` of ``x+ = Ad x + Bd u + d`` into ``phi_m``, ``psi_m``, ``lam_m`` (hp*8, ...), ``m_mat``
     (hp*8, hc*13), the Hessian ``h`` (hc*13, hc*13) and the attitude rows ``a_att`` (2 hp, hc*13), for the output
@@ -408,11 +420,13 @@ def condense(ad, bd, qy0, qu, qdu, counts, hp, hc, phi_m, psi_m, lam_m, m_mat, h
     powers = np.empty((hp + 1, N_X, N_X))
     powers[0] = np.eye(N_X)
     for i in range(1, hp + 1):
-        powers[i] = np.dot(ad, powers[i - 1])
+        matmul_into(ad, powers[i - 1], powers[i])
     psi = np.zeros((hp + 1, N_X, N_U))
     lam = np.zeros((hp + 1, N_X, N_X))
+    step = np.empty((N_X, N_U))
     for k in range(1, hp + 1):
-        psi[k] = psi[k - 1] + np.dot(powers[k - 1], bd)
+        matmul_into(powers[k - 1], bd, step)
+        psi[k] = psi[k - 1] + step
         lam[k] = lam[k - 1] + powers[k - 1]
     for i in range(hp):
         phi_m[i * N_X:(i + 1) * N_X] = powers[i + 1]
@@ -447,7 +461,11 @@ def condense(ad, bd, qy0, qu, qdu, counts, hp, hc, phi_m, psi_m, lam_m, m_mat, h
         for j in range(hc - 1, s - 1, -1):  # hp - j from n0 up: add the terms a = n0+1 .. hp-j
             if j < hc - 1:
                 a = hp - j
-                acc += np.dot(psi[a].T, wq[a + s])
+                for r in range(N_X):
+                    for c1 in range(N_U):
+                        p = psi[a, r, c1]
+                        for c2 in range(N_U):
+                            acc[c1, c2] += p * wq[a + s, r, c2]
             l = j - s
             for r in range(N_U):
                 for c in range(N_U):
@@ -458,3 +476,17 @@ def condense(ad, bd, qy0, qu, qdu, counts, hp, hc, phi_m, psi_m, lam_m, m_mat, h
             for c in range(N_U):
                 extra = counts[j, l] * qu[c] + (qdu[c] if j == l else 0.0)
                 h[j * N_U + c, l * N_U + c] += extra
+
+
+@njit
+def block_cumsum(a, block, out):
+    """``out[j b + r] = sum_{l <= j} a[l b + r]`` (rows, blocks of ``block``): the product of the MPC's input rows
+    (cumulative sums of its increments) with ``a``."""
+    n_rows, n_cols = a.shape
+    for i in range(n_rows):
+        if i < block:
+            for c in range(n_cols):
+                out[i, c] = a[i, c]
+        else:
+            for c in range(n_cols):
+                out[i, c] = out[i - block, c] + a[i, c]

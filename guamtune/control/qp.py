@@ -1,7 +1,8 @@
 """Quadratic-program solvers behind one interface, as OSQP's: set up once, update in place, solve.
 
 ``min 0.5 x' H x + q' x  s.t.  lo <= A x <= hi``.  A solver is set up with the problem's size and the sparsity
-pattern of ``A`` (``solver(n, pattern_A, max_iter, eps, warm_start)``); ``update_matrices(H, A)`` replaces the
+pattern of ``A`` (``solver(n, pattern_A, max_iter, eps, warm_start, cumulative_block)``: the first ``n`` rows of ``A`` may be the
+cumulative sums over blocks of ``cumulative_block`` variables, which a solver may exploit); ``update_matrices(H, A)`` replaces the
 matrices (the factorisations are redone only then), ``solve(q, lo, hi, warm)`` the vectors, and returns a
 ``QPResult``.  A warm start is the previous solve's (DAQP: its active set) or the ``warm`` guess (OSQP).
 """
@@ -13,6 +14,8 @@ from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
+
+from guamtune.control.mpc_kernels import block_cumsum
 
 
 @dataclass(frozen=True)
@@ -28,7 +31,8 @@ class QPResult:
 class QPSolver(Protocol):
     """A QP solver set up once for a size and sparsity pattern, its matrices and vectors updated in place."""
 
-    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True): ...
+    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True,
+                 cumulative_block: int = 0): ...
 
     def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None: ...
 
@@ -38,7 +42,8 @@ class QPSolver(Protocol):
 class OSQPSolver:
     """OSQP, set up once with fixed sparsity patterns and updated in place; warm-started."""
 
-    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
+    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True,
+                 cumulative_block: int = 0):
         import osqp
 
         self.warm = warm_start
@@ -70,37 +75,65 @@ class OSQPSolver:
 
 class DAQPSolver:
     """DAQP (dense active set) in a persistent workspace: matrices set when the model changes, vectors every
-    step; each solve starts from the previous solve's active set.  The faster alternative to OSQP here."""
+    step; each solve starts from the previous solve's active set.  The faster alternative to OSQP here.
 
-    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True):
+    DAQP solves the problem as the least-distance problem it reduces every QP to: with ``H = R' R`` (Cholesky),
+    ``y = R x``, ``min 0.5 |y|^2 + (R^-T q)' y  s.t.  lo <= A R^-1 y <= hi``.  The reduction is done here, with
+    LAPACK's blocked factorisation and BLAS (``update_matrices``: ``R``, ``R^-1``, ``A R^-1``), and DAQP is given
+    ``H = I`` (which it recognises: no factorisation of its own, a third of the time of a model refresh)."""
+
+    def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True,
+                 cumulative_block: int = 0):
         import daqp
 
         self.model = daqp.Model()
         self.n, self.max_iter, self.warm = n, max_iter, warm_start
         self.m = pattern_A.shape[0]
-        self._matrices: tuple[np.ndarray, np.ndarray] | None = None
+        self._rinv: np.ndarray | None = None
+        self._a: np.ndarray | None = None
         self._set_up = False
         self._cold = np.zeros(self.m, dtype=np.int32)  # no constraint active
+        self._cumulative = _cumulative_rows(n, cumulative_block)
 
     def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
-        self._matrices = (np.ascontiguousarray(H), np.ascontiguousarray(A))
+        from scipy.linalg import blas, lapack
+
+        r, info = lapack.dpotrf(H, lower=0, clean=1)
+        if info != 0:
+            raise RuntimeError(f"DAQP: the QP's Hessian is not positive definite (LAPACK dpotrf info {info})")
+        rinv = self._rinv = np.ascontiguousarray(lapack.dtrtri(r, lower=0)[0])
+        a = self._a = np.empty((self.m, self.n))
+        k = 0
+        if self._cumulative is not None and np.array_equal(A[: self.n], self._cumulative[0]):
+            k, b = self.n, self._cumulative[1]  # rows of cumulative sums: sums of R^-1's block rows
+            block_cumsum(rinv, b, a[:k])
+        a[k:] = blas.dtrmm(1.0, rinv, A[k:], side=1, lower=0)  # A R^-1, R^-1 upper triangular
         if self._set_up:
-            self.model.update(H=self._matrices[0], A=self._matrices[1])
+            self.model.update(A=self._a)
 
     def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None) -> QPResult:
-        q, lo, hi = np.ascontiguousarray(q), np.ascontiguousarray(lo), np.ascontiguousarray(hi)
+        f = self._rinv.T @ q
+        lo, hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
         if not self._set_up:
-            H, A = self._matrices
-            flag = self.model.setup(H, q, A, hi, lo, self._cold.copy())[0]
+            flag = self.model.setup(np.eye(self.n), f, self._a, hi, lo, self._cold.copy())[0]
             if flag < 0:
                 raise RuntimeError(f"DAQP setup failed with exit flag {flag}")
             self.model.settings = {"iter_limit": self.max_iter}
             self._set_up = True
         else:
-            self.model.update(f=q, bupper=hi, blower=lo, sense=None if self.warm else self._cold.copy())
-        x, _fval, flag, info = self.model.solve()
+            self.model.update(f=f, bupper=hi, blower=lo, sense=None if self.warm else self._cold.copy())
+        y, _fval, flag, info = self.model.solve()
         ok = flag == 1
-        return QPResult(np.asarray(x), ok, int(info.get("iterations", 0)), "solved" if ok else f"daqp exit flag {flag}")
+        return QPResult(self._rinv @ np.asarray(y), ok, int(info.get("iterations", 0)),
+                        "solved" if ok else f"daqp exit flag {flag}")
+
+
+def _cumulative_rows(n: int, block: int) -> tuple[np.ndarray, int] | None:
+    """The (n, n) matrix of cumulative sums over blocks of ``block`` variables (the MPC's input rows:
+    ``u(k+j) - u(k-1) = du_0 + .. + du_j``), and ``block``; None without a block."""
+    if block <= 0 or n % block:
+        return None
+    return np.kron(np.tril(np.ones((n // block, n // block))), np.eye(block)), block
 
 
 #: The solvers by the name a controller file gives (``solver:``).
