@@ -1,5 +1,7 @@
 """Issues 4, 5 and 17: closed-loop all-regime flights on one core, as multiples of real time (medians of repeated
-flights), the controllers' time per 20 Hz step, and where the MPC's time goes.
+flights), the controllers' time per 20 Hz step, and where the MPC's time goes: its per-step work compiled
+(``guamtune.control.mpc_kernels``) against the numpy reference (``mpc_tuned_numpy``) in the same run, its model
+refreshes and QP solves, and the controller's share of the flight.
 
 Times are the thread's CPU time (``time.thread_time``: on a loaded machine the wall clock counts other processes'
 work too); ``realtime_factor`` is simulated seconds per CPU second of the simulation loop, ``realtime_factor_wall``
@@ -33,7 +35,7 @@ def _timed(fn, total: dict, key: str, per_call: list | None = None):
     return timed
 
 
-def _timed_flight(setup, spec, scenario_name: str) -> dict:
+def _timed_flight(setup, spec, scenario_name: str, compiled: bool = True) -> dict:
     from guamtune.control.mpc import MPCController
     from guamtune.flight import closed_loop
     from guamtune.simulation.plant import Plant
@@ -56,11 +58,13 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
     Plant.integrate_into = _timed(original_integrate, timers, "plant_s")
     closed_loop.build_controller = build_controller
     closed_loop.simulate = _timed(original_simulate, timers, "simulate_s")
+    MPCController.COMPILED = compiled
     try:
         result = setup.fly(spec, scenario_name)
     finally:
         Plant.integrate_into, closed_loop.build_controller, closed_loop.simulate = original_integrate, \
             original_build, original_simulate
+        MPCController.COMPILED = True
     m = result.metrics
     n = max(len(steps), 1)
     out = {"realtime_factor": m["simulated_time_s"] / timers["simulate_s"],
@@ -69,6 +73,7 @@ def _timed_flight(setup, spec, scenario_name: str) -> dict:
            "simulated_s": m["simulated_time_s"], "plant_s": timers["plant_s"], "controller_s": timers["controller_s"],
            "controller_steps": len(steps), "controller_us_per_step": 1e6 * timers["controller_s"] / n,
            "controller_us_median_step": 1e6 * statistics.median(steps) if steps else 0.0,
+           "controller_share": timers["controller_s"] / timers["simulate_s"],
            "max_path_deviation_ft": m["max_path_deviation_ft"], "completed": m["completed"]}
     ctrl = built[0]
     if isinstance(ctrl, MPCController):
@@ -95,37 +100,47 @@ def run(repeats: int = 3) -> dict:
     scenario = load_scenario(SCENARIOS / "all_regime.yaml")
     setup = FlightSetup.load([scenario], [("polynomial", guam_data_dir())])
     mpc = load_controller("mpc")
-    cases = {"rslqr": load_controller("rslqr"),
-             "mpc_tuned": load_controller("mpc_tuned"), "mpc_daqp": mpc,
-             "mpc_osqp": replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp"))}
+    tuned = load_controller("mpc_tuned")
+    cases = {"rslqr": (load_controller("rslqr"), True), "mpc_tuned": (tuned, True),
+             "mpc_tuned_numpy": (tuned, False), "mpc_daqp": (mpc, True),
+             "mpc_osqp": (replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp")), True)}
     out = {"scenario": scenario.name}
-    for name, spec in cases.items():
-        setup.fly(spec, scenario.name)  # warm-up (first-use compilation, caches)
-        runs = [_timed_flight(setup, spec, scenario.name) for _ in range(repeats)]
+    for name, (spec, compiled) in cases.items():
+        _timed_flight(setup, spec, scenario.name, compiled)  # warm-up (first-use compilation, caches)
+        runs = [_timed_flight(setup, spec, scenario.name, compiled) for _ in range(repeats)]
         best = sorted(runs, key=lambda r: r["realtime_factor"])[len(runs) // 2]
-        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us"):
+        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us", "mpc_refresh_ms",
+                    "mpc_solve_us_per_step", "mpc_mean_solve_ms", "controller_share"):
             if key in best:
                 best[f"{key}_runs"] = [r[key] for r in runs]
                 best[f"{key}_median"] = statistics.median(best[f"{key}_runs"])
         out[name] = best
     out["mpc_speedup_daqp_over_osqp"] = out["mpc_daqp"]["realtime_factor_median"] / out["mpc_osqp"]["realtime_factor_median"]
+    compiled, numpy = out["mpc_tuned"], out["mpc_tuned_numpy"]
+    out["mpc_step_work_speedup"] = numpy["mpc_step_work_us_median"] / compiled["mpc_step_work_us_median"]
+    out["mpc_refresh_speedup"] = numpy["mpc_refresh_ms_median"] / compiled["mpc_refresh_ms_median"]
+    out["mpc_flight_speedup"] = compiled["realtime_factor_median"] / numpy["realtime_factor_median"]
     return out
 
 
 def table(result: dict) -> str:
     """The result as a table a user reads."""
     lines = [f"Closed-loop flights, {result['scenario']} (one core, thread CPU time, medians of repeated flights)",
-             f"  {'controller':10s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'step work':>10s} "
-             f"{'QP us/step':>11s} {'refresh ms':>11s} {'plant s':>8s}"]
-    for name in ("rslqr", "mpc_tuned", "mpc_daqp", "mpc_osqp"):
+             f"  {'controller':16s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'step work':>10s} "
+             f"{'QP us/step':>11s} {'refresh ms':>11s} {'ctrl share':>11s} {'plant s':>8s}"]
+    for name in ("rslqr", "mpc_tuned", "mpc_tuned_numpy", "mpc_daqp", "mpc_osqp"):
         r = result[name]
         mpc = "mpc_step_work_us" in r
         work = f"{r['mpc_step_work_us_median']:10.1f}" if mpc else f"{'-':>10s}"
-        qp = f"{r['mpc_solve_us_per_step']:11.1f}" if mpc else f"{'-':>11s}"
-        refresh = f"{r['mpc_refresh_ms']:11.2f}" if mpc else f"{'-':>11s}"
-        lines.append(f"  {name:10s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
-                     f"{r['controller_us_per_step_median']:13.1f} {work} {qp} {refresh} {r['plant_s']:8.2f}")
+        qp = f"{r['mpc_solve_us_per_step_median']:11.1f}" if mpc else f"{'-':>11s}"
+        refresh = f"{r['mpc_refresh_ms_median']:11.2f}" if mpc else f"{'-':>11s}"
+        lines.append(f"  {name:16s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
+                     f"{r['controller_us_per_step_median']:13.1f} {work} {qp} {refresh} "
+                     f"{100 * r['controller_share_median']:10.0f}% {r['plant_s']:8.2f}")
     lines += ["  (ctrl us/step: the controller's update per 20 Hz step, mean over the flight; step work: the MPC's "
-              "without its model refreshes and QP solves)",
+              "without its model refreshes and QP solves; ctrl share: of the simulation loop's time;",
+              "   mpc_tuned_numpy: the same controller's numpy execution, the compiled one's reference)",
+              f"  tuned MPC compiled over numpy: step work {result['mpc_step_work_speedup']:.1f}x, refresh "
+              f"{result['mpc_refresh_speedup']:.1f}x, flight {result['mpc_flight_speedup']:.2f}x",
               f"  DAQP over OSQP (paper MPC): {result['mpc_speedup_daqp_over_osqp']:.2f}x"]
     return "\n".join(lines)
