@@ -23,8 +23,8 @@ def small_lti(seed: int = 3):
     sy, su = np.asarray(MPCConfig().output_scale), np.asarray(MPCConfig().input_scale)
     An = rng.normal(scale=0.3, size=(N_X, N_X)) - 1.0 * np.eye(N_X)
     Bn = rng.normal(scale=1.0, size=(N_X, N_U))
-    return (np.ascontiguousarray(e) for e in discretize(sy[:, None] * An / sy[None, :], sy[:, None] * Bn / su[None, :],
-                                                        0.05))
+    Ad, Bd = discretize(sy[:, None] * An / sy[None, :], sy[:, None] * Bn / su[None, :], 0.05)
+    return np.ascontiguousarray(Ad), np.ascontiguousarray(Bd)
 
 
 def test_vector_norm_is_cpythons_hypot_bit_for_bit():
@@ -169,7 +169,10 @@ class _Generic(_Climb):
         self.sample, self.preview = inner.sample, inner.preview
 
 
-def _fly(lpv, plant, x0, reference, compiled, kernels=None, config=MPCConfig(outer_loop=OuterLoopGains(ki=0.2)), duration_s=1.5):
+CLIMB_CONFIG = MPCConfig(outer_loop=OuterLoopGains(ki=0.2))  # the outer loop's integral too
+
+
+def _fly(lpv, plant, x0, reference, compiled, kernels=None, config=CLIMB_CONFIG, duration_s=1.5):
     import guamtune.control.mpc as mpc
     from guamtune.simulation.simulate import simulate
 

@@ -38,8 +38,10 @@ than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps``
 as ``MODEL_UPDATE_FT_PER_FPS`` ft per ft/s) and when a declared fault begins, which spares the factorisations on
 most steps.  Every solve is warm-started: DAQP from the
 previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back to that
-shifted plan and is counted.  A fault the controller knows of reconfigures it: a loss of authority scales its
-effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed
+shifted plan and is counted.  The per-step work and the condensing run compiled (``guamtune.control.mpc_kernels``:
+the same arithmetic, its results equal to rounding); ``compiled=False`` runs the numpy code below, the reference.
+A fault the controller knows of reconfigures it: a loss of authority scales its effector's column of ``B`` and maps
+its bounds and trim to command space; a stuck effector is removed
 (``EffectorFaultModel.of``: which declared faults it models); the reconfiguration ends at the fault's stop time.
 What it knows is its ``fault_knowledge`` (``guamtune.control.knowledge``): ``declared``, the scenario's faults;
 ``measured`` (the default), each rotor's effectiveness the ``RotorMonitor`` sees below 1 by more than its tolerance
@@ -467,8 +469,8 @@ class MPCController:
                 np.r_[point.psi_rad, psi], np.r_[point.psi_dot_rad_s, psi_dot])
 
     def _fault_vectors(self, faults: list[EffectorFaultModel]):
-        """The faults as arrays (index, scale, stuck), rebuilt when the list changes."""
-        if self._fault_arrays[0] is not faults:
+        """The faults as arrays (index, scale, stuck), rebuilt when they change."""
+        if self._fault_arrays[0] is None or self._fault_arrays[0] != faults:
             self._fault_arrays = (faults, (np.array([f.index for f in faults], dtype=np.int64),
                                            np.array([f.scale for f in faults], dtype=float),
                                            np.array([f.stuck for f in faults], dtype=np.bool_)))

@@ -1,10 +1,10 @@
 """Quadratic-program solvers behind one interface, as OSQP's: set up once, update in place, solve.
 
 ``min 0.5 x' H x + q' x  s.t.  lo <= A x <= hi``.  A solver is set up with the problem's size and the sparsity
-pattern of ``A`` (``solver(n, pattern_A, max_iter, eps, warm_start, cumulative_block)``: the first ``n`` rows of ``A`` may be the
-cumulative sums over blocks of ``cumulative_block`` variables, which a solver may exploit); ``update_matrices(H, A)`` replaces the
-matrices (the factorisations are redone only then), ``solve(q, lo, hi, warm)`` the vectors, and returns a
-``QPResult``.  A warm start is the previous solve's (DAQP: its active set) or the ``warm`` guess (OSQP).
+pattern of ``A`` (``solver(n, pattern_A, max_iter, eps, warm_start, cumulative_block)``: the first ``n`` rows of
+``A`` may be the cumulative sums over blocks of ``cumulative_block`` variables, which a solver may exploit);
+``update_matrices(H, A)`` replaces the matrices (the factorisations are redone only then), ``solve(q, lo, hi,
+warm)`` the vectors, and returns a ``QPResult``.  A warm start is the previous solve's (DAQP: its active set) or the ``warm`` guess (OSQP).
 """
 
 from __future__ import annotations
