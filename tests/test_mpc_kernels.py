@@ -172,7 +172,7 @@ class _Generic(_Climb):
 CLIMB_CONFIG = MPCConfig(outer_loop=OuterLoopGains(ki=0.2))  # the outer loop's integral too
 
 
-def _fly(lpv, plant, x0, reference, compiled, kernels=None, config=CLIMB_CONFIG, duration_s=1.5):
+def _fly(lpv, plant, x0, reference, compiled, kernels=None, config=CLIMB_CONFIG, duration_s=1.5, faults=()):
     import guamtune.control.mpc as mpc
     from guamtune.simulation.simulate import simulate
 
@@ -180,7 +180,7 @@ def _fly(lpv, plant, x0, reference, compiled, kernels=None, config=CLIMB_CONFIG,
     if kernels is not None:
         mpc.kernels = kernels
     try:
-        ctrl = MPCController(lpv, config, reference, compiled=compiled)
+        ctrl = MPCController(lpv, config, reference, faults=faults, compiled=compiled)
         return simulate(plant, ctrl, x0, duration_s), ctrl
     finally:
         mpc.kernels = saved
@@ -209,19 +209,26 @@ def test_compiled_controller_flies_as_the_numpy_one(hover):
     np.testing.assert_allclose(run_pure.commands / scale, run_jit.commands / scale, rtol=0.0, atol=1e-10)
 
 
-def test_compiled_controller_sees_a_failing_rotor_as_the_numpy_one(hover, blended_vehicle):
-    """N7 turns at half its command from 0.3 s: the compiled monitor sees it when the numpy one does, with the same
-    effectiveness and the same reconfigured model."""
+@pytest.mark.parametrize("knowledge", ["measured", "declared", "estimated"])
+def test_compiled_controller_sees_a_failing_rotor_as_the_numpy_one(hover, blended_vehicle, knowledge):
+    """N7 turns at half its command from 0.3 s: the compiled controller knows it (the sensors' monitor compiled, the
+    declared fault, the estimator in Python) when the numpy one does, with the same reconfigured model."""
+    from guamtune.control.mpc import EffectorFaultModel
     from guamtune.simulation.effectors import Fault
     from guamtune.simulation.plant import Plant, PlantOptions
 
     lpv, _, x0, Hover = hover
     plant = Plant(blended_vehicle, PlantOptions(faults=(Fault("N7", "scale", start_time_s=0.3, factor=0.5),)))
-    runs = [_fly(lpv, plant, x0, Hover(), compiled=c, config=MPCConfig()) for c in (False, True)]
+    declared = (EffectorFaultModel(index=6, scale=0.5, start_time_s=0.3),)
+    runs = [_fly(lpv, plant, x0, Hover(), compiled=c, config=MPCConfig(fault_knowledge=knowledge), faults=declared)
+            for c in (False, True)]
     (ref_run, ref_ctrl), (run, ctrl) = runs
-    [seen] = ctrl._model_faults
-    assert [(f.index, f.scale) for f in ref_ctrl._model_faults] == [(seen.index, pytest.approx(seen.scale, rel=1e-9))]
-    np.testing.assert_allclose(ctrl.monitor.effectiveness, ref_ctrl.monitor.effectiveness, rtol=1e-9)
+    assert [(f.index, f.scale) for f in ctrl._model_faults] == \
+        [(f.index, pytest.approx(f.scale, rel=1e-9)) for f in ref_ctrl._model_faults]
+    if knowledge != "estimated":  # (the estimator needs longer than 1.5 s to isolate it)
+        assert [f.index for f in ctrl._model_faults] == [6]
+    if ctrl.monitor is not None:
+        np.testing.assert_allclose(ctrl.monitor.effectiveness, ref_ctrl.monitor.effectiveness, rtol=1e-9)
     np.testing.assert_allclose(ctrl._Bd, ref_ctrl._Bd, rtol=1e-9, atol=1e-14)
     scale = np.abs(ref_run.commands).max(axis=0) + 1e-3
     np.testing.assert_allclose(run.commands / scale, ref_run.commands / scale, rtol=0.0, atol=1e-9)
