@@ -2,11 +2,14 @@
 ``guamtune.control.mpc``, ``outer_loop``, ``tracking``, ``condensed`` and ``knowledge.RotorMonitor``, in the same
 order, so that the compiled controller flies as the numpy one does (``MPCConfig.compiled``; tests/test_mpc_kernels.py).
 
-Per 20 Hz step: ``outer_step`` (the measurement's LPV state and airspeed, the outer loop through the air),
-``monitor_step`` (the rotor monitor), ``step_vectors`` (the trim at the command, the bounds, the disturbance
-estimate, the horizon's references, the QP's vectors) and ``finish_step`` (the command and the next prediction).
-At a model refresh: ``condense`` (the prediction matrices and the Hessian, exploiting the block-Toeplitz
-structure of the prediction).  ``guamtune._jit.python_reference`` gives them as plain Python for the tests.
+Per 20 Hz step, three calls: ``begin_step`` (the measurement's LPV state and airspeed, the outer loop through the
+air, the rotor regime and bounds, the rotor monitor), then, after the refresh decision, ``step_vectors`` (the trim
+at the command, the faults' bounds, the disturbance estimate, the horizon's references, the QP's vectors) and,
+after the solve, ``finish_step`` (the command and the next prediction); the step's vectors live in one work array
+(``W_*``, ``work_offsets``), the constants in another (``C_*``).  At a model refresh: ``condense`` (the prediction
+matrices and the Hessian, from the block-Toeplitz structure of the prediction) and ``block_cumsum`` (the input
+rows' product for DAQP).  Where numpy called BLAS, so do the kernels; elsewhere the operations are numpy's, in its
+order, so results agree to rounding.  ``guamtune._jit.python_reference`` gives them as plain Python for the tests.
 """
 
 from __future__ import annotations
