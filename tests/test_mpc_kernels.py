@@ -232,3 +232,50 @@ def test_compiled_controller_sees_a_failing_rotor_as_the_numpy_one(hover, blende
     np.testing.assert_allclose(ctrl._Bd, ref_ctrl._Bd, rtol=1e-9, atol=1e-14)
     scale = np.abs(ref_run.commands).max(axis=0) + 1e-3
     np.testing.assert_allclose(run.commands / scale, ref_run.commands / scale, rtol=0.0, atol=1e-9)
+
+
+class _CountingModel:
+    """A DAQP model that counts its solves."""
+
+    def __init__(self, model):
+        self.__dict__.update(model=model, solves=0)
+
+    def solve(self):
+        self.__dict__["solves"] += 1
+        return self.model.solve()
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)
+
+    def __setattr__(self, name, value):
+        setattr(self.model, name, value)
+
+
+def test_daqp_shortcut_is_daqps_own_answer():
+    """A sequence of warm-started MPC problems, constrained and not: with and without the shortcut (the
+    unconstrained optimum returned when it is feasible from an empty working set) the same solutions, bit for bit,
+    and the same iteration counts; the shortcut is taken."""
+    cfg = MPCConfig()
+    Ad, Bd = small_lti(7)
+    qp = CondensedQP(cfg)
+    m = qp.model(Ad, Bd)
+    A = np.vstack([qp.lower_tri, qp.attitude_rows(m)])
+    n = cfg.hc * N_U
+    rng = np.random.default_rng(4)
+    solvers = [DAQPSolver(n, A != 0, 5000, 1e-4, cumulative_block=N_U) for _ in range(2)]
+    solvers[1].shortcut = False
+    for s in solvers:
+        s.update_matrices(m["H"], A)
+    solvers[0].model = counting = _CountingModel(solvers[0].model)
+    results = []
+    lo = np.r_[np.tile(np.full(N_U, -10.0), cfg.hc), np.full(2 * cfg.hp, -0.3)]
+    for k in range(40):
+        x0 = rng.normal(size=N_X) * np.asarray(cfg.output_scale) * (0.1 if k % 5 == 4 else 0.01)
+        u_prev = rng.normal(size=N_U) * 0.01
+        q = qp.linear_term(m, qp.free_response(m, x0, u_prev, np.zeros(N_X)), u_prev)
+        results.append([s.solve(q, lo, -lo, None) for s in solvers])
+    for fast, slow in results:
+        assert fast.solved and slow.solved and fast.iterations == slow.iterations
+        np.testing.assert_array_equal(fast.x, slow.x)
+    assert 5 <= counting.solves < 35  # DAQP called for the constrained ones (and the first) only
+    assert max(slow.iterations for _, slow in results) > 1

@@ -80,7 +80,11 @@ class DAQPSolver:
     DAQP solves the problem as the least-distance problem it reduces every QP to: with ``H = R' R`` (Cholesky),
     ``y = R x``, ``min 0.5 |y|^2 + (R^-T q)' y  s.t.  lo <= A R^-1 y <= hi``.  The reduction is done here, with
     LAPACK's blocked factorisation and BLAS (``update_matrices``: ``R``, ``R^-1``, ``A R^-1``), and DAQP is given
-    ``H = I`` (which it recognises: no factorisation of its own, a third of the time of a model refresh)."""
+    ``H = I`` (which it recognises: no factorisation of its own, a third of the time of a model refresh).
+
+    From an empty working set (the previous solve's multipliers all zero, or no warm start) a problem whose
+    unconstrained optimum ``y = -R^-T q`` satisfies every constraint is DAQP's in one iteration, with that answer
+    exactly: most of the MPC's steps; it is returned without calling DAQP (``shortcut``)."""
 
     def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True,
                  cumulative_block: int = 0):
@@ -94,6 +98,8 @@ class DAQPSolver:
         self._set_up = False
         self._cold = np.zeros(self.m, dtype=np.int32)  # no constraint active
         self._cumulative = _cumulative_rows(n, cumulative_block)
+        self._empty = True  # DAQP's working set (its warm start) is empty
+        self.shortcut = True
 
     def update_matrices(self, H: np.ndarray, A: np.ndarray) -> None:
         from scipy.linalg import blas, lapack
@@ -113,6 +119,11 @@ class DAQPSolver:
 
     def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None) -> QPResult:
         f = self._rinv.T @ q
+        if self.shortcut and self._set_up and (self._empty or not self.warm):
+            y = -f
+            s = self._a @ y
+            if (s >= lo).all() and (s <= hi).all():
+                return QPResult(self._rinv @ y, True, 1, "solved")
         lo, hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
         if not self._set_up:
             flag = self.model.setup(np.eye(self.n), f, self._a, hi, lo, self._cold.copy())[0]
@@ -123,6 +134,7 @@ class DAQPSolver:
         else:
             self.model.update(f=f, bupper=hi, blower=lo, sense=None if self.warm else self._cold.copy())
         y, _fval, flag, info = self.model.solve()
+        self._empty = not np.any(info["lam"])
         ok = flag == 1
         return QPResult(self._rinv @ np.asarray(y), ok, int(info.get("iterations", 0)),
                         "solved" if ok else f"daqp exit flag {flag}")
