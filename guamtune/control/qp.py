@@ -83,8 +83,9 @@ class DAQPSolver:
     ``H = I`` (which it recognises: no factorisation of its own, a third of the time of a model refresh).
 
     From an empty working set (the previous solve's multipliers all zero, or no warm start) a problem whose
-    unconstrained optimum ``y = -R^-T q`` satisfies every constraint is DAQP's in one iteration, with that answer
-    exactly: most of the MPC's steps; it is returned without calling DAQP (``shortcut``)."""
+    unconstrained optimum ``-H^-1 q`` satisfies every constraint is DAQP's in one iteration, with that answer
+    exactly: most of the MPC's steps; it is returned without calling DAQP (``shortcut``; the cumulative rows
+    checked as cumulative sums)."""
 
     def __init__(self, n: int, pattern_A: np.ndarray, max_iter: int, eps: float, warm_start: bool = True,
                  cumulative_block: int = 0):
@@ -114,16 +115,23 @@ class DAQPSolver:
             k, b = self.n, self._cumulative[1]  # rows of cumulative sums: sums of R^-1's block rows
             block_cumsum(rinv, b, a[:k])
         a[k:] = blas.dtrmm(1.0, rinv, A[k:], side=1, lower=0)  # A R^-1, R^-1 upper triangular
+        self._k, self._rows = k, np.ascontiguousarray(A[k:])  # the rows checked as they are
         if self._set_up:
             self.model.update(A=self._a)
 
     def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None) -> QPResult:
         f = self._rinv.T @ q
         if self.shortcut and self._set_up and (self._empty or not self.warm):
-            y = -f
-            s = self._a @ y
-            if (s >= lo).all() and (s <= hi).all():
-                return QPResult(self._rinv @ y, True, 1, "solved")
+            x = self._rinv @ -f  # -H^-1 q
+            k = self._k
+            feasible = True
+            if k:  # the input rows: cumulative sums
+                s = np.cumsum(x.reshape(-1, self._cumulative[1]), axis=0).ravel()
+                feasible = bool((s >= lo[:k]).all() and (s <= hi[:k]).all())
+            if feasible:
+                s = self._rows @ x
+                if (s >= lo[k:]).all() and (s <= hi[k:]).all():
+                    return QPResult(x, True, 1, "solved")
         lo, hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
         if not self._set_up:
             flag = self.model.setup(np.eye(self.n), f, self._a, hi, lo, self._cold.copy())[0]
