@@ -493,3 +493,31 @@ def block_cumsum(a, block, out):
         else:
             for c in range(n_cols):
                 out[i, c] = out[i - block, c] + a[i, c]
+
+
+@njit
+def least_distance_step(rinv, q, rows, k, block, lo, hi, check, f, x):
+    """The least-distance problem's linear term ``f = R^-T q`` and the unconstrained optimum ``x = -R^-1 f``
+    (``-H^-1 q``), into ``f`` and ``x``; with ``check``, whether ``x`` satisfies every constraint: the first ``k``
+    rows cumulative sums over blocks of ``block`` variables, the others ``rows x``."""
+    f[:] = np.dot(rinv.T, q)
+    x[:] = np.dot(rinv, -f)
+    if not check:
+        return False
+    acc = np.zeros(block)
+    for i in range(k):
+        j = i % block
+        acc[j] += x[i]
+        if acc[j] < lo[i] or acc[j] > hi[i]:
+            return False
+    s = np.dot(rows, x)
+    for i in range(s.shape[0]):
+        if s[i] < lo[k + i] or s[i] > hi[k + i]:
+            return False
+    return True
+
+
+@njit
+def matvec(a, y, out):
+    """``out = a @ y`` (BLAS, as ``least_distance_step``)."""
+    out[:] = np.dot(a, y)

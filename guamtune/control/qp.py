@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse as sp
 
-from guamtune.control.mpc_kernels import block_cumsum
+from guamtune.control.mpc_kernels import block_cumsum, least_distance_step, matvec
 
 
 @dataclass(frozen=True)
@@ -116,23 +116,16 @@ class DAQPSolver:
             block_cumsum(rinv, b, a[:k])
         a[k:] = blas.dtrmm(1.0, rinv, A[k:], side=1, lower=0)  # A R^-1, R^-1 upper triangular
         self._k, self._rows = k, np.ascontiguousarray(A[k:])  # the rows checked as they are
+        self._block = self._cumulative[1] if k else 1
         if self._set_up:
             self.model.update(A=self._a)
 
     def solve(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, warm: np.ndarray | None) -> QPResult:
-        f = self._rinv.T @ q
-        if self.shortcut and self._set_up and (self._empty or not self.warm):
-            x = self._rinv @ -f  # -H^-1 q
-            k = self._k
-            feasible = True
-            if k:  # the input rows: cumulative sums
-                s = np.cumsum(x.reshape(-1, self._cumulative[1]), axis=0).ravel()
-                feasible = bool((s >= lo[:k]).all() and (s <= hi[:k]).all())
-            if feasible:
-                s = self._rows @ x
-                if (s >= lo[k:]).all() and (s <= hi[k:]).all():
-                    return QPResult(x, True, 1, "solved")
-        lo, hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
+        q, lo, hi = np.ascontiguousarray(q), np.ascontiguousarray(lo), np.ascontiguousarray(hi)
+        f, x = np.empty(self.n), np.empty(self.n)
+        check = self.shortcut and self._set_up and (self._empty or not self.warm)
+        if least_distance_step(self._rinv, q, self._rows, self._k, self._block, lo, hi, check, f, x):
+            return QPResult(x, True, 1, "solved")
         if not self._set_up:
             flag = self.model.setup(np.eye(self.n), f, self._a, hi, lo, self._cold.copy())[0]
             if flag < 0:
@@ -144,8 +137,8 @@ class DAQPSolver:
         y, _fval, flag, info = self.model.solve()
         self._empty = not np.any(info["lam"])
         ok = flag == 1
-        return QPResult(self._rinv @ np.asarray(y), ok, int(info.get("iterations", 0)),
-                        "solved" if ok else f"daqp exit flag {flag}")
+        matvec(self._rinv, np.ascontiguousarray(y, dtype=float), x)
+        return QPResult(x, ok, int(info.get("iterations", 0)), "solved" if ok else f"daqp exit flag {flag}")
 
 
 def _cumulative_rows(n: int, block: int) -> tuple[np.ndarray, int] | None:
