@@ -1,6 +1,8 @@
 """Issues 4, 5 and 17: closed-loop all-regime flights on one core, as multiples of real time (medians of repeated
-flights), the controllers' time per 20 Hz step, and where the MPC's time goes; the RSLQR's step compiled against its
-numpy reference (``RSLQRController(compiled=False)``), in flight and replayed.
+flights), the controllers' time per 20 Hz step, and where the MPC's time goes: each controller's per-step work
+compiled (``guamtune.control.rslqr_kernels``, ``guamtune.control.mpc_kernels``) against its numpy reference
+(``rslqr_reference``, ``mpc_tuned_numpy``) in the same run, the MPC's model refreshes and QP solves, and the
+controller's share of the flight; the RSLQR's step also replayed.
 
 Times are the thread's CPU time (``time.thread_time``: on a loaded machine the wall clock counts other processes'
 work too); ``realtime_factor`` is simulated seconds per CPU second of the simulation loop, ``realtime_factor_wall``
@@ -64,11 +66,13 @@ def _timed_flight(setup, spec, scenario_name: str, compiled: bool = True) -> dic
     Plant.integrate_into = _timed(original_integrate, timers, "plant_s")
     closed_loop.build_controller = build_controller
     closed_loop.simulate = _timed(original_simulate, timers, "simulate_s")
+    MPCController.COMPILED = compiled
     try:
         result = setup.fly(spec, scenario_name)
     finally:
         Plant.integrate_into, closed_loop.build_controller, closed_loop.simulate = original_integrate, \
             original_build, original_simulate
+        MPCController.COMPILED = True
     m = result.metrics
     n = max(len(steps), 1)
     out = {"realtime_factor": m["simulated_time_s"] / timers["simulate_s"],
@@ -77,6 +81,7 @@ def _timed_flight(setup, spec, scenario_name: str, compiled: bool = True) -> dic
            "simulated_s": m["simulated_time_s"], "plant_s": timers["plant_s"], "controller_s": timers["controller_s"],
            "controller_steps": len(steps), "controller_us_per_step": 1e6 * timers["controller_s"] / n,
            "controller_us_median_step": 1e6 * statistics.median(steps) if steps else 0.0,
+           "controller_share": timers["controller_s"] / timers["simulate_s"],
            "max_path_deviation_ft": m["max_path_deviation_ft"], "completed": m["completed"]}
     out["controller_share"] = timers["controller_s"] / timers["simulate_s"]
     out["plant_share"] = timers["plant_s"] / timers["simulate_s"]
@@ -159,44 +164,50 @@ def run(repeats: int = 3) -> dict:
     faulted = load_scenario(SCENARIOS / "all_regime_n7_50.yaml")
     setup = FlightSetup.load([scenario, faulted], [("polynomial", guam_data_dir())] * 2)
     mpc = load_controller("mpc")
-    rslqr = load_controller("rslqr")
-    cases = {"rslqr": (rslqr, True), "rslqr_reference": (rslqr, False),
-             "mpc_tuned": (load_controller("mpc_tuned"), True), "mpc_daqp": (mpc, True),
+    rslqr, tuned = load_controller("rslqr"), load_controller("mpc_tuned")
+    cases = {"rslqr": (rslqr, True), "rslqr_reference": (rslqr, False), "mpc_tuned": (tuned, True),
+             "mpc_tuned_numpy": (tuned, False), "mpc_daqp": (mpc, True),
              "mpc_osqp": (replace(mpc, name="mpc_osqp", config=replace(mpc.config, solver="osqp")), True)}
     out = {"scenario": scenario.name, "rslqr_step": _rslqr_step(setup, rslqr, scenario.name),
            "rslqr_step_n7_50": _rslqr_step(setup, rslqr, faulted.name)}
     for name, (spec, compiled) in cases.items():
-        setup.fly(spec, scenario.name)  # warm-up (first-use compilation, caches)
+        _timed_flight(setup, spec, scenario.name, compiled)  # warm-up (first-use compilation, caches)
         runs = [_timed_flight(setup, spec, scenario.name, compiled) for _ in range(repeats)]
         best = sorted(runs, key=lambda r: r["realtime_factor"])[len(runs) // 2]
-        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us", "controller_share",
+        for key in ("realtime_factor", "controller_us_per_step", "mpc_step_work_us", "mpc_refresh_ms",
+                    "mpc_solve_us_per_step", "mpc_mean_solve_ms", "controller_share",
                     "realtime_factor_without_controller"):
             if key in best:
                 best[f"{key}_runs"] = [r[key] for r in runs]
                 best[f"{key}_median"] = statistics.median(best[f"{key}_runs"])
         out[name] = best
     out["mpc_speedup_daqp_over_osqp"] = out["mpc_daqp"]["realtime_factor_median"] / out["mpc_osqp"]["realtime_factor_median"]
+    compiled, numpy = out["mpc_tuned"], out["mpc_tuned_numpy"]
+    out["mpc_step_work_speedup"] = numpy["mpc_step_work_us_median"] / compiled["mpc_step_work_us_median"]
+    out["mpc_refresh_speedup"] = numpy["mpc_refresh_ms_median"] / compiled["mpc_refresh_ms_median"]
+    out["mpc_flight_speedup"] = compiled["realtime_factor_median"] / numpy["realtime_factor_median"]
     return out
 
 
 def table(result: dict) -> str:
     """The result as a table a user reads."""
     lines = [f"Closed-loop flights, {result['scenario']} (one core, thread CPU time, medians of repeated flights)",
-             f"  {'controller':15s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'ctrl share':>11s} "
+             f"  {'controller':16s} {'real time':>10s} {'(wall)':>7s} {'ctrl us/step':>13s} {'ctrl share':>11s} "
              f"{'w/o ctrl':>9s} {'step work':>10s} {'QP us/step':>11s} {'refresh ms':>11s} {'plant s':>8s}"]
-    for name in ("rslqr", "rslqr_reference", "mpc_tuned", "mpc_daqp", "mpc_osqp"):
+    for name in ("rslqr", "rslqr_reference", "mpc_tuned", "mpc_tuned_numpy", "mpc_daqp", "mpc_osqp"):
         r = result[name]
         mpc = "mpc_step_work_us" in r
         work = f"{r['mpc_step_work_us_median']:10.1f}" if mpc else f"{'-':>10s}"
-        qp = f"{r['mpc_solve_us_per_step']:11.1f}" if mpc else f"{'-':>11s}"
-        refresh = f"{r['mpc_refresh_ms']:11.2f}" if mpc else f"{'-':>11s}"
-        lines.append(f"  {name:15s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
+        qp = f"{r['mpc_solve_us_per_step_median']:11.1f}" if mpc else f"{'-':>11s}"
+        refresh = f"{r['mpc_refresh_ms_median']:11.2f}" if mpc else f"{'-':>11s}"
+        lines.append(f"  {name:16s} {r['realtime_factor_median']:9.0f}x {r['realtime_factor_wall']:6.0f}x "
                      f"{r['controller_us_per_step_median']:13.1f} {100 * r['controller_share_median']:10.1f}% "
                      f"{r['realtime_factor_without_controller_median']:8.0f}x {work} {qp} {refresh} "
                      f"{r['plant_s']:8.2f}")
     lines += ["  (ctrl us/step: the controller's update per 20 Hz step, mean over the flight, with its timer; ctrl "
               "share: of the loop's time; w/o ctrl: the loop's real time without the controller; step work: the "
-              "MPC's without its model refreshes and QP solves; rslqr_reference: the RSLQR's numpy step)",
+              "MPC's without its model refreshes and QP solves; rslqr_reference, mpc_tuned_numpy: the same "
+              "controllers' numpy execution, the compiled one's reference)",
               *(f"  RSLQR step, {step['steps']} {name} samples replayed: compiled {step['compiled_us_median']:.1f} us, "
                 f"numpy reference {step['reference_us_median']:.1f} us ({step['speedup']:.0f}x); largest command "
                 f"difference {step['max_relative_difference']:.1e} (relative)"
@@ -204,5 +215,7 @@ def table(result: dict) -> str:
                                    ("all_regime_n7_50", result["rslqr_step_n7_50"]))),
               f"  RSLQR in flight, median step with its timer: compiled {result['rslqr']['controller_us_median_step']:.1f}"
               f" us, numpy reference {result['rslqr_reference']['controller_us_median_step']:.1f} us",
+              f"  tuned MPC compiled over numpy: step work {result['mpc_step_work_speedup']:.1f}x, refresh "
+              f"{result['mpc_refresh_speedup']:.1f}x, flight {result['mpc_flight_speedup']:.2f}x",
               f"  DAQP over OSQP (paper MPC): {result['mpc_speedup_daqp_over_osqp']:.2f}x"]
     return "\n".join(lines)

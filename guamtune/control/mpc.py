@@ -38,8 +38,10 @@ than ``model_update_fps`` (or by a tenth of that over ``model_update_max_steps``
 as ``MODEL_UPDATE_FT_PER_FPS`` ft per ft/s) and when a declared fault begins, which spares the factorisations on
 most steps.  Every solve is warm-started: DAQP from the
 previous active set, OSQP from the previous plan, shifted.  A failed or inaccurate solve falls back to that
-shifted plan and is counted.  A fault the controller knows of reconfigures it: a loss of authority scales its
-effector's column of ``B`` and maps its bounds and trim to command space; a stuck effector is removed
+shifted plan and is counted.  The per-step work and the condensing run compiled (``guamtune.control.mpc_kernels``:
+the same arithmetic, its results equal to rounding); ``compiled=False`` runs the numpy code below, the reference.
+A fault the controller knows of reconfigures it: a loss of authority scales its effector's column of ``B`` and maps
+its bounds and trim to command space; a stuck effector is removed
 (``EffectorFaultModel.of``: which declared faults it models); the reconfiguration ends at the fault's stop time.
 What it knows is its ``fault_knowledge`` (``guamtune.control.knowledge``): ``declared``, the scenario's faults;
 ``measured`` (the default), each rotor's effectiveness the ``RotorMonitor`` sees below 1 by more than its tolerance
@@ -57,8 +59,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from guamtune.control import mpc_kernels as kernels
 from guamtune.control.condensed import N_U, N_X, PHI, THETA, CondensedQP
-from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, rotor_monitor
+from guamtune.control.knowledge import DEFAULT_FAULT_KNOWLEDGE, FAULT_KNOWLEDGE, RotorMonitor, rotor_monitor
 from guamtune.control.outer_loop import OUTER_GAIN_NAMES, OUTER_LOOP_PARAMETERS, OuterLoopGains, Reference, \
     add_top_gain, air_relative, outer_loop, outer_loop_values
 from guamtune.control.parameters import Parameter, parameter_table, read_parameters
@@ -69,10 +72,10 @@ from guamtune.control.tracking import lpv_state, turn_pitch_rad, turn_reference_
 from guamtune.io.strict_yaml import Section
 from guamtune.trim.linearize import discretize
 from guamtune.trim.lpv import LPVModel
-from guamtune.units import G_FT_S2
-from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, effector_bounds
+from guamtune.units import G_FT_S2, RPM_TO_RAD_S
+from guamtune.vehicle.envelope import INPUT_SCALE, OUTPUT_SCALE, ROTOR_MAX_RAD_S, effector_bounds
 from guamtune.vehicle.numbering import PAPER_ROTOR_NAMES
-from guamtune.vehicle.regime import REGIME, RotorRegime, RotorRegimeTracker
+from guamtune.vehicle.regime import REGIME, SPIN_UP_S, RotorRegime, RotorRegimeTracker
 
 PAPER_OUTPUT_WEIGHTS = (10.0, 5.0, 0.1, 5.0, 1.0, 10.0, 50.0, 0.001)
 WEIGHT_NAMES = ("w_u", "w_w", "w_q", "w_theta", "w_v", "w_p", "w_r", "w_phi")  # the order of output_weights
@@ -285,9 +288,14 @@ class MPCStatistics:
 class MPCController:
     """The adaptive LPV MPC with the outer loop, following ``reference``."""
 
+    #: Whether controllers run their per-step work and condensing compiled (``guamtune.control.mpc_kernels``) unless
+    #: told otherwise; the numpy execution (False) is the reference the compiled one is tested against.
+    COMPILED = True
+
     def __init__(self, lpv: LPVModel, config: MPCConfig, reference: Reference,
-                 faults: Sequence[EffectorFaultModel] = (), regime: RotorRegime = REGIME):
+                 faults: Sequence[EffectorFaultModel] = (), regime: RotorRegime = REGIME, compiled: bool | None = None):
         self.lpv, self.cfg, self.reference = lpv, config, reference
+        self.compiled = self.COMPILED if compiled is None else compiled
         self.sample_time_s = config.sample_time_s
         self.faults = tuple(faults) if config.fault_knowledge == "declared" else ()
         self.monitor = rotor_monitor(config.fault_knowledge, lpv, config.sample_time_s)
@@ -302,7 +310,8 @@ class MPCController:
         pattern = np.zeros((self.n + 2 * hp, self.n), dtype=bool)
         pattern[: self.n] = self.qp.lower_tri != 0
         pattern[self.n:] = True  # attitude rows: dense (their zeros stay structural)
-        self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps)
+        self.solver = SOLVERS[config.solver](self.n, pattern, config.solver_max_iter, config.solver_eps,
+                                             cumulative_block=N_U)
         self.statistics = MPCStatistics()
         self._model_p = None
         self._model_faults: list[EffectorFaultModel] = []
@@ -313,6 +322,8 @@ class MPCController:
         self.x_prev: np.ndarray | None = None
         self.d = np.zeros(N_X)
         self.position_integral = np.zeros(3)
+        if self.compiled:
+            self._compiled_setup()
 
     def reset(self, measurement) -> None:
         self.u_prev = np.asarray(measurement_commands_guess(measurement), dtype=float)
@@ -324,6 +335,8 @@ class MPCController:
         self.regime.turning_limit_fps = limit
         if self.monitor is not None:
             self.monitor.reset()
+        if self.compiled:
+            self._reset_compiled()
 
     def stats(self) -> dict[str, float]:
         """The solver statistics of the flight (``MPCStatistics.summary``)."""
@@ -337,7 +350,10 @@ class MPCController:
         if self.monitor is None:
             return [f for f in self.faults if f.start_time_s <= t_s + 1e-9 < f.stop_time_s]
         self.monitor.observe(t_s, measurement, self.u_prev, self.regime)
-        seen = self.monitor.faulted()
+        return self._faults_seen(self.monitor.faulted(), refresh)
+
+    def _faults_seen(self, seen: dict[int, float], refresh: bool) -> list[EffectorFaultModel]:
+        """The faults the model is to have given the monitor's view ``seen`` (``_known_faults``)."""
         modelled = {f.index: f.scale for f in self._model_faults}
         if not refresh and seen.keys() == modelled.keys() and all(
                 abs(seen[i] - modelled[i]) <= self.monitor.TOLERANCE for i in seen):
@@ -354,13 +370,16 @@ class MPCController:
         if self.regime.stopped:
             B[:, :8] = 0.0
         self._z_w = float(A[1, 1])  # the heave damping Z_w (1/s): the angle of attack a load factor asks for
-        Ad, Bd = discretize(A, B, self.cfg.sample_time_s)
+        Ad, Bd = (np.ascontiguousarray(e) for e in discretize(A, B, self.cfg.sample_time_s))
         shares = regime_shares(self.regime.regime, math.hypot(u, w))
-        self.qp.set_regime(self.cfg.output_weight_factors(shares), shares)
-        self._m = self.qp.model(Ad, Bd)
+        if self.compiled:
+            self._condense_compiled(Ad, Bd, shares)
+        else:
+            self.qp.set_regime(self.cfg.output_weight_factors(shares), shares)
+            self._m = self.qp.model(Ad, Bd)
+            A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
+            self.solver.update_matrices(self._m["H"], A_con)
         self._Ad, self._Bd = Ad, Bd
-        A_con = np.vstack([self.qp.lower_tri, self.qp.attitude_rows(self._m)])
-        self.solver.update_matrices(self._m["H"], A_con)
         self._model_p = (u, w, altitude_ft)
         self._model_faults = faults
         self._model_stopped = self.regime.stopped
@@ -378,6 +397,136 @@ class MPCController:
             lo[f.index] = min(lo[f.index] / f.scale, hi[f.index])
             u_trim[f.index] = min(u_trim[f.index] / f.scale, hi[f.index])
         return lo, hi, u_trim
+
+    # -- the compiled execution (guamtune.control.mpc_kernels): the same arithmetic ------------------------------
+    def _compiled_setup(self) -> None:
+        cfg, hp, hc = self.cfg, self.cfg.hp, self.cfg.hc
+        g, r, mon = cfg.outer_loop, self.regime.regime, RotorMonitor
+        c = np.empty(kernels.N_CONSTS)
+        for index, value in ((kernels.C_TS, self.sample_time_s), (kernels.C_KX, g.kx), (kernels.C_KP, g.kp),
+                             (kernels.C_KI, g.ki), (kernels.C_MAX_INTEGRAL, g.max_integral_ft),
+                             (kernels.C_MAX_HORIZONTAL, g.max_horizontal_correction_ft_s),
+                             (kernels.C_MAX_VERTICAL, g.max_vertical_correction_ft_s),
+                             (kernels.C_MAX_RATE, g.max_heading_rate_rad_s), (kernels.C_MAX_BANK, g.max_bank_rad),
+                             (kernels.C_G, G_FT_S2), (kernels.C_FADE_START, r.fade_start_fps),
+                             (kernels.C_FADE_END, r.fade_end_fps), (kernels.C_RESTART, r.restart_fps),
+                             (kernels.C_FLOOR_RPM, r.floor_rpm), (kernels.C_MAX_RPM, r.max_rpm),
+                             (kernels.C_RPM_TO_RAD_S, RPM_TO_RAD_S), (kernels.C_ROTOR_MAX, ROTOR_MAX_RAD_S),
+                             (kernels.C_TURNING_LIMIT, self.regime.turning_limit_fps), (kernels.C_SPIN_UP, SPIN_UP_S),
+                             (kernels.C_MIN_COMMAND, mon.MIN_COMMAND_RAD_S), (kernels.C_MONITOR_FLOOR, mon.FLOOR),
+                             (kernels.C_MONITOR_GAIN, mon.GAIN), (kernels.C_MONITOR_TOLERANCE, mon.TOLERANCE),
+                             (kernels.C_FILTER, cfg.disturbance_filter),
+                             (kernels.C_LIMIT, math.radians(cfg.attitude_limit_deg))):
+            c[index] = value
+        self._consts = c
+        self._bounds_base = effector_bounds((0.0, 0.0))
+        grid = self.lpv.grid
+        self._axes = tuple(np.asarray(a, dtype=float) for a in (grid.u_fps, grid.w_fps, grid.turn_rate_rps,
+                                                                  grid.altitude_ft))
+        self._input_weights((0.0, 0.0))
+        self._sampled = all(hasattr(self.reference, a) for a in ("ts", "pos", "vel", "psi", "psi_dot"))
+        self._offsets = kernels.work_offsets(hp, hc)
+        self._w = np.zeros(self._offsets[-1])
+        self._regime_state = np.array([-1.0, -math.inf])
+        self._a_con = np.zeros((self.n + 2 * hp, self.n))
+        self._a_con[: self.n] = self.qp.lower_tri
+        self._fault_arrays: tuple = (None, None)
+        self._measured = type(self.monitor) is RotorMonitor  # the sensors' monitor runs compiled
+
+    def _input_weights(self, shares: tuple[float, float]) -> None:
+        """The input terms at these regime shares as ``CondensedQP._input_terms`` builds them (diagonals)."""
+        cfg, hp, hc = self.cfg, self.cfg.hp, self.cfg.hc
+        su = np.asarray(cfg.input_scale)
+        self._qu, self._qdu = cfg.input_weights(shares) / su**2, cfg.rate_weights(shares) / su**2
+        self._tq = np.zeros((hc * N_U, N_U))
+        rows = np.arange(hc * N_U)
+        self._tq[rows, rows % N_U] = np.repeat(np.array([hp - j for j in range(hc)], dtype=float), N_U) * \
+            np.tile(self._qu, hc)
+
+    def _condense_compiled(self, Ad: np.ndarray, Bd: np.ndarray, shares: tuple[float, float]) -> None:
+        cfg, hp, hc, n = self.cfg, self.cfg.hp, self.cfg.hc, self.n
+        qy0 = self.qp.qy0 * cfg.output_weight_factors(shares)
+        if cfg.regime_dependent_inputs:
+            self._input_weights(shares)
+        m = {"Phi": np.empty((hp * N_X, N_X)), "Psi": np.empty((hp * N_X, N_U)), "Lam": np.empty((hp * N_X, N_X)),
+             "M": np.empty((hp * N_X, n)), "H": np.empty((n, n))}
+        a_con = self._a_con.copy()
+        kernels.condense(Ad, Bd, qy0, self._qu, self._qdu, self.qp.counts, hp, hc, m["Phi"], m["Psi"], m["Lam"],
+                         m["M"], m["H"], a_con[n:])
+        self._qy = np.tile(qy0, hp)
+        self._m = m
+        self.solver.update_matrices(m["H"], a_con)
+
+    def _reference_arrays(self, t_s: float):
+        """The reference's sample index and arrays (the whole flight's when sampled, else this step's)."""
+        ref = self.reference
+        if self._sampled:
+            return int(round(t_s / ref.ts)), ref.pos, ref.vel, ref.psi, ref.psi_dot
+        point = ref.sample(t_s)
+        vel, psi, psi_dot = ref.preview(t_s, self.cfg.hp)
+        return (0, np.asarray(point.position_ned_ft, dtype=float)[None, :],
+                np.vstack((np.asarray(point.velocity_ned_ft_s, dtype=float)[None, :], vel)),
+                np.r_[point.psi_rad, psi], np.r_[point.psi_dot_rad_s, psi_dot])
+
+    def _fault_vectors(self, faults: list[EffectorFaultModel]):
+        """The faults as arrays (index, scale, stuck), rebuilt when they change."""
+        if self._fault_arrays[0] is None or self._fault_arrays[0] != faults:
+            self._fault_arrays = (faults, (np.array([f.index for f in faults], dtype=np.int64),
+                                           np.array([f.scale for f in faults], dtype=float),
+                                           np.array([f.stuck for f in faults], dtype=np.bool_)))
+        return self._fault_arrays[1]
+
+    def _reset_compiled(self) -> None:
+        """After ``reset``: the previous command, plan and estimate live in the work array."""
+        w = self._w
+        w[:] = 0.0
+        w[kernels.W_UPREV:kernels.W_UPREV + N_U] = self.u_prev
+        self.u_prev = w[kernels.W_UPREV:kernels.W_UPREV + N_U]
+        self.d = w[kernels.W_D:kernels.W_D + N_X]
+        self.plan = w[self._offsets[0]:self._offsets[1]]
+        self._regime_state[:] = (-1.0, -math.inf)
+        self._x_prev_view = w[kernels.W_XPREV:kernels.W_XPREV + N_X]
+
+    def _update_compiled(self, t_s: float, measurement) -> np.ndarray:
+        cfg, w, reg = self.cfg, self._w, self._regime_state
+        if self.u_prev is None:
+            self.reset(measurement)
+        k, pos, vel, psi_ref, psi_dot_ref = self._reference_arrays(t_s)
+        low = kernels.begin_step(k, t_s, measurement.state, measurement.euler_rad, measurement.wind_ned_ft_s,
+                                 measurement.effectors, pos, vel, psi_ref, psi_dot_ref, self._consts,
+                                 self.position_integral, reg, self.monitor.effectiveness if self._measured else w,
+                                 self._measured, *self._bounds_base, w)
+        tracker = self.regime
+        tracker.stopped, tracker.restart_time_s = bool(reg[0]), float(reg[1])
+        vx, vz = float(w[kernels.W_CMD]), float(w[kernels.W_CMD + 2])
+        alt = measurement.altitude_ft
+        moved = math.inf if self._m is None else math.hypot(vx - self._model_p[0], vz - self._model_p[1],
+                                                              (alt - self._model_p[2]) / MODEL_UPDATE_FT_PER_FPS)
+        refresh = moved > cfg.model_update_fps or (self._model_age >= cfg.model_update_max_steps
+                                                   and moved > 0.1 * cfg.model_update_fps)
+        if self._measured:
+            faults = self._faults_seen(self.monitor.faulted(), refresh) if low or self._model_faults else \
+                self._model_faults
+        else:
+            faults = self._known_faults(t_s, measurement, refresh)
+        if refresh or faults != self._model_faults or tracker.stopped != self._model_stopped:
+            self._update_model(vx, vz, faults, alt)
+        self._model_age += 1
+        m = self._m
+        kernels.step_vectors(k, float(measurement.euler_rad[2]), alt, self._consts, reg, *self._axes, self._trims,
+                             *self._fault_vectors(faults), self.x_prev is not None, vel, psi_ref, psi_dot_ref,
+                             self._z_w, m["Phi"], m["Psi"], m["Lam"], m["M"], self._qy, self._tq, cfg.hp, cfg.hc, w)
+        o_plan, o_q, o_l, o_u, o_warm, end = self._offsets
+        t0 = time.perf_counter()
+        res = self.solver.solve(w[o_q:o_l], w[o_l:o_u], w[o_u:o_warm], w[o_warm:end])
+        self.statistics.solve_time_s.append(time.perf_counter() - t0)
+        self.statistics.iterations.append(res.iterations)
+        sol = res.x
+        if kernels.finish_step(w if sol is None else sol, res.solved and sol is not None, self._Ad, self._Bd, cfg.hp,
+                               cfg.hc, w):
+            self.statistics.fallbacks += 1
+        self.x_prev = self._x_prev_view
+        return w[kernels.W_UPREV:kernels.W_UPREV + N_U].copy()
 
     def _references(self, t_s: float, ref, cmd, psi: float, x_trim: np.ndarray) -> np.ndarray:
         """(hp, 8) output references over the horizon: the outer loop's commands along the reference's preview.
@@ -411,6 +560,8 @@ class MPCController:
         return turn_reference_states(x_trim, vh, psi_dot, phi, turn_pitch_rad(float(x_trim[3]), vh, phi, extra_w))
 
     def update(self, t_s: float, measurement) -> np.ndarray:
+        if self.compiled:
+            return self._update_compiled(t_s, measurement)
         cfg = self.cfg
         ref = self.reference.sample(t_s)
         x8 = lpv_state(measurement.state, measurement.euler_rad, measurement.air_velocity_body_ft_s)
