@@ -111,11 +111,11 @@ def test_sets_without_designs_draw_as_before(tmp_path):
 
     robust = load_bounds(REPO / "configs" / "bounds" / "mpc_robust.yaml")
     assert digest(_bounds(tmp_path, SET, "before.yaml")) == "d8916bd3a784c9d1"
-    assert digest(robust) == "a72d943e1c956032"
-    # and their fingerprints (the running search on mpc_robust.yaml resumes)
+    assert digest(robust) == "4922d4238e61b282"  # as drawn by commit e65099b, which ran results/mpc_robust
+    # and their fingerprints (results/mpc_robust resumes and validates on these flights)
     fps = "".join(f.sha256 for f in robust.sets[0].train + robust.sets[0].validate)
-    assert hashlib.sha256(fps.encode()).hexdigest() == ("b89a3cbd9a34a8e52908edc295028cbab3580e9cf2c937d57f8e61cc5"
-                                                        "39bc63d")
+    assert hashlib.sha256(fps.encode()).hexdigest() == ("3cb443b4285a3267bb1f7eff90b9c20a853adb7b74f9745d3f278126"
+                                                        "006e7542")
 
 
 DESIGNS = SET.replace("    base: [", f"""    designs:
@@ -603,10 +603,11 @@ def test_shipped_robust_bounds_load():
     for split in (s.train, s.validate):
         v = [f.variation for f in split]
         assert {x.aero for x in v} >= {"polynomial", "buildup"}
-        assert {f.path.name for f in split} >= {"all_regime.yaml", "hover_to_60.yaml"}
+        assert "all_regime.yaml" in {f.path.name for f in split}  # hover, transitions both ways (to 100 ft/s)
         effectors = {x.fault[0] for x in v if x.fault}
         assert effectors & set(SURFACE_NAMES) and effectors - set(SURFACE_NAMES)  # surfaces and rotors
-        assert sum(x.wind_ned_ft_s is not None for x in v) >= 4
+        assert sum(x.wind_ned_ft_s is not None for x in v) >= 4 and sum(x.turbulence is not None for x in v) >= 2
+        assert {f.path.name for f in split} & {"accel_200.yaml", "cruise_climb_turn.yaml"}  # wing-borne cruise
     assert not {f.sha256 for f in s.train} & {f.sha256 for f in s.validate}
     assert b.flight_names == tuple(f.name for f in s.train) and b.racing
 
