@@ -228,3 +228,15 @@ def test_figure_titles_say_what_each_controller_knew():
     assert knowledge_text([flight("rslqr_paper", "none"), flight("mpc_tuned_none", "none"),
                            flight("mpc_tuned_declared", "declared")]) == \
         "fault knowledge: none: rslqr_paper, mpc_tuned; declared: mpc_tuned"
+
+
+@pytest.mark.parametrize("kind, factor", [("effectiveness", 0.25), ("effectiveness", 0.5), ("scale", 0.5)])
+def test_a_declared_rotor_fault_is_modelled_as_the_speed_gain_of_its_force_fraction(kind, factor):
+    """Declared knowledge models a rotor fault as the speed gain that gives its force fraction (force goes as speed
+    squared), as the estimator's estimate is consumed: an effectiveness of 0.25 is half the speed, not a quarter."""
+    from guamtune.control.knowledge import true_force_fraction
+
+    fault = Fault("N7", kind, start_time_s=1.0, factor=factor)
+    model = EffectorFaultModel.of(fault)
+    assert model.index == N7 and not model.stuck
+    assert model.scale**2 == pytest.approx(true_force_fraction([fault])[N7], rel=1e-12)

@@ -9,8 +9,8 @@
 - ``declared``: the scenario's faults as an oracle (which effector, the exact factor, start and stop times).
 
 A rotor's ``effectiveness`` fault (at its commanded speed, a fraction of its forces) is invisible to ``measured``:
-the speed is what the sensors show; ``estimated`` sees it in the motion; ``declared`` knows it as a ``scale`` of
-its column of B.  Surfaces are neither monitored nor estimated: near zero deflection their output over command is
+the speed is what the sensors show; ``estimated`` sees it in the motion; ``declared`` knows it as the speed gain
+``sqrt(factor)`` that delivers the same forces, consumed as the estimator's is.  Surfaces are neither monitored nor estimated: near zero deflection their output over command is
 ill-conditioned, and the models' surface inputs are ganged (the five physical surfaces drive four inputs).
 
 Both monitors have ``effectiveness`` (per rotor, what the commands are divided by / B's columns scaled by: a speed

@@ -250,15 +250,19 @@ class EffectorFaultModel:
         """The model of a declared ``Fault`` (``guamtune.simulation.effectors``), None for one it does not model.
 
         Rotors only (a surface's fault is on one of the five physical surfaces, the model's inputs are ganged).
-        ``scale``, ``prescale`` and ``effectiveness`` scale the rotor's column of B by their factor (a pre-scale
-        also caps the output at the limit: not modelled); ``stuck`` removes the rotor, held where it is; ``limits``
-        and ``bias`` are not modelled.
+        ``scale`` and ``prescale`` scale the rotor's column of B by their factor (a speed gain; a pre-scale also
+        caps the output at the limit: not modelled); ``effectiveness`` (a fraction of the forces at the commanded
+        speed) by its equivalent speed gain ``sqrt(factor)``, as the estimator's estimate is consumed
+        (``guamtune.control.knowledge``); ``stuck`` removes the rotor, held where it is; ``limits`` and ``bias``
+        are not modelled.
         """
         if fault.effector not in PAPER_ROTOR_NAMES or fault.kind not in ("scale", "prescale", "stuck",
                                                                          "effectiveness"):
             return None
         stuck = fault.kind == "stuck"
-        return cls(index=PAPER_ROTOR_NAMES.index(fault.effector), scale=1.0 if stuck else float(fault.factor),
+        factor = float(fault.factor)
+        scale = 1.0 if stuck else math.sqrt(factor) if fault.kind == "effectiveness" else factor
+        return cls(index=PAPER_ROTOR_NAMES.index(fault.effector), scale=scale,
                    stuck=stuck, start_time_s=float(fault.start_time_s), stop_time_s=float(fault.stop_time_s))
 
 
