@@ -226,13 +226,13 @@ def test_effectiveness_makes_the_forces_of_the_rotor_at_its_equivalent_speed(pol
     np.testing.assert_array_equal(weak.effector_positions(x, t_s=2.0)[N9], x[ACTUATORS][N9])
 
 
-def test_effectiveness_is_for_rotors_and_declared_like_a_scale():
+def test_effectiveness_is_for_rotors_and_declared_as_the_speed_gain_of_its_force_fraction():
     with pytest.raises(GuamtuneInputError, match="effectiveness fault is for the rotors"):
         Fault("rudder", "effectiveness", factor=0.5)
     with pytest.raises(GuamtuneInputError, match=r"effectiveness factor must be in \[0, 1\]"):
         Fault("N3", "effectiveness", factor=1.2)
     assert EffectorFaultModel.of(Fault("N7", "effectiveness", 2.0, factor=0.4, stop_time_s=9.0)) == \
-        EffectorFaultModel(index=6, scale=0.4, start_time_s=2.0, stop_time_s=9.0)
+        EffectorFaultModel(index=6, scale=math.sqrt(0.4), start_time_s=2.0, stop_time_s=9.0)  # 40% of the force
 
 
 def _with_faults(tmp_path, faults: str) -> Path:
