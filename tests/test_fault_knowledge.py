@@ -240,3 +240,17 @@ def test_a_declared_rotor_fault_is_modelled_as_the_speed_gain_of_its_force_fract
     model = EffectorFaultModel.of(fault)
     assert model.index == N7 and not model.stuck
     assert model.scale**2 == pytest.approx(true_force_fraction([fault])[N7], rel=1e-12)
+
+
+def test_declared_dead_rotor_is_compensated_as_the_sensors_would_show_it():
+    """N3 at 0% from t = 0 (slow-rotor blending): declared knowledge takes the dead rotor at the monitor's floor, as
+    measured does from the sensors, instead of ignoring a factor of 0 (which flew as told nothing)."""
+    scenario = load_scenario(Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "all_regime_n3_0.yaml")
+    from guamtune.flight.setup import FlightSetup
+
+    setup = FlightSetup.load([scenario])
+    rslqr = load_controller("rslqr")
+    dev = {mode: setup.fly(with_fault_knowledge(rslqr, mode), scenario.name).metrics for mode in
+           ("none", "declared")}
+    assert dev["declared"]["completed"]
+    assert dev["declared"]["max_path_deviation_ft"] < 0.8 * dev["none"]["max_path_deviation_ft"]

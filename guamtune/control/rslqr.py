@@ -39,7 +39,9 @@ default): like any allocator with effector monitoring, it divides each rotor's c
 effectiveness (measured over commanded speed, filtered: ``RotorMonitor``), so that a rotor turning slower than
 commanded still delivers the speed the control law asks for, within its command limit; ``estimated``: by the
 estimator's (``EffectivenessEstimator``, from the motion); ``declared``: it divides
-by the declared factor of a rotor's scale fault while it lasts; ``none`` (the paper's baseline): no division.
+by the declared factor of a rotor's fault while it lasts (its speed gain: ``EffectorFaultModel.of``; no lower than
+the monitor's floor, so a dead rotor is taken as the sensors would show it); ``none`` (the paper's baseline): no
+division.
 No gain is redesigned in any mode.  Division alone cannot help a rotor that even at its full command turns slower
 than the law asks (N7 at 25% reaches 400 RPM of the ~900 of a hover): that shortfall is redistributed
 (``redistribute_rotor_shortfall``) over the other lift rotors, so that together they still make the vertical force
@@ -300,9 +302,9 @@ class RSLQRController:
             self.monitor.observe(t_s, measurement, self.last_command, self.regime)
         elif self.knowledge == "declared":
             self.effectiveness[:] = 1.0
-            for f in self.faults:
-                if f.start_time_s <= t_s + 1e-9 < f.stop_time_s and not f.stuck and f.scale > 0.0:
-                    self.effectiveness[f.index] = f.scale
+            for f in self.faults:  # a dead rotor (scale 0) as the sensors would show it: at the monitor's floor
+                if f.start_time_s <= t_s + 1e-9 < f.stop_time_s and not f.stuck:
+                    self.effectiveness[f.index] = max(f.scale, self.monitor.FLOOR)
 
     def _reference_motion(self, t_s: float, ref, psi_rad: float, velocity_heading_ft_s: np.ndarray,
                           theta_trim_rad: float, wind_ned_ft_s: np.ndarray,

@@ -375,9 +375,8 @@ def step(t_s, k, k_next, state, euler, effectors, wind, ref, axes, table, faults
     elif mode == 3.0:  # declared
         eff[:] = 1.0
         for f in range(faults.shape[0]):
-            if faults[f, FAULT_START] <= t_s + 1e-9 < faults[f, FAULT_STOP] and faults[f, FAULT_STUCK] == 0.0 \
-                    and faults[f, FAULT_SCALE] > 0.0:
-                eff[int(faults[f, FAULT_INDEX])] = faults[f, FAULT_SCALE]
+            if faults[f, FAULT_START] <= t_s + 1e-9 < faults[f, FAULT_STOP] and faults[f, FAULT_STUCK] == 0.0:
+                eff[int(faults[f, FAULT_INDEX])] = max(faults[f, FAULT_SCALE], p[P_MONITOR_FLOOR])
     return after_knowledge(p, mem, eff, work)
 
 
