@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from guamtune._jit import njit
+from guamtune.control.mpc_kernels import lift_fraction as regime_lift_fraction
 
 # mem: the controller's state between steps
 MEM_XI, MEM_POSITION_INTEGRAL, MEM_STOPPED, MEM_RESTART_S, MEM_HAS_LAST, MEM_LAST, MEM_ERR, MEM_N_CELLS = \
@@ -102,14 +103,8 @@ def _wrap_pi(angle):
 
 @njit
 def lift_fraction(p, airspeed_fps):
-    """``RotorRegime.lift_fraction``."""
-    fs, fe = p[P_FADE_START], p[P_FADE_END]
-    if airspeed_fps <= fs:
-        return 1.0
-    if airspeed_fps >= fe:
-        return 0.0
-    x = (airspeed_fps - fs) / (fe - fs)
-    return 0.5 * (1.0 + math.cos(math.pi * x))
+    """``RotorRegime.lift_fraction`` with the fade of the parameters ``p`` (the MPC kernels' one function)."""
+    return regime_lift_fraction(airspeed_fps, p[P_FADE_START], p[P_FADE_END])
 
 
 @njit
